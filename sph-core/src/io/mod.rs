@@ -1,0 +1,1 @@
+//! Particle output: CSV and VTK (in progress).

@@ -1,0 +1,1 @@
+//! Uniform-grid neighbour search (in progress).
