@@ -124,7 +124,13 @@ mod tests {
         let mut p = Particles::<DVec2>::new();
         for i in 0..4 {
             let x = i as f64;
-            p.push(Kind::Fluid, DVec2::splat(x), DVec2::new(x, -x), 1.0 + x, 1000.0);
+            p.push(
+                Kind::Fluid,
+                DVec2::splat(x),
+                DVec2::new(x, -x),
+                1.0 + x,
+                1000.0,
+            );
         }
         p.kind[2] = Kind::Wall;
         let mut scratch = PermuteScratch::default();

@@ -1,0 +1,128 @@
+//! Atomic file output: write a temporary file beside the target, then rename it into place,
+//! so that an interrupted run never leaves a half-written result.
+
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// A file or folder that could not be written, with the path and what to change.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// The output folder does not exist and cannot be created.
+    #[error(
+        "cannot create output folder {path}: {source} (choose a writable folder, e.g. with --out)"
+    )]
+    CreateFolder {
+        /// The folder.
+        path: PathBuf,
+        /// Why.
+        source: io::Error,
+    },
+    /// A file in the output folder cannot be written.
+    #[error(
+        "cannot write {path}: {source} (check that the folder is writable and the disk not full)"
+    )]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: io::Error,
+    },
+}
+
+/// Creates `folder` (and its parents) if needed, and checks that files can be created in it.
+pub fn ensure_folder(folder: &Path) -> Result<(), OutputError> {
+    let create_error = |source| OutputError::CreateFolder {
+        path: folder.to_owned(),
+        source,
+    };
+    fs::create_dir_all(folder).map_err(create_error)?;
+    let probe = folder.join(format!(".write-probe-{}", std::process::id()));
+    File::create(&probe).map_err(create_error)?;
+    fs::remove_file(&probe).map_err(create_error)
+}
+
+/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is
+/// flushed and then renamed over `path`. On any error the temporary file is removed and
+/// `path` is left as it was.
+///
+/// ```
+/// # let dir = tempfile::tempdir().unwrap();
+/// let path = dir.path().join("hello.txt");
+/// sph_core::io::write_atomically(&path, |w| w.write_all(b"hello")).unwrap();
+/// assert_eq!(std::fs::read_to_string(&path).unwrap(), "hello");
+/// ```
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), OutputError> {
+    let temporary = temporary_path(path);
+    let result = write_then_rename(path, &temporary, write);
+    if result.is_err() {
+        // Best effort: the temporary file may not even exist.
+        let _ = fs::remove_file(&temporary);
+    }
+    result.map_err(|source| OutputError::Write {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// The temporary name used while `path` is written: hidden, in the same folder (so the
+/// rename stays on one file system), keeping the extension for writers that look at it.
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    let extension = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp{extension}", std::process::id()))
+}
+
+fn write_then_rename(
+    path: &Path,
+    temporary: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> io::Result<()> {
+    let mut out = BufWriter::new(File::create(temporary)?);
+    write(&mut out)?;
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    fs::rename(temporary, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_write_leaves_the_old_file_and_no_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("result.csv");
+        write_atomically(&path, |w| w.write_all(b"old")).unwrap();
+        let err = write_atomically(&path, |w| {
+            w.write_all(b"half")?;
+            Err(io::Error::other("interrupted"))
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("result.csv"), "{err}");
+        assert_eq!(fs::read_to_string(&path).unwrap(), "old");
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "temporary file left behind"
+        );
+    }
+
+    #[test]
+    fn an_unwritable_folder_is_a_clear_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("not-a-folder");
+        fs::write(&file, "x").unwrap();
+        let err = ensure_folder(&file.join("out")).unwrap_err();
+        assert!(matches!(err, OutputError::CreateFolder { .. }));
+        assert!(err.to_string().contains("--out"), "{err}");
+    }
+}
