@@ -1,0 +1,4 @@
+//! The checks: each a library function returning a result struct, used by the report binary
+//! and by the tests.
+
+pub mod kernels;

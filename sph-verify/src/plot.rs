@@ -1,0 +1,239 @@
+//! Line plots as PNG and SVG, with a font bundled in the repository (DejaVu Sans, see
+//! `assets/DejaVuSans-LICENSE.txt`), so no system font library is needed.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
+use sph_core::io::{OutputError, temporary_path, write_atomically};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// The bundled font, registered with plotters as "sans-serif".
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+const FONT_FAMILY: &str = "sans-serif";
+
+/// One curve: a label and its points (non-finite points are left out of the drawing, and a
+/// curve with any non-finite point, a singular one, does not set the automatic y range).
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// (x, y) points in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// Index into the palette, so that one quantity keeps its colour across panels.
+    pub colour: usize,
+}
+
+/// One chart of a figure.
+#[derive(Debug, Clone, Default)]
+pub struct Panel {
+    /// Caption above the chart.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// y range to show; curves beyond it are clipped (default: the data's range).
+    pub y_range: Option<Range<f64>>,
+    /// A horizontal reference line (e.g. the ideal value 1) and its label.
+    pub reference: Option<(f64, String)>,
+}
+
+/// A figure: panels on a grid of `columns` columns under a title.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// Title over all panels.
+    pub title: String,
+    /// The charts, filled row by row.
+    pub panels: Vec<Panel>,
+    /// Number of panel columns.
+    pub columns: usize,
+}
+
+/// A plot that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// Drawing failed (a plotting backend error).
+    #[error("cannot draw {path}: {message}")]
+    Draw {
+        /// The file being drawn.
+        path: PathBuf,
+        /// The backend's message.
+        message: String,
+    },
+    /// Writing the file failed.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// Size in pixels of one panel.
+const PANEL_SIZE: (u32, u32) = (560, 400);
+const TITLE_HEIGHT: u32 = 44;
+
+impl Figure {
+    /// Writes `stem.png` and `stem.svg` atomically and returns their paths.
+    pub fn save(&self, stem: &Path) -> Result<[PathBuf; 2], PlotError> {
+        register_bundled_font();
+        let png = stem.with_extension("png");
+        let svg = stem.with_extension("svg");
+        self.save_png(&png)?;
+        self.save_svg(&svg)?;
+        Ok([png, svg])
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let columns = self.columns.max(1);
+        let rows = self.panels.len().div_ceil(columns).max(1);
+        (
+            PANEL_SIZE.0 * columns as u32,
+            PANEL_SIZE.1 * rows as u32 + TITLE_HEIGHT,
+        )
+    }
+
+    fn save_png(&self, path: &Path) -> Result<(), PlotError> {
+        // The bitmap encoder picks the format from the extension, which the temporary keeps.
+        let temporary = temporary_path(path);
+        let drawn = draw(
+            BitMapBackend::new(&temporary, self.size()).into_drawing_area(),
+            self,
+        );
+        let result = drawn
+            .map_err(|message| PlotError::Draw {
+                path: path.to_owned(),
+                message,
+            })
+            .and_then(|()| {
+                std::fs::rename(&temporary, path).map_err(|source| {
+                    OutputError::Write {
+                        path: path.to_owned(),
+                        source,
+                    }
+                    .into()
+                })
+            });
+        if result.is_err() {
+            let _ = std::fs::remove_file(&temporary);
+        }
+        result
+    }
+
+    fn save_svg(&self, path: &Path) -> Result<(), PlotError> {
+        let mut svg = String::new();
+        draw(
+            SVGBackend::with_string(&mut svg, self.size()).into_drawing_area(),
+            self,
+        )
+        .map_err(|message| PlotError::Draw {
+            path: path.to_owned(),
+            message,
+        })?;
+        Ok(write_atomically(path, |w| w.write_all(svg.as_bytes()))?)
+    }
+}
+
+fn register_bundled_font() {
+    static REGISTERED: OnceLock<()> = OnceLock::new();
+    REGISTERED.get_or_init(|| {
+        register_font(FONT_FAMILY, FontStyle::Normal, FONT)
+            .unwrap_or_else(|_| panic!("the bundled font is a valid TrueType file"));
+    });
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, figure: &Figure) -> Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (title, body) = root.split_vertically(TITLE_HEIGHT);
+    title
+        .titled(&figure.title, (FONT_FAMILY, 24))
+        .map_err(|e| e.to_string())?;
+    let columns = figure.columns.max(1);
+    let rows = figure.panels.len().div_ceil(columns).max(1);
+    for (area, panel) in body
+        .split_evenly((rows, columns))
+        .iter()
+        .zip(&figure.panels)
+    {
+        draw_panel(area, panel).map_err(|e| e.to_string())?;
+    }
+    root.present().map_err(|e| e.to_string())
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (x_range, y_range) = ranges(panel);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FONT_FAMILY, 17))
+        .margin(12)
+        .x_label_area_size(38)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x_range.clone(), y_range)?;
+    chart
+        .configure_mesh()
+        .x_desc(&panel.x_label)
+        .y_desc(&panel.y_label)
+        .label_style((FONT_FAMILY, 13))
+        .draw()?;
+    if let Some((value, label)) = &panel.reference {
+        let line = [(x_range.start, *value), (x_range.end, *value)];
+        chart
+            .draw_series(LineSeries::new(line, BLACK.stroke_width(1)))?
+            .label(label)
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLACK.stroke_width(1)));
+    }
+    for series in &panel.series {
+        let style = Palette99::pick(series.colour).stroke_width(2);
+        let points = series
+            .points
+            .iter()
+            .copied()
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        chart
+            .draw_series(LineSeries::new(points, style))?
+            .label(&series.label)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT_FAMILY, 12))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+}
+
+/// The data's x range and the panel's y range (or the data's, padded by 5 %).
+fn ranges(panel: &Panel) -> (Range<f64>, Range<f64>) {
+    let is_finite = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite();
+    let finite = || {
+        panel
+            .series
+            .iter()
+            .filter(|s| s.points.iter().all(is_finite))
+            .flat_map(|s| s.points.iter().copied())
+    };
+    let x = padded(finite().map(|(x, _)| x), 0.0);
+    let y = panel.y_range.clone().unwrap_or_else(|| {
+        padded(
+            finite()
+                .map(|(_, y)| y)
+                .chain(panel.reference.iter().map(|r| r.0)),
+            0.05,
+        )
+    });
+    (x, y)
+}
+
+fn padded(values: impl Iterator<Item = f64>, fraction: f64) -> Range<f64> {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if !lo.is_finite() {
+        return 0.0..1.0;
+    }
+    let pad = ((hi - lo) * fraction).max(1e-12 * hi.abs().max(1.0));
+    (lo - pad)..(hi + pad)
+}

@@ -1,0 +1,50 @@
+//! Progress indication for checks that take more than a moment.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::time::Duration;
+
+/// A progress bar on standard error, or nothing (in tests and when output is not a terminal
+/// that wants it). Checks take `&Progress` and call [`Progress::inc`] as they go.
+#[derive(Debug, Clone)]
+pub struct Progress(Option<ProgressBar>);
+
+impl Progress {
+    /// A progress bar labelled with the check's name.
+    pub fn bar(label: &str) -> Self {
+        let bar = ProgressBar::new(0).with_message(label.to_owned());
+        let style = ProgressStyle::with_template(
+            "{msg:>14} [{bar:30}] {pos}/{len} {elapsed_precise} (eta {eta})",
+        )
+        .expect("the template is valid")
+        .progress_chars("=> ");
+        bar.set_style(style);
+        bar.enable_steady_tick(Duration::from_millis(200));
+        Self(Some(bar))
+    }
+
+    /// No output at all.
+    pub fn hidden() -> Self {
+        Self(None)
+    }
+
+    /// Sets the number of steps to come.
+    pub fn set_length(&self, steps: u64) {
+        if let Some(bar) = &self.0 {
+            bar.set_length(steps);
+        }
+    }
+
+    /// Counts `steps` more steps as done.
+    pub fn inc(&self, steps: u64) {
+        if let Some(bar) = &self.0 {
+            bar.inc(steps);
+        }
+    }
+
+    /// Ends the bar, leaving its last state on screen.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.0 {
+            bar.finish();
+        }
+    }
+}

@@ -1,0 +1,174 @@
+//! The report: CSV tables under `results/`, plots under `plots/`, and `results/summary.md`,
+//! one row per measured figure of every check that has been run.
+
+mod kernels;
+
+pub use kernels::write_kernel_report;
+
+use crate::plot::{Figure, PlotError};
+use serde::{Deserialize, Serialize};
+use sph_core::io::{OutputError, ensure_folder, write_atomically};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A file or folder could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A plot could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// A table could not be encoded, or the existing summary could not be read back.
+    #[error("table {path}: {source}")]
+    Table {
+        /// The CSV file.
+        path: PathBuf,
+        /// Why.
+        source: csv::Error,
+    },
+}
+
+/// The verdict of one summary row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Verdict {
+    /// The measured figure meets its criterion.
+    #[serde(rename = "pass")]
+    Pass,
+    /// The measured figure misses its criterion.
+    #[serde(rename = "FAIL")]
+    Fail,
+    /// A measurement without a pass criterion: the answer to a claim, as measured.
+    #[serde(rename = "finding")]
+    Finding,
+}
+
+impl Verdict {
+    /// Pass if `ok`, else fail.
+    pub fn from_pass(ok: bool) -> Self {
+        if ok { Verdict::Pass } else { Verdict::Fail }
+    }
+}
+
+/// One row of `summary.md`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryRow {
+    /// The check it belongs to (e.g. "kernels").
+    pub check: String,
+    /// What was measured.
+    pub item: String,
+    /// The measured figure(s).
+    pub measured: String,
+    /// The criterion or reference it is judged against.
+    pub criterion: String,
+    /// Pass, fail or finding.
+    pub verdict: Verdict,
+}
+
+/// An output folder with `results/` and `plots/` in it.
+#[derive(Debug, Clone)]
+pub struct Report {
+    root: PathBuf,
+}
+
+impl Report {
+    /// Opens (creating if needed) the report folder `root`; says so if it cannot be written.
+    pub fn new(root: &Path) -> Result<Self, ReportError> {
+        let report = Self {
+            root: root.to_owned(),
+        };
+        ensure_folder(&report.results())?;
+        ensure_folder(&report.plots())?;
+        Ok(report)
+    }
+
+    /// The folder of CSV tables and the summary.
+    pub fn results(&self) -> PathBuf {
+        self.root.join("results")
+    }
+
+    /// The folder of plots.
+    pub fn plots(&self) -> PathBuf {
+        self.root.join("plots")
+    }
+
+    /// Writes `results/NAME` as CSV with a header from the rows' field names.
+    pub fn write_csv<T: Serialize>(
+        &self,
+        name: &str,
+        rows: impl IntoIterator<Item = T>,
+    ) -> Result<PathBuf, ReportError> {
+        let path = self.results().join(name);
+        let table_error = |source| ReportError::Table {
+            path: path.clone(),
+            source,
+        };
+        let mut writer = csv::Writer::from_writer(Vec::new());
+        for row in rows {
+            writer.serialize(row).map_err(table_error)?;
+        }
+        let bytes = writer
+            .into_inner()
+            .map_err(|e| table_error(e.into_error().into()))?;
+        write_atomically(&path, |w| w.write_all(&bytes))?;
+        Ok(path)
+    }
+
+    /// Draws `plots/STEM.png` and `plots/STEM.svg`.
+    pub fn save_figure(&self, stem: &str, figure: &Figure) -> Result<[PathBuf; 2], ReportError> {
+        Ok(figure.save(&self.plots().join(stem))?)
+    }
+
+    /// Replaces the rows of `check` in the summary (kept in `results/summary.csv`, so that
+    /// running one check keeps the others' rows) and rewrites `results/summary.md`.
+    pub fn update_summary(&self, check: &str, rows: &[SummaryRow]) -> Result<PathBuf, ReportError> {
+        let table = self.results().join("summary.csv");
+        let mut all: Vec<SummaryRow> = self.read_summary(&table)?;
+        all.retain(|row| row.check != check);
+        all.extend_from_slice(rows);
+        self.write_csv("summary.csv", &all)?;
+        let path = self.results().join("summary.md");
+        let markdown = summary_markdown(&all);
+        write_atomically(&path, |w| w.write_all(markdown.as_bytes()))?;
+        Ok(path)
+    }
+
+    fn read_summary(&self, table: &Path) -> Result<Vec<SummaryRow>, ReportError> {
+        if !table.exists() {
+            return Ok(Vec::new());
+        }
+        let table_error = |source| ReportError::Table {
+            path: table.to_owned(),
+            source,
+        };
+        csv::Reader::from_path(table)
+            .map_err(table_error)?
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .map_err(table_error)
+    }
+}
+
+/// The summary as a Markdown table, in check order.
+pub fn summary_markdown(rows: &[SummaryRow]) -> String {
+    let mut md = String::from(
+        "# sph-lab verification summary\n\n\
+         Generated by `cargo run --release -p sph-verify`. `finding` marks a measurement \
+         that answers a claim without a pass criterion.\n\n\
+         | check | item | measured | criterion | verdict |\n|---|---|---|---|---|\n",
+    );
+    for row in rows {
+        let verdict = match row.verdict {
+            Verdict::Pass => "pass",
+            Verdict::Fail => "**FAIL**",
+            Verdict::Finding => "finding",
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {verdict} |",
+            row.check, row.item, row.measured, row.criterion
+        );
+    }
+    md
+}

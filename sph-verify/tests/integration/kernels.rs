@@ -1,0 +1,278 @@
+//! The kernel check, each assertion paired with a deliberately wrong kernel that must fail it.
+
+use sph_kernels::glam::{DVec2, DVec3};
+use sph_kernels::*;
+use sph_verify::checks::kernels::{
+    self, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheckConfig, continuous_figures,
+    integral, lattice_figures,
+};
+use sph_verify::progress::Progress;
+
+/// A kernel whose normalisation constant is off by `FACTOR` (a typo in a constant).
+#[derive(Debug, Clone, Copy)]
+struct Scaled<K>(K);
+const FACTOR: f64 = 1.01;
+
+impl<V: Vector, K: Kernel<V>> Kernel<V> for Scaled<K> {
+    fn from_valid_support(h: f64) -> Self {
+        Self(K::from_valid_support(h))
+    }
+    fn support(&self) -> f64 {
+        self.0.support()
+    }
+    fn w(&self, r: f64) -> f64 {
+        FACTOR * self.0.w(r)
+    }
+    fn dw_dr(&self, r: f64) -> f64 {
+        FACTOR * self.0.dw_dr(r)
+    }
+    fn laplacian(&self, r: f64) -> f64 {
+        FACTOR * self.0.laplacian(r)
+    }
+}
+
+/// A kernel whose gradient has the wrong sign (the r_ij = r_j - r_i mix-up).
+#[derive(Debug, Clone, Copy)]
+struct FlippedGradient<K>(K);
+
+impl<V: Vector, K: Kernel<V>> Kernel<V> for FlippedGradient<K> {
+    fn from_valid_support(h: f64) -> Self {
+        Self(K::from_valid_support(h))
+    }
+    fn support(&self) -> f64 {
+        self.0.support()
+    }
+    fn w(&self, r: f64) -> f64 {
+        self.0.w(r)
+    }
+    fn dw_dr(&self, r: f64) -> f64 {
+        -self.0.dw_dr(r)
+    }
+    fn laplacian(&self, r: f64) -> f64 {
+        self.0.laplacian(r)
+    }
+}
+
+/// W of one kernel with the Laplacian of another.
+#[derive(Debug, Clone, Copy)]
+struct WrongLaplacian<K, L>(K, L);
+
+impl<V: Vector, K: Kernel<V>, L: Kernel<V>> Kernel<V> for WrongLaplacian<K, L> {
+    fn from_valid_support(h: f64) -> Self {
+        Self(K::from_valid_support(h), L::from_valid_support(h))
+    }
+    fn support(&self) -> f64 {
+        self.0.support()
+    }
+    fn w(&self, r: f64) -> f64 {
+        self.0.w(r)
+    }
+    fn dw_dr(&self, r: f64) -> f64 {
+        self.0.dw_dr(r)
+    }
+    fn laplacian(&self, r: f64) -> f64 {
+        self.1.laplacian(r)
+    }
+}
+
+fn full_check() -> kernels::KernelCheck {
+    kernels::run(&KernelCheckConfig::new(true), &Progress::hidden())
+}
+
+#[test]
+fn every_kernel_integrates_to_one() {
+    for c in full_check().continuous {
+        let error = (c.integral - 1.0).abs();
+        assert!(
+            error < INTEGRAL_TOLERANCE,
+            "{} {}D: |I - 1| = {error:e} >= {INTEGRAL_TOLERANCE:e} (exact quadrature, round-off only)",
+            c.kernel,
+            c.dim
+        );
+    }
+}
+
+#[test]
+fn control_a_constant_off_by_one_percent_fails_the_normalisation() {
+    let wrong = integral::<DVec3, _>(&Scaled(Poly6::<DVec3>::new(0.5)));
+    assert!((wrong - 1.0).abs() > INTEGRAL_TOLERANCE, "I = {wrong}");
+    assert!(
+        (wrong - FACTOR).abs() < 1e-12,
+        "the quadrature must see exactly the 1 %: {wrong}"
+    );
+    let wrong_2d = integral::<DVec2, _>(&Scaled(WendlandC2::<DVec2>::new(2.0)));
+    assert!(
+        (wrong_2d - 1.0).abs() > INTEGRAL_TOLERANCE,
+        "I = {wrong_2d}"
+    );
+}
+
+#[test]
+fn derivatives_match_finite_differences_where_they_are_exact() {
+    for c in full_check().continuous {
+        assert!(
+            c.dw_dr_error < DERIVATIVE_TOLERANCE,
+            "{} {}D dW/dr: {:e} >= {DERIVATIVE_TOLERANCE:e} (4th-order FD, d = 1e-4 h)",
+            c.kernel,
+            c.dim,
+            c.dw_dr_error
+        );
+        if c.laplacian_declared_exact {
+            assert!(
+                c.laplacian_error < DERIVATIVE_TOLERANCE,
+                "{} {}D Laplacian: {:e} >= {DERIVATIVE_TOLERANCE:e}",
+                c.kernel,
+                c.dim,
+                c.laplacian_error
+            );
+        }
+    }
+}
+
+/// DESIGN.md: the usual 2D viscosity Laplacian is not the Laplacian of its W. The check must
+/// show that, not hide it: the mismatch is of order one, and it is the only such kernel.
+#[test]
+fn the_2d_viscosity_laplacian_is_shown_to_be_a_substitute() {
+    let check = full_check();
+    let substitutes: Vec<_> = check
+        .continuous
+        .iter()
+        .filter(|c| !c.laplacian_declared_exact)
+        .collect();
+    assert_eq!(substitutes.len(), 1);
+    let c = substitutes[0];
+    assert_eq!((c.kernel, c.dim), (KernelName::Viscosity, 2));
+    assert!(
+        c.laplacian_error > 0.1,
+        "mismatch {} should be of order one",
+        c.laplacian_error
+    );
+}
+
+#[test]
+fn control_a_flipped_gradient_and_a_foreign_laplacian_fail_the_derivative_check() {
+    let flipped = continuous_figures::<DVec3, _>(
+        &FlippedGradient(Spiky::<DVec3>::new(1.0)),
+        KernelName::Spiky,
+    );
+    assert!(
+        flipped.dw_dr_error > DERIVATIVE_TOLERANCE,
+        "{}",
+        flipped.dw_dr_error
+    );
+    let foreign = continuous_figures::<DVec2, _>(
+        &WrongLaplacian(Poly6::<DVec2>::new(1.0), Spiky::<DVec2>::new(1.0)),
+        KernelName::Poly6,
+    );
+    assert!(
+        foreign.laplacian_error > DERIVATIVE_TOLERANCE,
+        "{}",
+        foreign.laplacian_error
+    );
+}
+
+/// The lattice figures against an independent brute-force sum over explicit particle
+/// positions (a finite lattice much wider than the support), for every axis of the moment.
+#[test]
+fn lattice_figures_match_a_brute_force_sum() {
+    struct Compare(KernelName);
+    impl<V: Vector> KernelVisitor<V> for Compare {
+        type Output = ();
+        fn visit<K: Kernel<V>>(self, k: K) {
+            let dx = 0.37;
+            let fast = lattice_figures::<V, K>(&k, dx, self.0);
+            let (sum, moment, neighbours) = brute_force::<V, K>(&k, dx);
+            // Same terms, summed in another order: relative round-off ~ n eps.
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0) || a == b;
+            assert!(
+                close(fast.lattice_sum, sum),
+                "{} sum {} vs {sum}",
+                self.0,
+                fast.lattice_sum
+            );
+            for (axis, m) in moment.iter().enumerate() {
+                assert!(
+                    close(fast.gradient_moment, *m),
+                    "{} axis {axis}: {} vs {m}",
+                    self.0,
+                    fast.gradient_moment
+                );
+            }
+            assert_eq!(fast.neighbours, neighbours, "{}", self.0);
+        }
+    }
+    for h_over_dx in [1.0, 1.5, 2.0, 2.7, 4.0] {
+        for kernel in KernelName::ALL {
+            kernel.visit::<DVec2, _>(h_over_dx * 0.37, Compare(kernel));
+            kernel.visit::<DVec3, _>(h_over_dx * 0.37, Compare(kernel));
+        }
+    }
+}
+
+fn brute_force<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> (f64, Vec<f64>, usize) {
+    let n = (k.support() / dx).ceil() as i64 + 3;
+    let side = 2 * n + 1;
+    let positions: Vec<V> = (0..side.pow(V::DIM as u32))
+        .map(|flat| V::from_fn(|a| ((flat / side.pow(a as u32)) % side - n) as f64 * dx))
+        .collect();
+    let x_i = V::ZERO;
+    let volume = dx.powi(V::DIM as i32);
+    let mut moment = vec![0.0; V::DIM];
+    let (mut sum, mut neighbours) = (0.0, 0);
+    for &x_j in &positions {
+        sum += volume * k.w((x_i - x_j).length());
+        let g = k.grad_i(x_i, x_j);
+        for (axis, m) in moment.iter_mut().enumerate() {
+            *m += volume * (x_j - x_i).component(axis) * g.component(axis);
+        }
+        let r = (x_i - x_j).length();
+        neighbours += usize::from(r > 0.0 && r < k.support());
+    }
+    (sum, moment, neighbours)
+}
+
+/// DESIGN.md quotes the spiky gradient moment at h = 2 dx as about 0.89 in 2D and 0.96 in
+/// 3D; two significant digits, so +-0.005.
+#[test]
+fn spiky_gradient_moment_at_two_spacings_is_the_quoted_figure() {
+    let check = full_check();
+    let at = |dim| {
+        check
+            .lattice_at(KernelName::Spiky, dim, 2.0)
+            .unwrap()
+            .gradient_moment
+    };
+    assert!((at(2) - 0.89).abs() < 0.005, "2D: {}", at(2));
+    assert!((at(3) - 0.96).abs() < 0.005, "3D: {}", at(3));
+}
+
+/// Two particles with positive pressure are pushed apart by form A's pair force for every
+/// kernel set, at every separation inside the support: a_i . r_ij > 0 with r_ij = x_i - x_j.
+/// Control: the gradient with the wrong sign pulls them together.
+#[test]
+fn positive_pressure_pushes_two_particles_apart_for_every_kernel_set() {
+    struct PairForce;
+    impl KernelSetVisitor<DVec3> for PairForce {
+        type Output = Vec<f64>;
+        fn visit<S: KernelSet<DVec3>>(self, set: S) -> Vec<f64> {
+            let (m, rho, p) = (0.01, 1000.0, 50.0);
+            (1..100)
+                .map(|k| {
+                    let x_i = DVec3::new(0.0, 0.0, k as f64 / 100.0 * set.support());
+                    let r_ij = x_i - DVec3::ZERO;
+                    let a_i = -m
+                        * (p / (rho * rho) + p / (rho * rho))
+                        * set.pressure().grad_i(x_i, DVec3::ZERO);
+                    a_i.dot(r_ij)
+                })
+                .collect()
+        }
+    }
+    for set in KernelSetName::ALL {
+        let push = set.visit(0.1, PairForce);
+        assert!(push.iter().all(|&p| p > 0.0), "{set}: {push:?}");
+    }
+    let flipped = FlippedGradient(Spiky::<DVec3>::new(0.1));
+    let x_i = DVec3::new(0.05, 0.0, 0.0);
+    assert!((-flipped.grad_i(x_i, DVec3::ZERO)).dot(x_i) < 0.0);
+}
