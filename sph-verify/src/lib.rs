@@ -9,3 +9,4 @@ pub mod plot;
 pub mod progress;
 pub mod quadrature;
 pub mod report;
+pub mod simulate;

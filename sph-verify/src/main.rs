@@ -2,9 +2,11 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use sph_core::Scene;
 use sph_verify::checks::kernels::{self, KernelCheckConfig};
 use sph_verify::progress::Progress;
 use sph_verify::report::{Report, write_kernel_report};
+use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -16,20 +18,30 @@ struct Cli {
     /// Which check to run (default: all).
     #[command(subcommand)]
     command: Option<Command>,
-    /// Output folder (results/ and plots/ go inside it).
-    #[arg(long, global = true, default_value_os_t = default_out())]
-    out: PathBuf,
+    /// Output folder: results/ and plots/ go inside it [default: the workspace's data/; for
+    /// `simulate`, data/runs/SCENE-NAME/].
+    #[arg(long, global = true)]
+    out: Option<PathBuf>,
     /// Smaller sweeps, for a fast look (seconds instead of minutes).
     #[arg(long, global = true)]
     quick: bool,
 }
 
-#[derive(Debug, Clone, Copy, Subcommand)]
+#[derive(Debug, Clone, Subcommand)]
 enum Command {
     /// Every check, in order.
     All,
     /// Kernel normalisation, derivatives against finite differences, lattice sums.
     Kernels,
+    /// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), final.csv and
+    /// summary.csv in the output folder.
+    Simulate {
+        /// The scene file (TOML; examples in data/scenes/).
+        scene: PathBuf,
+        /// Output frames over the run (default: the scene's `frames`).
+        #[arg(long)]
+        frames: Option<usize>,
+    },
 }
 
 /// The workspace's `data/` folder.
@@ -41,13 +53,49 @@ fn default_out() -> PathBuf {
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    let report =
-        Report::new(&cli.out).with_context(|| format!("output folder {}", cli.out.display()))?;
     let command = cli.command.unwrap_or(Command::All);
+    if let Command::Simulate { scene, frames } = &command {
+        return simulate(scene, cli.out, *frames);
+    }
+    let out = cli.out.unwrap_or_else(default_out);
+    let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
     if matches!(command, Command::All | Command::Kernels) {
         run_kernels(&report, cli.quick)?;
     }
     println!("summary: {}", report.results().join("summary.md").display());
+    Ok(())
+}
+
+fn simulate(scene_path: &Path, out: Option<PathBuf>, frames: Option<usize>) -> anyhow::Result<()> {
+    let scene = Scene::from_file(scene_path)?;
+    let name = scene_path
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+    let folder = out.unwrap_or_else(|| default_out().join("runs").join(&name));
+    let progress = Progress::bar(&name);
+    let output = RunOutput {
+        folder: folder.clone(),
+        frames,
+    };
+    let s = run_scene(&scene, &output, &progress)?;
+    println!(
+        "{name}: {}D, {} fluid + {} wall particles, {} steps to t = {:.3} s, \
+         mean |rho/rho0 - 1| = {:.2e}, max {:.2e}, max speed {:.3} m/s, {:.1} s wall ({:.2} ms/step)",
+        s.dim,
+        s.fluid_particles,
+        s.wall_particles,
+        s.steps,
+        s.sim_time,
+        s.mean_density_error,
+        s.max_density_error,
+        s.max_speed,
+        s.wall_time,
+        s.ms_per_step
+    );
+    println!(
+        "output: {} (open frames/frame.pvd in ParaView)",
+        folder.display()
+    );
     Ok(())
 }
 

@@ -41,6 +41,13 @@ impl Progress {
         }
     }
 
+    /// Sets the number of steps done.
+    pub fn set_position(&self, steps: u64) {
+        if let Some(bar) = &self.0 {
+            bar.set_position(steps);
+        }
+    }
+
     /// Ends the bar, leaving its last state on screen.
     pub fn finish(&self) {
         if let Some(bar) = &self.0 {

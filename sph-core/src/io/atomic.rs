@@ -28,6 +28,18 @@ pub enum OutputError {
         /// Why.
         source: io::Error,
     },
+    /// A frame of a series was given a time that is not finite or not after the last frame's.
+    #[error(
+        "frame time {time} s for {series} is not finite or not after the previous frame's {previous} s (pass the simulation time, increasing from frame to frame)"
+    )]
+    FrameTime {
+        /// The series file (.pvd).
+        series: PathBuf,
+        /// The rejected time (s).
+        time: f64,
+        /// The time of the previous frame (s), minus infinity for the first frame.
+        previous: f64,
+    },
 }
 
 /// Creates `folder` (and its parents) if needed, and checks that files can be created in it.

@@ -9,6 +9,7 @@
 use crate::progress::Progress;
 use crate::quadrature::{first_derivative, gauss_legendre, integrate, second_derivative};
 use serde::Serialize;
+use sph_core::lattice::for_each_point_around_origin;
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, Vector};
 use std::f64::consts::PI;
@@ -231,10 +232,9 @@ pub fn lattice_figures<V: Vector, K: Kernel<V>>(
     name: KernelName,
 ) -> LatticeFigures {
     let volume = dx.powi(V::DIM as i32);
-    let reach = (k.support() / dx).ceil() as i64;
+    let reach = (k.support() / dx).ceil() as usize;
     let (mut sum, mut moment, mut neighbours) = (0.0, 0.0, 0);
-    for_each_lattice_offset::<V>(reach, |offset| {
-        let x_j = offset * dx;
+    for_each_point_around_origin::<V>(reach, dx, |x_j| {
         let r_ij = -x_j; // x_i = 0
         let r = r_ij.length();
         sum += volume * k.w(r);
@@ -252,15 +252,5 @@ pub fn lattice_figures<V: Vector, K: Kernel<V>>(
         gradient_moment: moment,
         neighbours,
         self_ratio: volume * k.w(0.0),
-    }
-}
-
-/// Calls `f` with every integer offset in `[-reach, reach]^D`, as a vector.
-fn for_each_lattice_offset<V: Vector>(reach: i64, mut f: impl FnMut(V)) {
-    let side = (2 * reach + 1) as usize;
-    for flat in 0..side.pow(V::DIM as u32) {
-        let offset =
-            V::from_fn(|axis| ((flat / side.pow(axis as u32)) % side) as f64 - reach as f64);
-        f(offset);
     }
 }

@@ -1,0 +1,115 @@
+//! Equations of state: pressure from density for weakly compressible SPH.
+
+use serde::{Deserialize, Serialize};
+
+/// How pressure follows from density, with rest density rho0 and speed of sound c.
+///
+/// ```
+/// use sph_core::Eos;
+/// let (rho0, c) = (1000.0, 10.0);
+/// assert_eq!(Eos::Linear.pressure(1001.0, rho0, c), 100.0);
+/// assert_eq!(Eos::LinearClamped.pressure(999.0, rho0, c), 0.0);
+/// let tait = Eos::Tait { gamma: 7.0 };
+/// assert!((tait.pressure(1001.0, rho0, c) - 100.0).abs() < 0.5); // = linear to first order
+/// assert!((tait.density(tait.pressure(1003.0, rho0, c), rho0, c) - 1003.0).abs() < 1e-9);
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Eos {
+    /// `p = c^2 (rho - rho0)`, the notes' form: pressure fluctuates around zero when the
+    /// mean density is rho0.
+    #[default]
+    Linear,
+    /// `p = max(0, c^2 (rho - rho0))`: no tension, so a sparse free surface does not pull
+    /// particles into clumps (Müller et al. 2003 clamp in the same spirit).
+    LinearClamped,
+    /// Tait (Batchelor 1967; Monaghan 1994): `p = rho0 c^2 / gamma ((rho/rho0)^gamma - 1)`,
+    /// usually with gamma = 7. Stiffer under compression than the linear form.
+    Tait {
+        /// The exponent gamma (> 0).
+        gamma: f64,
+    },
+}
+
+impl Eos {
+    /// Pressure at density `rho`.
+    #[inline]
+    pub fn pressure(self, rho: f64, rho0: f64, c: f64) -> f64 {
+        match self {
+            Eos::Linear => c * c * (rho - rho0),
+            Eos::LinearClamped => (c * c * (rho - rho0)).max(0.0),
+            Eos::Tait { gamma } => rho0 * c * c / gamma * ((rho / rho0).powf(gamma) - 1.0),
+        }
+    }
+
+    /// The density at which the (unclamped) law gives pressure `p`: the inverse, used to give
+    /// wall particles a density that matches their extrapolated pressure.
+    #[inline]
+    pub fn density(self, p: f64, rho0: f64, c: f64) -> f64 {
+        match self {
+            Eos::Linear | Eos::LinearClamped => rho0 + p / (c * c),
+            Eos::Tait { gamma } => {
+                rho0 * (1.0 + gamma * p / (rho0 * c * c))
+                    .max(0.0)
+                    .powf(1.0 / gamma)
+            }
+        }
+    }
+
+    /// Whether negative pressures are clamped to zero.
+    pub const fn clamps_tension(self) -> bool {
+        matches!(self, Eos::LinearClamped)
+    }
+
+    /// Internal (elastic) energy per unit mass stored at density `rho`,
+    /// `e(rho) = integral_rho0^rho p(s)/s^2 ds` (so that `de/drho = p/rho^2`), for energy
+    /// balances. With x = rho/rho0: linear `c^2 (ln x + 1/x - 1)` (zero below rho0 when
+    /// clamped); Tait `c^2/gamma ((x^(gamma-1) - 1)/(gamma - 1) + 1/x - 1)`.
+    pub fn internal_energy(self, rho: f64, rho0: f64, c: f64) -> f64 {
+        let c2 = c * c;
+        match self {
+            Eos::Linear => c2 * ((rho / rho0).ln() + rho0 / rho - 1.0),
+            Eos::LinearClamped if rho <= rho0 => 0.0,
+            Eos::LinearClamped => c2 * ((rho / rho0).ln() + rho0 / rho - 1.0),
+            Eos::Tait { gamma } => {
+                // integral of rho0 c^2/gamma ((s/rho0)^gamma - 1) / s^2 ds from rho0 to rho
+                let x = rho / rho0;
+                c2 / gamma * ((x.powf(gamma - 1.0) - 1.0) / (gamma - 1.0) + 1.0 / x - 1.0)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// de/drho = p/rho^2 by a central difference (error ~ d^2 e''' ~ 1e-10 relative).
+    #[test]
+    fn internal_energy_is_the_integral_of_p_over_rho_squared() {
+        let (rho0, c, d) = (1000.0, 20.0, 1e-3);
+        for eos in [Eos::Linear, Eos::LinearClamped, Eos::Tait { gamma: 7.0 }] {
+            for rho in [980.0, 1000.5, 1030.0] {
+                let de = (eos.internal_energy(rho + d, rho0, c)
+                    - eos.internal_energy(rho - d, rho0, c))
+                    / (2.0 * d);
+                let expected = eos.pressure(rho, rho0, c) / (rho * rho);
+                assert!(
+                    (de - expected).abs() < 1e-6 * expected.abs().max(1e-3),
+                    "{eos:?} at {rho}: {de} vs {expected}"
+                );
+            }
+            assert_eq!(eos.internal_energy(rho0, rho0, c), 0.0);
+        }
+    }
+
+    #[test]
+    fn density_inverts_pressure() {
+        for eos in [Eos::Linear, Eos::Tait { gamma: 7.0 }] {
+            for rho in [990.0, 1000.0, 1020.0] {
+                let back = eos.density(eos.pressure(rho, 1000.0, 15.0), 1000.0, 15.0);
+                assert!((back - rho).abs() < 1e-9, "{eos:?}: {back} vs {rho}");
+            }
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! Pressure accelerations: the symmetrisations under test, and a non-conservative control.
+
+use serde::{Deserialize, Serialize};
+
+/// How the pressure acceleration of particle i sums its neighbours j, with
+/// `gradW_ij = grad_i W(x_i - x_j)`:
+///
+/// | form | `a_i =` | conserves momentum |
+/// |---|---|---|
+/// | [`DensityWeighted`](Self::DensityWeighted) (form A, Monaghan 1992) | `-sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) gradW_ij` | yes |
+/// | [`MeanPressure`](Self::MeanPressure) (form B as the notes write it, Müller et al. 2003) | `-sum_j m_j (p_i + p_j)/(2 rho_i rho_j) gradW_ij` | yes |
+/// | [`PressureSum`](Self::PressureSum) (form B without the 1/2, DualSPHysics, SPHinXsys) | `-sum_j m_j (p_i + p_j)/(rho_i rho_j) gradW_ij` | yes |
+/// | [`NonConservative`](Self::NonConservative) (control only) | `-(1/rho_i) sum_j m_j (p_j/rho_j) gradW_ij` | no |
+///
+/// The first three give pair forces `m_i a_i` that are equal and opposite (the coefficient
+/// is symmetric in i and j and `gradW_ji = -gradW_ij`). In the interior of a uniform fluid,
+/// `sum_j V_j gradW_ij ~ 0`, so `MeanPressure` yields about half of `-grad p / rho` while the
+/// other two yield all of it; the checks measure this rather than assume it.
+///
+/// ```
+/// use sph_core::PressureForm;
+/// let (p_i, rho_i, p_j, rho_j) = (200.0, 1010.0, 100.0, 1005.0);
+/// let a = PressureForm::PressureSum.coefficient(p_i, rho_i, p_j, rho_j);
+/// let b = PressureForm::MeanPressure.coefficient(p_i, rho_i, p_j, rho_j);
+/// assert_eq!(b, a / 2.0);
+/// // symmetric in i and j, so the pair forces cancel
+/// assert_eq!(a, PressureForm::PressureSum.coefficient(p_j, rho_j, p_i, rho_i));
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureForm {
+    /// Form A: `(p_i/rho_i^2 + p_j/rho_j^2)`.
+    #[default]
+    DensityWeighted,
+    /// Form B exactly as written in the notes: `(p_i + p_j)/(2 rho_i rho_j)`.
+    MeanPressure,
+    /// Form B without the 1/2: `(p_i + p_j)/(rho_i rho_j)`.
+    PressureSum,
+    /// The deliberately non-conservative control: `p_j/(rho_i rho_j)`.
+    NonConservative,
+}
+
+impl PressureForm {
+    /// Every form, in report order.
+    pub const ALL: [PressureForm; 4] = [
+        PressureForm::DensityWeighted,
+        PressureForm::MeanPressure,
+        PressureForm::PressureSum,
+        PressureForm::NonConservative,
+    ];
+
+    /// The name used in files and on the command line.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            PressureForm::DensityWeighted => "density-weighted",
+            PressureForm::MeanPressure => "mean-pressure",
+            PressureForm::PressureSum => "pressure-sum",
+            PressureForm::NonConservative => "non-conservative",
+        }
+    }
+
+    /// Whether the pair forces of this form are equal and opposite.
+    pub const fn conserves_momentum(self) -> bool {
+        !matches!(self, PressureForm::NonConservative)
+    }
+
+    /// The coefficient C_ij in `a_i = -sum_j m_j C_ij gradW_ij`.
+    #[inline]
+    pub fn coefficient(self, p_i: f64, rho_i: f64, p_j: f64, rho_j: f64) -> f64 {
+        match self {
+            PressureForm::DensityWeighted => p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j),
+            PressureForm::MeanPressure => (p_i + p_j) / (2.0 * rho_i * rho_j),
+            PressureForm::PressureSum => (p_i + p_j) / (rho_i * rho_j),
+            PressureForm::NonConservative => p_j / (rho_i * rho_j),
+        }
+    }
+}
+
+impl std::fmt::Display for PressureForm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for PressureForm {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| {
+                let names: Vec<_> = Self::ALL.iter().map(|f| f.as_str()).collect();
+                format!(
+                    "unknown pressure form '{s}': use one of {}",
+                    names.join(", ")
+                )
+            })
+    }
+}

@@ -1,0 +1,94 @@
+//! Viscosity: Müller's Laplacian form, and Monaghan's artificial viscosity.
+
+use crate::Vector;
+use serde::{Deserialize, Serialize};
+
+/// The viscous acceleration of particle i from neighbour j. Both forms give pair forces
+/// `m_i a_i` that are equal and opposite.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Viscosity {
+    /// No viscosity.
+    None,
+    /// Müller et al. 2003, eq. 14: `a_i = (mu/rho_i) sum_j m_j (v_j - v_i)/rho_j lapW_ij`,
+    /// with the kernel set's viscosity Laplacian.
+    Muller {
+        /// Dynamic viscosity mu (Pa s in 3D); the kinematic viscosity is mu/rho0.
+        mu: f64,
+    },
+    /// Monaghan 1992 (Annu. Rev. Astron. Astrophys. 30, eq. 4.1): `a_i = -sum_j m_j Pi_ij
+    /// gradW_ij` with `Pi_ij = (-alpha c mu_ij + beta mu_ij^2) / rho_bar_ij` for approaching
+    /// pairs (`v_ij . r_ij < 0`), else 0, `mu_ij = s v_ij . r_ij / (r_ij^2 + 0.01 s^2)`,
+    /// `rho_bar_ij = (rho_i + rho_j)/2`, v_ij = v_i - v_j, r_ij = x_i - x_j. Monaghan's
+    /// smoothing length s is taken as half the support radius, s = h/2.
+    Artificial {
+        /// Linear (bulk) coefficient alpha, typically 0.01 to 0.1 for water.
+        alpha: f64,
+        /// Quadratic (shock) coefficient beta, typically 0 for water.
+        beta: f64,
+    },
+}
+
+impl Default for Viscosity {
+    /// Artificial viscosity with alpha = 0.05, beta = 0: a common choice for WCSPH water.
+    fn default() -> Self {
+        Viscosity::Artificial {
+            alpha: 0.05,
+            beta: 0.0,
+        }
+    }
+}
+
+/// What a pair needs to know for its viscous term.
+#[derive(Debug, Clone, Copy)]
+pub struct ViscousPair<V> {
+    /// r_ij = x_i - x_j.
+    pub r_ij: V,
+    /// v_ij = v_i - v_j.
+    pub v_ij: V,
+    /// rho_i, rho_j.
+    pub rho: (f64, f64),
+    /// m_j.
+    pub m_j: f64,
+}
+
+impl Viscosity {
+    /// The kinematic viscosity (m^2/s) that limits the time step, `0.125 h^2/nu`. For the
+    /// artificial form the effective value `alpha c s/(2 (D + 2))` with s = h/2 (Monaghan
+    /// 2005, Rep. Prog. Phys. 68, sec. 4.6).
+    pub fn kinematic(self, rho0: f64, c: f64, h: f64, dim: usize) -> f64 {
+        match self {
+            Viscosity::None => 0.0,
+            Viscosity::Muller { mu } => mu / rho0,
+            Viscosity::Artificial { alpha, .. } => alpha * c * 0.5 * h / (2.0 * (dim as f64 + 2.0)),
+        }
+    }
+
+    /// Müller's term for one pair, given the viscosity Laplacian `lap_w` at |r_ij|.
+    #[inline]
+    pub fn muller_term<V: Vector>(mu: f64, pair: &ViscousPair<V>, lap_w: f64) -> V {
+        // (mu/rho_i) m_j (v_j - v_i)/rho_j lapW
+        pair.v_ij * (-mu * pair.m_j * lap_w / (pair.rho.0 * pair.rho.1))
+    }
+
+    /// Monaghan's term for one pair, given `grad_w` = grad_i W(r_ij) and sound speed `c`.
+    #[inline]
+    pub fn artificial_term<V: Vector>(
+        alpha: f64,
+        beta: f64,
+        c: f64,
+        h: f64,
+        pair: &ViscousPair<V>,
+        grad_w: V,
+    ) -> V {
+        let approach = pair.v_ij.dot(pair.r_ij);
+        if approach >= 0.0 {
+            return V::ZERO;
+        }
+        let s = 0.5 * h;
+        let mu_ij = s * approach / (pair.r_ij.length_squared() + 0.01 * s * s);
+        let rho_bar = 0.5 * (pair.rho.0 + pair.rho.1);
+        let pi_ij = (-alpha * c * mu_ij + beta * mu_ij * mu_ij) / rho_bar;
+        grad_w * (-pair.m_j * pi_ij)
+    }
+}

@@ -1,0 +1,154 @@
+//! `sph-verify simulate SCENE.toml`: runs a user's scene, writing VTK frames with a ParaView
+//! series file, the final state as CSV, and a run summary.
+
+use crate::progress::Progress;
+use serde::Serialize;
+use sph_core::glam::{DVec2, DVec3};
+use sph_core::io::{FrameSeries, OutputError, ensure_folder, write_atomically, write_csv};
+use sph_core::{Kind, Particles, Scene, SceneError, Solver, StepError, Vector};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// A run that could not be completed.
+#[derive(Debug, thiserror::Error)]
+pub enum SimulateError {
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    /// A step failed (blow-up, time step above the bound).
+    #[error(transparent)]
+    Step(#[from] StepError),
+    /// Output could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+}
+
+/// What a run did, as printed and written to `summary.csv`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    /// 2 or 3.
+    pub dim: usize,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Wall particles.
+    pub wall_particles: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Simulated time (s).
+    pub sim_time: f64,
+    /// Mean over the run of the mean fluid |rho/rho0 - 1|.
+    pub mean_density_error: f64,
+    /// Largest |rho/rho0 - 1| of any fluid particle during the run.
+    pub max_density_error: f64,
+    /// Largest fluid speed during the run (m/s).
+    pub max_speed: f64,
+    /// Frames written.
+    pub frames: usize,
+    /// Wall-clock time (s).
+    pub wall_time: f64,
+    /// Wall-clock time per step (ms).
+    pub ms_per_step: f64,
+}
+
+/// Where a run writes.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// The output folder.
+    pub folder: PathBuf,
+    /// Number of frames over the run (plus the initial one); `None`: the scene's.
+    pub frames: Option<usize>,
+}
+
+/// Runs `scene` to its end time and writes its output.
+pub fn run_scene(
+    scene: &Scene,
+    output: &RunOutput,
+    progress: &Progress,
+) -> Result<RunSummary, SimulateError> {
+    match scene.dim {
+        2 => run::<DVec2>(scene, output, progress),
+        _ => run::<DVec3>(scene, output, progress),
+    }
+}
+
+/// Density-error statistics of the fluid.
+#[derive(Debug, Default)]
+struct Stats {
+    mean_sum: f64,
+    samples: u64,
+    max_density_error: f64,
+    max_speed: f64,
+}
+
+impl Stats {
+    fn record<V: Vector>(&mut self, particles: &Particles<V>, rho0: f64) {
+        let (mut sum, mut count) = (0.0, 0);
+        for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
+            let error = (particles.density[i] / rho0 - 1.0).abs();
+            sum += error;
+            count += 1;
+            self.max_density_error = self.max_density_error.max(error);
+            self.max_speed = self.max_speed.max(particles.velocity[i].length());
+        }
+        self.mean_sum += sum / count.max(1) as f64;
+        self.samples += 1;
+    }
+}
+
+fn run<V: Vector>(
+    scene: &Scene,
+    output: &RunOutput,
+    progress: &Progress,
+) -> Result<RunSummary, SimulateError> {
+    let start = Instant::now();
+    let params = &scene.params;
+    let mut particles = scene.build::<V>()?;
+    let mut solver = Solver::<V>::new(params)?;
+    ensure_folder(&output.folder)?;
+    let mut series = FrameSeries::new(output.folder.join("frames"), "frame")?;
+    let frames = output.frames.unwrap_or(scene.frames).max(1);
+    let frame_interval = scene.end_time / frames as f64;
+
+    solver.compute_forces(&mut particles, params);
+    series.write_frame(&particles, 0.0)?;
+    let mut stats = Stats::default();
+    let mut next_frame = frame_interval;
+    let ticks = 1000;
+    progress.set_length(ticks);
+    while solver.time() < scene.end_time {
+        let report = solver.step(&mut particles, params)?;
+        stats.record(&particles, params.rho0);
+        if report.time >= next_frame * (1.0 - 1e-12) {
+            series.write_frame(&particles, report.time)?;
+            next_frame += frame_interval;
+        }
+        progress
+            .set_position((report.time / scene.end_time * ticks as f64).min(ticks as f64) as u64);
+    }
+    progress.finish();
+    write_csv(&output.folder.join("final.csv"), &particles)?;
+    let wall_time = start.elapsed().as_secs_f64();
+    let summary = RunSummary {
+        dim: V::DIM,
+        fluid_particles: particles.fluid_count(),
+        wall_particles: particles.len() - particles.fluid_count(),
+        steps: solver.steps(),
+        sim_time: solver.time(),
+        mean_density_error: stats.mean_sum / stats.samples.max(1) as f64,
+        max_density_error: stats.max_density_error,
+        max_speed: stats.max_speed,
+        frames: series.len(),
+        wall_time,
+        ms_per_step: 1e3 * wall_time / solver.steps().max(1) as f64,
+    };
+    write_summary(&output.folder.join("summary.csv"), &summary)?;
+    Ok(summary)
+}
+
+fn write_summary(path: &Path, summary: &RunSummary) -> Result<(), OutputError> {
+    write_atomically(path, |w| {
+        let mut table = csv::Writer::from_writer(w);
+        table.serialize(summary).map_err(std::io::Error::other)?;
+        table.flush()
+    })
+}
