@@ -10,7 +10,9 @@
 //! kernels.
 
 pub mod boundary;
+pub mod diagnostics;
 mod eos;
+pub mod forces;
 pub mod io;
 pub mod lattice;
 pub mod neighbours;
