@@ -82,7 +82,10 @@ impl<V: Vector> Particles<V> {
     /// If `order.len() != self.len()` (in debug builds also if it is not a permutation).
     pub fn permute(&mut self, order: &[usize], scratch: &mut PermuteScratch<V>) {
         assert_eq!(order.len(), self.len(), "permutation length");
-        debug_assert!(is_permutation(order), "order must be a permutation");
+        debug_assert!(
+            is_permutation(order, &mut scratch.seen),
+            "order must be a permutation"
+        );
         permute_vec(&mut self.position, order, &mut scratch.vectors);
         permute_vec(&mut self.velocity, order, &mut scratch.vectors);
         permute_vec(&mut self.acceleration, order, &mut scratch.vectors);
@@ -99,6 +102,7 @@ pub struct PermuteScratch<V> {
     vectors: Vec<V>,
     scalars: Vec<f64>,
     kinds: Vec<Kind>,
+    seen: Vec<bool>,
 }
 
 fn permute_vec<T: Copy>(values: &mut Vec<T>, order: &[usize], scratch: &mut Vec<T>) {
@@ -107,8 +111,9 @@ fn permute_vec<T: Copy>(values: &mut Vec<T>, order: &[usize], scratch: &mut Vec<
     std::mem::swap(values, scratch);
 }
 
-fn is_permutation(order: &[usize]) -> bool {
-    let mut seen = vec![false; order.len()];
+fn is_permutation(order: &[usize], seen: &mut Vec<bool>) -> bool {
+    seen.clear();
+    seen.resize(order.len(), false);
     order
         .iter()
         .all(|&i| i < seen.len() && !std::mem::replace(&mut seen[i], true))

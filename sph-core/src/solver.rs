@@ -75,6 +75,10 @@ pub struct StepReport {
 /// The solver assumes that particles change only through [`Solver::step`]; after changing
 /// them yourself, call [`Solver::invalidate`] (the leapfrog integrator reuses the forces of the
 /// previous step's end).
+///
+/// After the first step, a step allocates nothing (tested with a counting allocator). Rayon
+/// itself allocates a small block per 63 jobs sent into its pool from a thread outside it;
+/// step from inside `ThreadPool::install` to avoid even that.
 #[derive(Debug, Clone)]
 pub struct Solver<V> {
     grid: NeighbourGrid<V>,
