@@ -6,6 +6,36 @@
 //! reflecting box ([`boundary`]), and symplectic Euler or leapfrog. Every pass is parallel in
 //! gather form, so results are bit-identical for any number of threads.
 //!
+//! ```
+//! use sph_core::{Scene, Solver, glam::DVec2};
+//! let scene = Scene::from_toml_str(r#"
+//!     dim = 2
+//!     spacing = 0.01
+//!     end_time = 0.01
+//!     [geometry]
+//!     kind = "column"
+//!     width = [0.1]
+//!     height = 0.1
+//!     [params]
+//!     h = 0.02
+//!     rho0 = 1000.0
+//!     sound_speed = 20.0
+//!     kernel_set = "wendland-c2"
+//!     gravity = 9.81
+//!     time_step = { kind = "fixed", dt = 1e-4 }
+//! "#)?;
+//! let mut particles = scene.build::<DVec2>()?;
+//! let mut solver = Solver::new(&scene.params)?;
+//! while solver.time() < scene.end_time {
+//!     solver.step(&mut particles, &scene.params)?;
+//! }
+//! assert!(solver.steps() >= 100); // 100 steps of 1e-4 s, give or take round-off in the sum
+//! // The wall particles hold the fluid up: no fluid particle reaches the floor y = 0.
+//! let fluid = (0..particles.len()).filter(|&i| particles.kind[i] == sph_core::Kind::Fluid);
+//! assert!(fluid.map(|i| particles.position[i].y).all(|y| y > 0.0));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
 //! Re-exports the kernel crate so that every crate names one vector trait and one set of
 //! kernels.
 
