@@ -18,7 +18,7 @@
 //! layers, while the extrapolation adds `rho g dy` for each layer and so continues the
 //! hydrostatic profile into the wall.
 
-use crate::Vector;
+use crate::{ParamError, Vector};
 use serde::{Deserialize, Serialize};
 
 /// A box that clamps particles inside and reflects their normal velocity with restitution
@@ -35,6 +35,30 @@ pub struct ReflectingBox {
 }
 
 impl ReflectingBox {
+    /// Checks min < max on the first `dim` axes and restitution in [0, 1].
+    pub fn validate(&self, dim: usize) -> Result<(), ParamError> {
+        let error =
+            |field: String, value, fix| Err(ParamError::ReflectingBox { field, value, fix });
+        if !(0.0..=1.0).contains(&self.restitution) {
+            return error(
+                "restitution".into(),
+                self.restitution,
+                "use a value in [0, 1] (above 1 every bounce adds energy)",
+            );
+        }
+        for axis in 0..dim {
+            let (lo, hi) = (self.min[axis], self.max[axis]);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return error(
+                    format!("max[{axis}]"),
+                    hi,
+                    "make every max finite and above its min",
+                );
+            }
+        }
+        Ok(())
+    }
+
     /// Puts `x` back inside the box and reflects the normal velocity component of a particle
     /// that left it. Returns whether it did.
     #[inline]

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 /// assert!((tait.density(tait.pressure(1003.0, rho0, c), rho0, c) - 1003.0).abs() < 1e-9);
 /// ```
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[serde(tag = "kind", rename_all = "kebab-case", try_from = "EosSpec")]
 pub enum Eos {
     /// `p = c^2 (rho - rho0)`, the notes' form: pressure fluctuates around zero when the
     /// mean density is rho0.
@@ -29,6 +29,37 @@ pub enum Eos {
         /// The exponent gamma (> 0).
         gamma: f64,
     },
+}
+
+/// The scene-file form of [`Eos`]: serde ignores unknown keys of an internally tagged unit
+/// variant (`{ kind = "linear", gamma = 7 }` would load), so files are read through this
+/// struct, which rejects them.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EosSpec {
+    kind: EosKind,
+    gamma: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum EosKind {
+    Linear,
+    LinearClamped,
+    Tait,
+}
+
+impl TryFrom<EosSpec> for Eos {
+    type Error = String;
+    fn try_from(spec: EosSpec) -> Result<Self, String> {
+        match (spec.kind, spec.gamma) {
+            (EosKind::Linear, None) => Ok(Eos::Linear),
+            (EosKind::LinearClamped, None) => Ok(Eos::LinearClamped),
+            (EosKind::Tait, Some(gamma)) => Ok(Eos::Tait { gamma }),
+            (EosKind::Tait, None) => Err("eos: kind = \"tait\" needs gamma (7 for water)".into()),
+            (_, Some(_)) => Err("eos: gamma only applies to kind = \"tait\"; remove it".into()),
+        }
+    }
 }
 
 impl Eos {

@@ -7,7 +7,7 @@ use sph_kernels::{Kernel, KernelSetName, Vector};
 
 /// How the step size is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum TimeStep {
     /// A fixed dt (s), checked against the stable bound every step: exceeding it is an error
     /// unless `allow_unstable` is set (the stability studies need to go past it).
@@ -155,6 +155,16 @@ pub enum ParamError {
         /// m W(0)/rho0.
         ratio: f64,
     },
+    /// The reflecting box is empty or its restitution is outside [0, 1].
+    #[error("reflecting_box.{field} = {value}: {fix}")]
+    ReflectingBox {
+        /// The field.
+        field: String,
+        /// Its value.
+        value: f64,
+        /// What to change.
+        fix: &'static str,
+    },
     /// h is smaller than the particle spacing: particles would have no neighbours.
     #[error(
         "h = {h} is not larger than the particle spacing dx = {dx}: use h >= 1.2 dx (2 dx is usual)"
@@ -231,9 +241,10 @@ impl Params {
         self.max_speed.unwrap_or(10.0 * self.sound_speed)
     }
 
-    /// Checks every field on its own (h, rho0, c, viscosity and step values positive and
-    /// finite; gravity finite; a fixed dt within the CFL bound at rest).
-    pub fn validate(&self) -> Result<(), ParamError> {
+    /// Checks every field for a `dim`-dimensional simulation (h, rho0, c, viscosity and step
+    /// values positive and finite; gravity finite; a reflecting box with min < max and
+    /// restitution in [0, 1]; a fixed dt within the CFL and viscous bounds at rest).
+    pub fn validate(&self, dim: usize) -> Result<(), ParamError> {
         positive("h", self.h)?;
         positive("rho0", self.rho0)?;
         positive("sound_speed", self.sound_speed)?;
@@ -260,7 +271,7 @@ impl Params {
                 // At rest (v_max = 0) with the viscous bound; the force bound needs a state.
                 let (bound, limit) = StepBounds {
                     force: f64::INFINITY,
-                    ..self.step_bounds(2, 0.0, 0.0)
+                    ..self.step_bounds(dim, 0.0, 0.0)
                 }
                 .limit();
                 if dt > bound && !allow_unstable {
@@ -268,6 +279,9 @@ impl Params {
                 }
             }
             TimeStep::Adaptive { max_dt } => positive("time_step.max_dt", max_dt)?,
+        }
+        if let Some(b) = &self.reflecting_box {
+            b.validate(dim)?;
         }
         Ok(())
     }

@@ -34,7 +34,7 @@ use std::path::{Path, PathBuf};
 
 /// The particle mass.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "a mass in kg (a number) or \"lattice\"")]
 pub enum Mass {
     /// `"lattice"`: the mass that gives an interior lattice particle exactly rho0.
     Named(MassRule),
@@ -148,6 +148,9 @@ pub enum SceneError {
     /// A parameter is invalid.
     #[error("invalid [params]: {0}")]
     Param(#[from] ParamError),
+    /// The top-level mass is invalid (not positive, or its self contribution exceeds rho0).
+    #[error("invalid mass: {0}")]
+    Mass(ParamError),
     /// A scene value is invalid.
     #[error("scene field {field} = {value}: {fix}")]
     Field {
@@ -220,7 +223,7 @@ impl Scene {
         }
         positive("spacing", self.spacing)?;
         positive("end_time", self.end_time)?;
-        self.params.validate()?;
+        self.params.validate(self.dim)?;
         self.params.check_spacing(self.spacing)?;
         self.validate_geometry()?;
         let mass = match self.dim {
@@ -228,10 +231,10 @@ impl Scene {
             _ => self.mass_value::<glam::DVec3>(),
         };
         match self.dim {
-            2 => self.params.check_self_contribution::<glam::DVec2>(mass)?,
-            _ => self.params.check_self_contribution::<glam::DVec3>(mass)?,
+            2 => self.params.check_self_contribution::<glam::DVec2>(mass),
+            _ => self.params.check_self_contribution::<glam::DVec3>(mass),
         }
-        Ok(())
+        .map_err(SceneError::Mass)
     }
 
     fn validate_geometry(&self) -> Result<(), SceneError> {
@@ -259,6 +262,13 @@ impl Scene {
                 positive("geometry.height", *height)?;
                 if let Some(t) = tank_height {
                     positive("geometry.tank_height", *t)?;
+                    if t < height {
+                        return Err(field(
+                            "geometry.tank_height",
+                            t,
+                            "make the tank at least as high as the column",
+                        ));
+                    }
                 }
                 *wall_layers
             }
@@ -291,7 +301,7 @@ impl Scene {
             }
         };
         if let Some(layers) = layers {
-            let needed = self.wall_layers();
+            let needed = self.min_wall_layers();
             if layers < needed {
                 return Err(SceneError::WallsTooThin {
                     layers,
@@ -310,8 +320,18 @@ impl Scene {
     }
 
     /// Wall layers covering one support radius: `ceil(h/dx)`.
-    fn wall_layers(&self) -> usize {
+    fn min_wall_layers(&self) -> usize {
         (self.params.h / self.spacing - 1e-9).ceil() as usize
+    }
+
+    /// The geometry's wall layers, or the minimum.
+    fn wall_layers(&self) -> usize {
+        match &self.geometry {
+            Geometry::Column { wall_layers, .. } | Geometry::DamBreak { wall_layers, .. } => {
+                wall_layers.unwrap_or_else(|| self.min_wall_layers())
+            }
+            Geometry::Blob { .. } => 0,
+        }
     }
 
     /// The particle mass this scene resolves to in `V`'s dimension.

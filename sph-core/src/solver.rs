@@ -92,7 +92,7 @@ pub struct Solver<V> {
 impl<V: Vector> Solver<V> {
     /// A solver for support radius `params.h`, after checking the parameters.
     pub fn new(params: &Params) -> Result<Self, StepError> {
-        params.validate()?;
+        params.validate(V::DIM)?;
         Ok(Self {
             grid: NeighbourGrid::new(params.h),
             scratch: PermuteScratch::default(),

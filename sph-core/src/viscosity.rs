@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// The viscous acceleration of particle i from neighbour j. Both forms give pair forces
 /// `m_i a_i` that are equal and opposite.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Viscosity {
     /// No viscosity.
     None,

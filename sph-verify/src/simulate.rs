@@ -105,6 +105,7 @@ fn run<V: Vector>(
     let mut particles = scene.build::<V>()?;
     let mut solver = Solver::<V>::new(params)?;
     ensure_folder(&output.folder)?;
+    clear_previous_run(&output.folder)?;
     let mut series = FrameSeries::new(output.folder.join("frames"), "frame")?;
     let frames = output.frames.unwrap_or(scene.frames).max(1);
     let frame_interval = scene.end_time / frames as f64;
@@ -143,6 +144,23 @@ fn run<V: Vector>(
     };
     write_summary(&output.folder.join("summary.csv"), &summary)?;
     Ok(summary)
+}
+
+/// Removes the files a previous run of this command left in `folder` (frames/, final.csv,
+/// summary.csv), so that a run that fails leaves nothing that looks like its result.
+fn clear_previous_run(folder: &Path) -> Result<(), OutputError> {
+    let removal_error = |path: PathBuf| move |source| OutputError::Write { path, source };
+    let frames = folder.join("frames");
+    if frames.is_dir() {
+        std::fs::remove_dir_all(&frames).map_err(removal_error(frames.clone()))?;
+    }
+    for name in ["final.csv", "summary.csv"] {
+        let path = folder.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(removal_error(path.clone()))?;
+        }
+    }
+    Ok(())
 }
 
 fn write_summary(path: &Path, summary: &RunSummary) -> Result<(), OutputError> {

@@ -3,4 +3,5 @@
 mod integration {
     mod kernels;
     mod report;
+    mod simulate;
 }

@@ -245,7 +245,10 @@ fn drop_block(
         x_range: (f64::INFINITY, f64::NEG_INFINITY),
     };
     while solver.time() < seconds {
-        solver.step(&mut particles, params).unwrap();
+        if solver.step(&mut particles, params).is_err() {
+            d.energy_rise = f64::INFINITY; // blew up: the energy certainly did not stay bounded
+            return d;
+        }
         let e = sph_core::diagnostics::totals(&particles, params).energy();
         d.energy_rise = d.energy_rise.max((e - start) / scale);
         for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
@@ -275,16 +278,17 @@ fn drop_params(set: KernelSetName) -> Params {
 /// A 10 x 10 block dropped 0.1 m in a reflecting box with restitution 0.5 and artificial
 /// viscosity: no particle leaves the box, and the total energy never rises above its start
 /// by more than 1 % of the released potential energy (symplectic Euler's energy error is
-/// O(dt) and bounded; the damping only removes energy). Control: restitution 1.5 pumps
-/// energy in at every bounce and must fail the same bound.
+/// O(dt) and bounded; the damping only removes energy). Control: a fixed dt of ten times
+/// the CFL bound (allowed explicitly) must fail the same bound.
 #[test]
 fn a_block_dropped_in_a_reflecting_box_stays_inside_and_loses_energy() {
-    let block = |restitution: f64| {
+    let block = |time_step: TimeStep| {
         let mut params = drop_params(KernelSetName::Muller);
+        params.time_step = time_step;
         params.reflecting_box = Some(ReflectingBox {
             min: [0.0; 3],
             max: [0.3, 0.6, 0.0],
-            restitution,
+            restitution: 0.5,
         });
         let mut p = Particles::new();
         let mass = RHO0 * DX * DX;
@@ -293,7 +297,7 @@ fn a_block_dropped_in_a_reflecting_box_stays_inside_and_loses_energy() {
         }
         drop_block(p, &params, 0.6, 0.1)
     };
-    let damped = block(0.5);
+    let damped = block(TimeStep::Adaptive { max_dt: 1e-3 });
     assert!(
         damped.lowest_y >= 0.0 && damped.x_range.0 >= 0.0 && damped.x_range.1 <= 0.3,
         "left the box"
@@ -303,11 +307,15 @@ fn a_block_dropped_in_a_reflecting_box_stays_inside_and_loses_energy() {
         "energy rose by {} of the released energy",
         damped.energy_rise
     );
-    let pumped = block(1.5);
+    let cfl_bound = 0.2 * H / 20.0;
+    let unstable = block(TimeStep::Fixed {
+        dt: 10.0 * cfl_bound,
+        allow_unstable: true,
+    });
     assert!(
-        pumped.energy_rise > 0.01,
-        "control: restitution 1.5 only rose {}",
-        pumped.energy_rise
+        unstable.energy_rise > 0.01,
+        "control: dt = 10x the CFL bound only rose {}",
+        unstable.energy_rise
     );
 }
 
