@@ -147,7 +147,7 @@ pub enum SceneError {
     },
     /// A parameter is invalid.
     #[error("invalid [params]: {0}")]
-    Param(#[from] ParamError),
+    Param(ParamError),
     /// The top-level mass is invalid (not positive, or its self contribution exceeds rho0).
     #[error("invalid mass: {0}")]
     Mass(ParamError),
@@ -456,6 +456,13 @@ impl Scene {
                 particles.push(Kind::Wall, x, V::ZERO, mass, self.params.rho0);
             }
         }
+    }
+}
+
+impl From<ParamError> for SceneError {
+    /// A parameter error, reported under [params] in one line (not also as its cause).
+    fn from(error: ParamError) -> Self {
+        SceneError::Param(error)
     }
 }
 
