@@ -4,8 +4,9 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sph_core::Scene;
 use sph_verify::checks::kernels::{self, KernelCheckConfig};
+use sph_verify::checks::momentum::{self, MomentumCheckConfig};
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, write_kernel_report};
+use sph_verify::report::{Report, write_kernel_report, write_momentum_report};
 use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +34,8 @@ enum Command {
     All,
     /// Kernel normalisation, derivatives against finite differences, lattice sums.
     Kernels,
+    /// Momentum conservation of every pressure form and viscosity on random clouds.
+    Momentum,
     /// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), final.csv and
     /// summary.csv in the output folder.
     Simulate {
@@ -61,6 +64,9 @@ fn main() -> anyhow::Result<()> {
     let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
     if matches!(command, Command::All | Command::Kernels) {
         run_kernels(&report, cli.quick)?;
+    }
+    if matches!(command, Command::All | Command::Momentum) {
+        run_momentum(&report)?;
     }
     println!("summary: {}", report.results().join("summary.md").display());
     Ok(())
@@ -107,6 +113,20 @@ fn run_kernels(report: &Report, quick: bool) -> anyhow::Result<()> {
     let files = write_kernel_report(report, &check).context("writing the kernel report")?;
     println!(
         "kernels: {} files in {:.1} s",
+        files.len(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn run_momentum(report: &Report) -> anyhow::Result<()> {
+    let start = Instant::now();
+    let progress = Progress::bar("momentum");
+    let check = momentum::run(&MomentumCheckConfig::default(), &progress);
+    progress.finish();
+    let files = write_momentum_report(report, &check).context("writing the momentum report")?;
+    println!(
+        "momentum: {} files in {:.1} s",
         files.len(),
         start.elapsed().as_secs_f64()
     );

@@ -2,6 +2,7 @@
 
 mod integration {
     mod kernels;
+    mod momentum;
     mod report;
     mod simulate;
 }

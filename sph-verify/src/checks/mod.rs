@@ -2,3 +2,4 @@
 //! and by the tests.
 
 pub mod kernels;
+pub mod momentum;

@@ -2,8 +2,10 @@
 //! one row per measured figure of every check that has been run.
 
 mod kernels;
+mod momentum;
 
 pub use kernels::write_kernel_report;
+pub use momentum::write_momentum_report;
 
 use crate::plot::{Figure, PlotError};
 use serde::{Deserialize, Serialize};

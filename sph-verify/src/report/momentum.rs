@@ -1,0 +1,122 @@
+//! The momentum check's table and summary rows.
+
+use super::{Report, ReportError, SummaryRow, Verdict};
+use crate::checks::momentum::{
+    CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures,
+};
+use serde::Serialize;
+use sph_core::PressureForm;
+use sph_kernels::KernelSetName;
+use std::path::PathBuf;
+
+const CHECK: &str = "momentum";
+
+/// One row of `momentum.csv`.
+#[derive(Debug, Serialize)]
+struct MomentumRow {
+    dim: usize,
+    /// The pressure form, "-" for the viscosities (which do not read it).
+    form: &'static str,
+    kernel_set: KernelSetName,
+    force: ForceKind,
+    particles: usize,
+    rel_force_sum: f64,
+    rel_torque_sum: f64,
+}
+
+impl From<&MomentumFigures> for MomentumRow {
+    fn from(f: &MomentumFigures) -> Self {
+        Self {
+            dim: f.dim,
+            form: f.form.map_or("-", PressureForm::as_str),
+            kernel_set: f.kernel_set,
+            force: f.force,
+            particles: f.particles,
+            rel_force_sum: f.rel_force_sum,
+            rel_torque_sum: f.rel_torque_sum,
+        }
+    }
+}
+
+/// Writes `momentum.csv` and the summary rows.
+pub fn write_momentum_report(
+    report: &Report,
+    check: &MomentumCheck,
+) -> Result<Vec<PathBuf>, ReportError> {
+    Ok(vec![
+        report.write_csv("momentum.csv", check.figures.iter().map(MomentumRow::from))?,
+        report.update_summary(CHECK, &summary_rows(check))?,
+    ])
+}
+
+fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
+    let row = |item: String, measured: String, criterion: String, verdict| SummaryRow {
+        check: CHECK.to_owned(),
+        item,
+        measured,
+        criterion,
+        verdict,
+    };
+    let max = |force, form, value: fn(&MomentumFigures) -> f64| {
+        check.of(force, form).map(value).fold(0.0_f64, f64::max)
+    };
+    let criterion = format!("< {CONSERVATION_TOLERANCE:.0e}");
+    let mut rows = Vec::new();
+    let conserving = PressureForm::ALL
+        .into_iter()
+        .filter(|form| form.conserves_momentum())
+        .map(|form| (ForceKind::Pressure, Some(form), format!("pressure, {form}")))
+        .chain([
+            (ForceKind::MullerViscosity, None, "Müller viscosity".into()),
+            (
+                ForceKind::ArtificialViscosity,
+                None,
+                "artificial viscosity".into(),
+            ),
+        ]);
+    for (force, form, name) in conserving {
+        let f = max(force, form, |m| m.rel_force_sum);
+        rows.push(row(
+            format!("{name}: max rel. force sum (4 kernel sets, 2D and 3D)"),
+            format!("{f:.1e}"),
+            criterion.clone(),
+            Verdict::from_pass(f < CONSERVATION_TOLERANCE),
+        ));
+        let t = max(force, form, |m| m.rel_torque_sum);
+        // Müller's pair force is along v_j - v_i, not r_ij: it need not conserve angular
+        // momentum, so a torque above round-off is reported as a finding, not a failure.
+        let (t_criterion, verdict) = if force == ForceKind::MullerViscosity {
+            if t < CONSERVATION_TOLERANCE {
+                (criterion.clone(), Verdict::Pass)
+            } else {
+                (
+                    "none: pair force along v_ij, not r_ij (angular momentum not conserved)".into(),
+                    Verdict::Finding,
+                )
+            }
+        } else {
+            (
+                criterion.clone(),
+                Verdict::from_pass(t < CONSERVATION_TOLERANCE),
+            )
+        };
+        rows.push(row(
+            format!("{name}: max rel. torque sum (4 kernel sets, 2D and 3D)"),
+            format!("{t:.1e}"),
+            t_criterion,
+            verdict,
+        ));
+    }
+    let control = PressureForm::NonConservative;
+    let min = check
+        .of(ForceKind::Pressure, Some(control))
+        .map(|m| m.rel_force_sum)
+        .fold(f64::INFINITY, f64::min);
+    rows.push(row(
+        format!("pressure, {control} (control): min rel. force sum"),
+        format!("{min:.1e}"),
+        format!("> {CONTROL_THRESHOLD:.0e} (the control must fail)"),
+        Verdict::from_pass(min > CONTROL_THRESHOLD),
+    ));
+    rows
+}

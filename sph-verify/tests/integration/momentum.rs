@@ -1,0 +1,107 @@
+//! The static momentum check: every conservative force at round-off on jittered clouds with
+//! random pressures and velocities, with the non-conservative pressure form as the control
+//! that must fail on the same clouds.
+//!
+//! Tolerance: a conservative force's pair forces are equal and opposite bit for bit, so the
+//! relative sums `|sum m a| / sum |m a|` are only the summation's round-off, ~N eps (N = 144
+//! in 2D, 343 in 3D: ~4e-14 at most); [`CONSERVATION_TOLERANCE`] = 1e-12 leaves a margin of
+//! 25 over that bound (the measured values are ~1e-16).
+
+use sph_core::PressureForm;
+use sph_verify::checks::momentum::{
+    self, CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumCheckConfig,
+    MomentumFigures,
+};
+use sph_verify::progress::Progress;
+
+fn check() -> MomentumCheck {
+    momentum::run(&MomentumCheckConfig::default(), &Progress::hidden())
+}
+
+fn describe(f: &MomentumFigures) -> String {
+    let form = f.form.map_or("-", PressureForm::as_str);
+    format!("{}D {} {} {form}", f.dim, f.kernel_set, f.force)
+}
+
+fn assert_below(value: f64, what: &str, f: &MomentumFigures) {
+    assert!(
+        value < CONSERVATION_TOLERANCE,
+        "{}: {what} = {value:.3e}, tolerance {CONSERVATION_TOLERANCE:.0e} \
+         (round-off of a sum of N equal-and-opposite pair forces, ~N eps)",
+        describe(f)
+    );
+}
+
+/// Every case the check runs: 2 dimensions x 4 kernel sets x (4 forms + 2 viscosities).
+#[test]
+fn momentum_check_covers_every_form_kernel_set_and_viscosity() {
+    let check = check();
+    assert_eq!(check.figures.len(), 2 * 4 * 6);
+    assert!(check.figures.iter().all(|f| f.rel_force_sum.is_finite()));
+}
+
+/// The three symmetric pressure forms: linear and angular momentum to round-off (each pair
+/// force is along gradW_ij, hence along r_ij, so the pair torques cancel too).
+#[test]
+fn conservative_pressure_forms_conserve_linear_and_angular_momentum() {
+    let check = check();
+    for form in PressureForm::ALL
+        .into_iter()
+        .filter(|f| f.conserves_momentum())
+    {
+        for f in check.of(ForceKind::Pressure, Some(form)) {
+            assert_below(f.rel_force_sum, "rel. force sum", f);
+            assert_below(f.rel_torque_sum, "rel. torque sum", f);
+        }
+    }
+}
+
+/// Monaghan's artificial viscosity: Pi_ij is symmetric and the pair force is along gradW_ij
+/// (along r_ij), so both linear and angular momentum are conserved to round-off.
+#[test]
+fn artificial_viscosity_conserves_linear_and_angular_momentum() {
+    for f in check().of(ForceKind::ArtificialViscosity, None) {
+        assert_below(f.rel_force_sum, "rel. force sum", f);
+        assert_below(f.rel_torque_sum, "rel. torque sum", f);
+    }
+}
+
+/// Müller's viscosity: the pair force `-mu m_i m_j lapW (v_i - v_j)/(rho_i rho_j)` is equal
+/// and opposite, so linear momentum is conserved to round-off; it is along v_j - v_i, not
+/// r_ij, so angular momentum is NOT conserved and the torque sum is not asserted here (the
+/// report records it as a finding; see the next test).
+#[test]
+fn muller_viscosity_conserves_linear_momentum() {
+    for f in check().of(ForceKind::MullerViscosity, None) {
+        assert_below(f.rel_force_sum, "rel. force sum", f);
+    }
+}
+
+/// The finding, pinned: with random velocities Müller's viscosity exerts a net torque far
+/// above round-off (measured ~3e-3 to 2e-2 relative) on every cloud.
+#[test]
+fn muller_viscosity_does_not_conserve_angular_momentum() {
+    for f in check().of(ForceKind::MullerViscosity, None) {
+        assert!(
+            f.rel_torque_sum > CONTROL_THRESHOLD,
+            "{}: rel. torque sum = {:.3e}, expected > {CONTROL_THRESHOLD:.0e} \
+             (pair force along v_ij, not r_ij)",
+            describe(f),
+            f.rel_torque_sum
+        );
+    }
+}
+
+/// The control: `p_j/(rho_i rho_j)` is not symmetric in i and j, so on the same clouds its
+/// force sum is far above round-off (measured ~2e-2).
+#[test]
+fn non_conservative_control_fails_the_force_sum() {
+    for f in check().of(ForceKind::Pressure, Some(PressureForm::NonConservative)) {
+        assert!(
+            f.rel_force_sum > CONTROL_THRESHOLD,
+            "{}: rel. force sum = {:.3e}, the control must exceed {CONTROL_THRESHOLD:.0e}",
+            describe(f),
+            f.rel_force_sum
+        );
+    }
+}
