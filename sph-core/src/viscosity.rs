@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 /// The viscous acceleration of particle i from neighbour j. Both forms give pair forces
 /// `m_i a_i` that are equal and opposite.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "kebab-case", try_from = "ViscositySpec")]
 pub enum Viscosity {
     /// No viscosity.
     None,
@@ -27,6 +27,48 @@ pub enum Viscosity {
         /// Quadratic (shock) coefficient beta, typically 0 for water.
         beta: f64,
     },
+}
+
+/// The scene-file form of [`Viscosity`], read through a strict struct so that a key that does
+/// not belong to the kind (`{ kind = "none", mu = 1 }`) is an error, not silently dropped.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ViscositySpec {
+    kind: ViscosityKind,
+    mu: Option<f64>,
+    alpha: Option<f64>,
+    beta: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum ViscosityKind {
+    None,
+    Muller,
+    Artificial,
+}
+
+impl TryFrom<ViscositySpec> for Viscosity {
+    type Error = String;
+    fn try_from(spec: ViscositySpec) -> Result<Self, String> {
+        match (spec.kind, spec.mu, spec.alpha, spec.beta) {
+            (ViscosityKind::None, None, None, None) => Ok(Viscosity::None),
+            (ViscosityKind::Muller, Some(mu), None, None) => Ok(Viscosity::Muller { mu }),
+            (ViscosityKind::Artificial, None, Some(alpha), beta) => Ok(Viscosity::Artificial {
+                alpha,
+                beta: beta.unwrap_or(0.0),
+            }),
+            (ViscosityKind::None, ..) => {
+                Err("viscosity: kind = \"none\" takes no mu, alpha or beta".into())
+            }
+            (ViscosityKind::Muller, ..) => {
+                Err("viscosity: kind = \"muller\" takes exactly mu (Pa s)".into())
+            }
+            (ViscosityKind::Artificial, ..) => Err(
+                "viscosity: kind = \"artificial\" takes alpha (and optionally beta), not mu".into(),
+            ),
+        }
+    }
 }
 
 impl Default for Viscosity {

@@ -721,6 +721,8 @@ fn unknown_fields_in_tagged_tables_are_rejected() {
             None,
         ),
         ("eos = { kind = \"linear\", gamma = 7.0 }", None),
+        ("viscosity = { kind = \"none\", mu = 1.0 }", None),
+        ("eos = { kind = \"tait\" }", None),
     ];
     let loaded: Vec<&str> = cases
         .iter()
