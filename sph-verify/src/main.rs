@@ -2,7 +2,7 @@
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use sph_core::Scene;
+use sph_core::{Scene, SceneError};
 use sph_verify::checks::kernels::{self, KernelCheckConfig};
 use sph_verify::checks::momentum::{self, MomentumCheckConfig};
 use sph_verify::progress::Progress;
@@ -73,7 +73,11 @@ fn main() -> anyhow::Result<()> {
 }
 
 fn simulate(scene_path: &Path, out: Option<PathBuf>, frames: Option<usize>) -> anyhow::Result<()> {
-    let scene = Scene::from_file(scene_path)?;
+    let scene = Scene::from_file(scene_path).map_err(|error| match error {
+        // These already name the file.
+        SceneError::Read { .. } | SceneError::Parse { .. } => anyhow::Error::new(error),
+        other => anyhow::Error::new(other).context(format!("scene file {}", scene_path.display())),
+    })?;
     let name = scene_path
         .file_stem()
         .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
