@@ -99,9 +99,8 @@ impl Eos {
     pub fn internal_energy(self, rho: f64, rho0: f64, c: f64) -> f64 {
         let c2 = c * c;
         match self {
-            Eos::Linear => c2 * ((rho / rho0).ln() + rho0 / rho - 1.0),
             Eos::LinearClamped if rho <= rho0 => 0.0,
-            Eos::LinearClamped => c2 * ((rho / rho0).ln() + rho0 / rho - 1.0),
+            Eos::Linear | Eos::LinearClamped => c2 * ((rho / rho0).ln() + rho0 / rho - 1.0),
             Eos::Tait { gamma } => {
                 // integral of rho0 c^2/gamma ((s/rho0)^gamma - 1) / s^2 ds from rho0 to rho
                 let x = rho / rho0;

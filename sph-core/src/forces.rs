@@ -164,7 +164,8 @@ pub fn acceleration_pass<V: Vector, S: KernelSet<V>>(
                 if j == i {
                     return;
                 }
-                let grad = gradient.grad_w(r_ij);
+                let r = r2.sqrt();
+                let grad = gradient.grad_w_at(r_ij, r);
                 a -= grad * (mass[j] * form.coefficient(p_i, rho_i, pressure[j], density[j]));
                 let pair = ViscousPair {
                     r_ij,
@@ -175,7 +176,7 @@ pub fn acceleration_pass<V: Vector, S: KernelSet<V>>(
                 match viscosity {
                     Viscosity::None => {}
                     Viscosity::Muller { mu } => {
-                        a += Viscosity::muller_term(mu, &pair, laplacian.laplacian(r2.sqrt()))
+                        a += Viscosity::muller_term(mu, &pair, laplacian.laplacian(r))
                     }
                     Viscosity::Artificial { alpha, beta } => {
                         a += Viscosity::artificial_term(alpha, beta, c, h, &pair, grad)

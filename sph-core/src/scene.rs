@@ -226,15 +226,17 @@ impl Scene {
         self.params.validate(self.dim)?;
         self.params.check_spacing(self.spacing)?;
         self.validate_geometry()?;
-        let mass = match self.dim {
-            2 => self.mass_value::<glam::DVec2>(),
-            _ => self.mass_value::<glam::DVec3>(),
-        };
         match self.dim {
-            2 => self.params.check_self_contribution::<glam::DVec2>(mass),
-            _ => self.params.check_self_contribution::<glam::DVec3>(mass),
+            2 => self.check_mass::<glam::DVec2>(),
+            _ => self.check_mass::<glam::DVec3>(),
         }
-        .map_err(SceneError::Mass)
+    }
+
+    /// The resolved mass against the self-contribution bound, in `V`'s dimension.
+    fn check_mass<V: Vector>(&self) -> Result<(), SceneError> {
+        self.params
+            .check_self_contribution::<V>(self.mass_value::<V>())
+            .map_err(SceneError::Mass)
     }
 
     fn validate_geometry(&self) -> Result<(), SceneError> {

@@ -69,12 +69,20 @@ pub trait Kernel<V: Vector>: Copy + Debug + Send + Sync + 'static {
     /// and outside the support.
     #[inline]
     fn grad_w(&self, r_ij: V) -> V {
-        let h = self.support();
-        let r2 = r_ij.length_squared();
-        if r2 == 0.0 || r2 >= h * h {
+        self.grad_w_at(r_ij, r_ij.length())
+    }
+
+    /// [`Kernel::grad_w`] when the distance `r = |r_ij|` is already known (a neighbour
+    /// search has it), saving its square root in the hot loop.
+    #[inline]
+    fn grad_w_at(&self, r_ij: V, r: f64) -> V {
+        debug_assert!(
+            (r - r_ij.length()).abs() <= 1e-12 * r.max(1e-300),
+            "r must be |r_ij|"
+        );
+        if r == 0.0 || r >= self.support() {
             return V::ZERO;
         }
-        let r = r2.sqrt();
         r_ij * (self.dw_dr(r) / r)
     }
 

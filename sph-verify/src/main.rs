@@ -6,7 +6,7 @@ use sph_core::{Scene, SceneError};
 use sph_verify::checks::kernels::{self, KernelCheckConfig};
 use sph_verify::checks::momentum::{self, MomentumCheckConfig};
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, write_kernel_report, write_momentum_report};
+use sph_verify::report::{Report, ReportError, write_kernel_report, write_momentum_report};
 use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -63,10 +63,22 @@ fn main() -> anyhow::Result<()> {
     let out = cli.out.unwrap_or_else(default_out);
     let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
     if matches!(command, Command::All | Command::Kernels) {
-        run_kernels(&report, cli.quick)?;
+        let config = KernelCheckConfig::new(cli.quick);
+        run_check(
+            &report,
+            "kernels",
+            |p| kernels::run(&config, p),
+            write_kernel_report,
+        )?;
     }
     if matches!(command, Command::All | Command::Momentum) {
-        run_momentum(&report)?;
+        let config = MomentumCheckConfig::default();
+        run_check(
+            &report,
+            "momentum",
+            |p| momentum::run(&config, p),
+            write_momentum_report,
+        )?;
     }
     println!("summary: {}", report.results().join("summary.md").display());
     Ok(())
@@ -109,30 +121,19 @@ fn simulate(scene_path: &Path, out: Option<PathBuf>, frames: Option<usize>) -> a
     Ok(())
 }
 
-fn run_kernels(report: &Report, quick: bool) -> anyhow::Result<()> {
+/// Runs one check with a progress bar, writes its report and says how long it took.
+fn run_check<C>(
+    report: &Report,
+    name: &str,
+    check: impl FnOnce(&Progress) -> C,
+    write: impl FnOnce(&Report, &C) -> Result<Vec<PathBuf>, ReportError>,
+) -> anyhow::Result<()> {
     let start = Instant::now();
-    let progress = Progress::bar("kernels");
-    let check = kernels::run(&KernelCheckConfig::new(quick), &progress);
+    let progress = Progress::bar(name);
+    let result = check(&progress);
     progress.finish();
-    let files = write_kernel_report(report, &check).context("writing the kernel report")?;
-    println!(
-        "kernels: {} files in {:.1} s",
-        files.len(),
-        start.elapsed().as_secs_f64()
-    );
-    Ok(())
-}
-
-fn run_momentum(report: &Report) -> anyhow::Result<()> {
-    let start = Instant::now();
-    let progress = Progress::bar("momentum");
-    let check = momentum::run(&MomentumCheckConfig::default(), &progress);
-    progress.finish();
-    let files = write_momentum_report(report, &check).context("writing the momentum report")?;
-    println!(
-        "momentum: {} files in {:.1} s",
-        files.len(),
-        start.elapsed().as_secs_f64()
-    );
+    let files = write(report, &result).with_context(|| format!("writing the {name} report"))?;
+    let seconds = start.elapsed().as_secs_f64();
+    println!("{name}: {} files in {seconds:.1} s", files.len());
     Ok(())
 }

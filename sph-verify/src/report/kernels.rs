@@ -136,12 +136,8 @@ fn summary_rows(check: &KernelCheck) -> Vec<SummaryRow> {
     let integral = max(&|c| (c.integral - 1.0).abs(), false);
     let dw_dr = max(&|c| c.dw_dr_error, false);
     let laplacian = max(&|c| c.laplacian_error, true);
-    let row = |item: String, measured: String, criterion: String, verdict| SummaryRow {
-        check: CHECK.to_owned(),
-        item,
-        measured,
-        criterion,
-        verdict,
+    let row = |item, measured, criterion, verdict| {
+        SummaryRow::new(CHECK, item, measured, criterion, verdict)
     };
     let mut rows = vec![
         row(

@@ -68,6 +68,25 @@ pub struct SummaryRow {
     pub verdict: Verdict,
 }
 
+impl SummaryRow {
+    /// A row of `check`.
+    pub fn new(
+        check: &str,
+        item: String,
+        measured: String,
+        criterion: String,
+        verdict: Verdict,
+    ) -> Self {
+        Self {
+            check: check.to_owned(),
+            item,
+            measured,
+            criterion,
+            verdict,
+        }
+    }
+}
+
 /// An output folder with `results/` and `plots/` in it.
 #[derive(Debug, Clone)]
 pub struct Report {

@@ -50,12 +50,8 @@ pub fn write_momentum_report(
 }
 
 fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
-    let row = |item: String, measured: String, criterion: String, verdict| SummaryRow {
-        check: CHECK.to_owned(),
-        item,
-        measured,
-        criterion,
-        verdict,
+    let row = |item, measured, criterion, verdict| {
+        SummaryRow::new(CHECK, item, measured, criterion, verdict)
     };
     let max = |force, form, value: fn(&MomentumFigures) -> f64| {
         check.of(force, form).map(value).fold(0.0_f64, f64::max)
