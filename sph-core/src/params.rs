@@ -37,6 +37,19 @@ pub enum Integrator {
     Leapfrog,
 }
 
+impl Integrator {
+    /// Both integrators, in report order.
+    pub const ALL: [Integrator; 2] = [Integrator::SymplecticEuler, Integrator::Leapfrog];
+
+    /// The name used in scene files and reports.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Integrator::SymplecticEuler => "symplectic-euler",
+            Integrator::Leapfrog => "leapfrog",
+        }
+    }
+}
+
 /// Every parameter of a simulation, in SI units (lengths m, times s; densities kg/m^D, so
 /// kg/m^2 in 2D). h is the kernel **support radius** (W = 0 for r >= h).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

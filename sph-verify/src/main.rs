@@ -3,10 +3,15 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sph_core::{Scene, SceneError};
+use sph_verify::checks::drift::{self, DriftCheckConfig};
+use sph_verify::checks::hydrostatic::{self, HydrostaticCheckConfig};
 use sph_verify::checks::kernels::{self, KernelCheckConfig};
 use sph_verify::checks::momentum::{self, MomentumCheckConfig};
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, ReportError, write_kernel_report, write_momentum_report};
+use sph_verify::report::{
+    Report, ReportError, write_drift_report, write_hydrostatic_report, write_kernel_report,
+    write_momentum_report,
+};
 use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -34,8 +39,13 @@ enum Command {
     All,
     /// Kernel normalisation, derivatives against finite differences, lattice sums.
     Kernels,
-    /// Momentum conservation of every pressure form and viscosity on random clouds.
+    /// Momentum conservation: force and torque sums of every pressure form and viscosity on
+    /// random clouds, then the drift of momentum, angular momentum and energy over a free
+    /// blob for every form, kernel set and integrator.
     Momentum,
+    /// The settled hydrostatic column: pressure against depth for every form and kernel set,
+    /// 2D at three resolutions and 3D at one.
+    Hydrostatic,
     /// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), final.csv and
     /// summary.csv in the output folder.
     Simulate {
@@ -78,6 +88,22 @@ fn main() -> anyhow::Result<()> {
             "momentum",
             |p| momentum::run(&config, p),
             write_momentum_report,
+        )?;
+        let config = DriftCheckConfig::new(cli.quick);
+        run_check(
+            &report,
+            "momentum-drift",
+            |p| drift::run(&config, p),
+            write_drift_report,
+        )?;
+    }
+    if matches!(command, Command::All | Command::Hydrostatic) {
+        let config = HydrostaticCheckConfig::new(cli.quick);
+        run_check(
+            &report,
+            "hydrostatic",
+            |p| hydrostatic::run(&config, p),
+            write_hydrostatic_report,
         )?;
     }
     println!("summary: {}", report.results().join("summary.md").display());

@@ -1,6 +1,8 @@
 //! Integration tests of sph-verify: the checks at test sizes, with their negative controls.
 
 mod integration {
+    mod drift;
+    mod hydrostatic;
     mod kernels;
     mod momentum;
     mod report;

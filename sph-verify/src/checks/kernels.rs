@@ -232,14 +232,10 @@ pub fn lattice_figures<V: Vector, K: Kernel<V>>(
     name: KernelName,
 ) -> LatticeFigures {
     let volume = dx.powi(V::DIM as i32);
-    let reach = (k.support() / dx).ceil() as usize;
-    let (mut sum, mut moment, mut neighbours) = (0.0, 0.0, 0);
-    for_each_point_around_origin::<V>(reach, dx, |x_j| {
-        let r_ij = -x_j; // x_i = 0
-        let r = r_ij.length();
+    let (mut sum, mut neighbours) = (0.0, 0);
+    for_each_point_around_origin::<V>(reach(k, dx), dx, |x_j| {
+        let r = x_j.length();
         sum += volume * k.w(r);
-        // (x_j - x_i)_x (grad_i W_ij)_x
-        moment += volume * x_j.component(0) * k.grad_w(r_ij).component(0);
         if r > 0.0 && r < k.support() {
             neighbours += 1;
         }
@@ -249,8 +245,26 @@ pub fn lattice_figures<V: Vector, K: Kernel<V>>(
         dim: V::DIM,
         h_over_dx: k.support() / dx,
         lattice_sum: sum,
-        gradient_moment: moment,
+        gradient_moment: gradient_moment(k, dx),
         neighbours,
         self_ratio: volume * k.w(0.0),
     }
+}
+
+/// The lattice gradient moment `sum_j V (x_j - x_i)_x (grad_i W_ij)_x` of `k` on a lattice of
+/// spacing `dx` (ideally 1): on a lattice, an SPH gradient of a linear field is this times
+/// the true gradient.
+pub fn gradient_moment<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> f64 {
+    let volume = dx.powi(V::DIM as i32);
+    let mut moment = 0.0;
+    for_each_point_around_origin::<V>(reach(k, dx), dx, |x_j| {
+        let r_ij = -x_j; // x_i = 0
+        moment += volume * x_j.component(0) * k.grad_w(r_ij).component(0);
+    });
+    moment
+}
+
+/// Lattice points per axis on each side that can lie within the support.
+fn reach<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> usize {
+    (k.support() / dx).ceil() as usize
 }

@@ -1,0 +1,713 @@
+//! Check 3: the hydrostatic column, every pressure form against every kernel set.
+//!
+//! A column of water of height H fills a walled tank of width H/4 in 2D (H/2 by H/2 in 3D, so
+//! that the core defined below is more than a few particles across at the coarser 3D
+//! resolution). It starts on the lattice at rest density with the lattice mass, under gravity g, with the
+//! linear equation of state `p = c^2 (rho - rho0)` at `c = 10 sqrt(g H)`, and is run in two
+//! phases of symplectic Euler at the adaptive CFL step:
+//!
+//! 1. **Damping** for [`DAMPING_CROSSINGS`] acoustic crossing times H/c: after every step the
+//!    fluid velocities are scaled by `exp(-gamma dt)` with `gamma = pi c / H`. The slowest
+//!    acoustic mode of the column (a quarter wave: closed bottom, free top) has
+//!    `omega = pi c / (2 H)`, so gamma = 2 omega damps it critically and every faster mode at
+//!    least at the rate omega: the energy falls by `e^-pi` per crossing. Damping does not move
+//!    the equilibrium, only the way to it.
+//! 2. **Free** for [`FREE_CROSSINGS`] crossings with nothing but the scheme's own artificial
+//!    viscosity; the last [`WINDOW_CROSSINGS`] of them are the averaging window, sampled every
+//!    step.
+//!
+//! **Settled** means the mean kinetic energy over the window is below [`SETTLED_FRACTION`] of
+//! the potential-energy scale `M g H` (M the fluid mass). The mean square speed is then below
+//! `2e-3 g H`, so the dynamic pressure `rho v^2` of the motion left over is below 0.2 % of
+//! the bottom pressure `rho0 g H`: too small to move the time-averaged profile at the
+//! accuracy it is measured with. (The column never comes fully to rest: started on a square
+//! lattice, the particles keep rearranging at a few per cent of `sqrt(g H)` once the damping
+//! stops; the window's largest speed is reported.)
+//!
+//! **Reference**: the exact hydrostatic column of the linear EOS, `dp/dy = -rho g` with
+//! `rho = rho0 + p/c^2`, holding the mass of the initial column (rho0 H per unit area):
+//! `p(y) = rho0 c^2 (exp(g (H_s - y) / c^2) - 1)` with surface `H_s = c^2/g ln(1 + g H / c^2)`.
+//! Its bottom pressure is exactly `rho0 g H`, and as c -> infinity it becomes the
+//! incompressible `rho0 g (H - y)`, from which it differs by at most `g H / (2 c^2)` = 0.5 % of
+//! `rho0 g H` at the chosen c. Its particle-averaged density is exactly
+//! `rho0 (1 + g H / (2 c^2))` (equal-mass particles sample `rho` with weight `rho`:
+//! `integral rho^2 dy / integral rho dy`).
+//!
+//! **Metrics**, over the *core* (fluid particles at least one support radius h from the side
+//! walls) and time-averaged over the window, binned by height in bins of one spacing dx from
+//! the bottom to the initial surface H (particles thrown above it are left out): the relative
+//! L2 error `sqrt(sum_b (p_b - p(y_b))^2 / sum_b p(y_b)^2)` of the bin-mean pressure `p_b` at
+//! the bin-mean height `y_b`, separately for the bins within h of the bottom wall, the bins
+//! within h of the surface, and the interior between them; the mean density;
+//! the interior pressure gradient against the reference's; the surface height (mean height of
+//! the top layer plus dx/2, which is H at the start) and how much of the reference's
+//! compression `H - H_s` the column shows; the largest speed in the window against
+//! `sqrt(g H)`. The surface is the measured one: a column that sinks further than the
+//! reference is measured at its own surface.
+
+use crate::checks::kernels::gradient_moment;
+use crate::progress::Progress;
+use rayon::prelude::*;
+use sph_core::{
+    Eos, Geometry, Integrator, Kind, Mass, MassRule, Params, Particles, PressureForm, Scene,
+    Solver, TimeStep, Viscosity,
+};
+use sph_kernels::glam::{DVec2, DVec3};
+use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
+
+/// Acoustic crossing times H/c of the damping phase.
+pub const DAMPING_CROSSINGS: f64 = 7.0;
+/// Acoustic crossing times H/c of the free phase after the damping.
+pub const FREE_CROSSINGS: f64 = 5.0;
+/// Acoustic crossing times H/c at the end of the free phase that are averaged over.
+pub const WINDOW_CROSSINGS: f64 = 3.0;
+/// Settled: mean kinetic energy over the window below this fraction of `M g H`.
+pub const SETTLED_FRACTION: f64 = 1e-3;
+/// Support radius over spacing, for every configuration.
+pub const H_OVER_DX: f64 = 2.0;
+/// Sound speed over sqrt(g H) (the issue asks for at least 10).
+pub const SOUND_SPEED_FACTOR: f64 = 10.0;
+/// Artificial viscosity alpha of every run (beta = 0), a usual WCSPH value. At rest it adds
+/// nothing to the equilibrium; in the free phase it damps the particle-scale noise.
+pub const ALPHA: f64 = 0.02;
+
+/// The physical column: height, gravity, rest density (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Column {
+    /// Water height H (m).
+    pub height: f64,
+    /// Gravitational acceleration g (m/s^2).
+    pub gravity: f64,
+    /// Rest density rho0 (kg/m^D).
+    pub rho0: f64,
+    /// Speed of sound c (m/s).
+    pub sound_speed: f64,
+}
+
+impl Column {
+    /// H = 1 m, g = 9.81 m/s^2, rho0 = 1000, c = 10 sqrt(g H).
+    pub fn water() -> Self {
+        let (height, gravity) = (1.0, 9.81);
+        Self {
+            height,
+            gravity,
+            rho0: 1000.0,
+            sound_speed: SOUND_SPEED_FACTOR * (gravity * height).sqrt(),
+        }
+    }
+
+    /// The acoustic crossing time H/c (s).
+    pub fn crossing_time(&self) -> f64 {
+        self.height / self.sound_speed
+    }
+
+    /// `g H / c^2`, the column's relative compression scale.
+    fn epsilon(&self) -> f64 {
+        self.gravity * self.height / (self.sound_speed * self.sound_speed)
+    }
+
+    /// The reference surface height `H_s = c^2/g ln(1 + g H / c^2)` (m).
+    pub fn surface(&self) -> f64 {
+        self.height * self.epsilon().ln_1p() / self.epsilon()
+    }
+
+    /// The reference pressure at height y, `rho0 c^2 (exp(g (H_s - y) / c^2) - 1)` (Pa).
+    pub fn pressure(&self, y: f64) -> f64 {
+        let c2 = self.sound_speed * self.sound_speed;
+        self.rho0 * c2 * (self.gravity * (self.surface() - y) / c2).exp_m1()
+    }
+
+    /// The reference particle-averaged density over rho0, `1 + g H / (2 c^2)`.
+    pub fn mean_density_ratio(&self) -> f64 {
+        1.0 + 0.5 * self.epsilon()
+    }
+
+    /// The pressure scale `rho0 g H` (Pa), the bottom pressure.
+    pub fn pressure_scale(&self) -> f64 {
+        self.rho0 * self.gravity * self.height
+    }
+
+    /// The speed scale `sqrt(g H)` (m/s).
+    pub fn speed_scale(&self) -> f64 {
+        (self.gravity * self.height).sqrt()
+    }
+}
+
+/// One configuration: dimension, pressure form, kernel set, resolution.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ColumnCase {
+    /// 2 or 3.
+    pub dim: usize,
+    /// The pressure form.
+    pub form: PressureForm,
+    /// The kernel set.
+    pub kernel_set: KernelSetName,
+    /// H / dx, particles across the height.
+    pub resolution: usize,
+}
+
+impl ColumnCase {
+    /// The lattice spacing dx for a column of height `height` (m).
+    pub fn spacing(&self, height: f64) -> f64 {
+        height / self.resolution as f64
+    }
+
+    /// The width of the column (and its depth in 3D) (m): H/4 in 2D, H/2 in 3D.
+    pub fn width(&self, height: f64) -> f64 {
+        if self.dim == 2 {
+            0.25 * height
+        } else {
+            0.5 * height
+        }
+    }
+
+    /// The scene: the column in its tank (walls one support radius above the water, enough
+    /// layers to cover h), with the case's form and kernel set and the check's fixed choices.
+    pub fn scene(&self, column: &Column) -> Scene {
+        let dx = self.spacing(column.height);
+        let h = H_OVER_DX * dx;
+        let crossing = column.crossing_time();
+        Scene {
+            dim: self.dim,
+            spacing: dx,
+            mass: Mass::Named(MassRule::Lattice),
+            end_time: (DAMPING_CROSSINGS + FREE_CROSSINGS) * crossing,
+            frames: 1,
+            geometry: Geometry::Column {
+                width: vec![self.width(column.height); self.dim - 1],
+                height: column.height,
+                tank_height: Some(column.height + h),
+                wall_layers: None,
+            },
+            params: Params {
+                h,
+                rho0: column.rho0,
+                sound_speed: column.sound_speed,
+                eos: Eos::Linear,
+                pressure_form: self.form,
+                kernel_set: self.kernel_set,
+                viscosity: Viscosity::Artificial {
+                    alpha: ALPHA,
+                    beta: 0.0,
+                },
+                gravity: column.gravity,
+                // dt = the smallest bound each step (the CFL bound, at these speeds).
+                time_step: TimeStep::Adaptive { max_dt: crossing },
+                integrator: Integrator::SymplecticEuler,
+                ..Params::default()
+            },
+        }
+    }
+
+    /// The interior pressure gradient over the exact one that a column settled on the lattice
+    /// would hold. With `sum_j V_j gradW_ij = 0` on a lattice, the pressure acceleration of a
+    /// linear pressure field is `-f mu grad p / rho` (mu the pressure kernel's lattice gradient
+    /// moment at h = [`H_OVER_DX`] dx, as in Check 1; f = 1/2 for MeanPressure, 1 for the
+    /// others), so the column is in equilibrium at `grad p = -rho g / (f mu)`.
+    pub fn lattice_gradient_ratio(&self) -> f64 {
+        let f = if self.form == PressureForm::MeanPressure {
+            0.5
+        } else {
+            1.0
+        };
+        let mu = match self.dim {
+            2 => self.kernel_set.visit::<DVec2, _>(H_OVER_DX, PressureMoment),
+            _ => self.kernel_set.visit::<DVec3, _>(H_OVER_DX, PressureMoment),
+        };
+        1.0 / (f * mu)
+    }
+
+    /// Steps the run takes at rest, for progress bars: `t_end c / (cfl h)`.
+    pub fn estimated_steps(&self, column: &Column) -> u64 {
+        let scene = self.scene(column);
+        let dt = scene.params.cfl * scene.params.h / column.sound_speed;
+        (scene.end_time / dt).ceil() as u64
+    }
+}
+
+/// The pressure kernel's lattice gradient moment at unit spacing.
+struct PressureMoment;
+
+impl<V: Vector> KernelSetVisitor<V> for PressureMoment {
+    type Output = f64;
+    fn visit<S: KernelSet<V>>(self, set: S) -> f64 {
+        gradient_moment(&set.pressure(), 1.0)
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// Kinetic energy in the window below the settled fraction of `M g H`.
+    Settled,
+    /// A fluid particle in the window was faster than the free-fall speed `sqrt(2 g H)` from
+    /// the full height, which nothing in a settling column can reach: the scheme is unstable
+    /// (the blow-up detector's limit, 10 c, is far above this).
+    Unstable {
+        /// The largest speed in the window over sqrt(g H).
+        max_speed_ratio: f64,
+    },
+    /// Ran to the end but still moving: the kinetic-energy ratio over the window.
+    Moving {
+        /// Mean kinetic energy over the window / (M g H).
+        kinetic_ratio: f64,
+    },
+    /// Stopped with an error (a blow-up names the step and particle).
+    Failed {
+        /// The error message.
+        reason: String,
+    },
+}
+
+impl Outcome {
+    /// "settled", "unstable", "moving" or "failed".
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Outcome::Settled => "settled",
+            Outcome::Unstable { .. } => "unstable",
+            Outcome::Moving { .. } => "moving",
+            Outcome::Failed { .. } => "failed",
+        }
+    }
+}
+
+/// One height bin of the time-averaged profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProfileBin {
+    /// Mean height of the bin's samples (m).
+    pub y: f64,
+    /// Mean pressure (Pa).
+    pub pressure: f64,
+    /// Mean density (kg/m^D).
+    pub density: f64,
+    /// The reference pressure at `y` (Pa).
+    pub reference: f64,
+}
+
+/// The metrics of a run that reached its window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColumnMetrics {
+    /// Relative L2 pressure error in the interior (more than h from wall and surface).
+    pub l2_interior: f64,
+    /// Relative L2 pressure error within h of the bottom wall.
+    pub l2_wall: f64,
+    /// Relative L2 pressure error within h of the surface.
+    pub l2_surface: f64,
+    /// Mean over core particles and window of rho / rho0.
+    pub mean_density_ratio: f64,
+    /// Interior pressure gradient (least-squares slope over the interior bins) over the
+    /// reference's slope on the same bins: 1 is right, 2 a column holding twice the pressure.
+    pub gradient_ratio: f64,
+    /// (surface height - H_s) / H, time-averaged over the window.
+    pub surface_drift: f64,
+    /// (H - surface height) / (H - H_s): the compression shown over the reference's.
+    pub compression_ratio: f64,
+    /// Largest fluid speed in the window over sqrt(g H).
+    pub max_speed_ratio: f64,
+    /// Mean kinetic energy in the window over `M g H`.
+    pub kinetic_ratio: f64,
+}
+
+/// One run of one configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnRun {
+    /// The configuration.
+    pub case: ColumnCase,
+    /// Fluid particles.
+    pub fluid_particles: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// How it ended.
+    pub outcome: Outcome,
+    /// The metrics, if the run reached its window.
+    pub metrics: Option<ColumnMetrics>,
+    /// The time-averaged pressure profile over the core, bottom to top.
+    pub profile: Vec<ProfileBin>,
+}
+
+/// Which configurations the check runs.
+#[derive(Debug, Clone)]
+pub struct HydrostaticCheckConfig {
+    /// H/dx of the 2D runs.
+    pub resolutions_2d: Vec<usize>,
+    /// H/dx of the 3D runs.
+    pub resolutions_3d: Vec<usize>,
+    /// The physical column.
+    pub column: Column,
+}
+
+impl HydrostaticCheckConfig {
+    /// Full: 2D at H/dx = 20, 40, 80 and 3D at 16. Quick: 2D at 20 and 3D at 10.
+    pub fn new(quick: bool) -> Self {
+        let (resolutions_2d, resolutions_3d) = if quick {
+            (vec![20], vec![10])
+        } else {
+            (vec![20, 40, 80], vec![16])
+        };
+        Self {
+            resolutions_2d,
+            resolutions_3d,
+            column: Column::water(),
+        }
+    }
+
+    /// Every configuration: dimension x resolution x kernel set x form.
+    pub fn cases(&self) -> Vec<ColumnCase> {
+        let dims = [(2, &self.resolutions_2d), (3, &self.resolutions_3d)];
+        let mut cases = Vec::new();
+        for (dim, resolutions) in dims {
+            for &resolution in resolutions {
+                for kernel_set in KernelSetName::ALL {
+                    for form in PressureForm::ALL {
+                        cases.push(ColumnCase {
+                            dim,
+                            form,
+                            kernel_set,
+                            resolution,
+                        });
+                    }
+                }
+            }
+        }
+        cases
+    }
+}
+
+/// Everything the hydrostatic check measured.
+#[derive(Debug, Clone)]
+pub struct HydrostaticCheck {
+    /// The physical column.
+    pub column: Column,
+    /// One run per configuration, in [`HydrostaticCheckConfig::cases`] order.
+    pub runs: Vec<ColumnRun>,
+}
+
+/// Runs every configuration (in parallel; each run is deterministic).
+pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticCheck {
+    let cases = config.cases();
+    let column = config.column;
+    progress.set_length(cases.iter().map(|c| c.estimated_steps(&column)).sum());
+    let runs = cases
+        .par_iter()
+        .map(|case| run_case(case, &column, &column, progress))
+        .collect();
+    HydrostaticCheck { column, runs }
+}
+
+/// Runs one configuration of `simulated` and measures it against the reference column
+/// `reference` (the same column, except in the tests' controls).
+pub fn run_case(
+    case: &ColumnCase,
+    simulated: &Column,
+    reference: &Column,
+    progress: &Progress,
+) -> ColumnRun {
+    match case.dim {
+        2 => Runner::<DVec2>::run(case, simulated, reference, progress),
+        _ => Runner::<DVec3>::run(case, simulated, reference, progress),
+    }
+}
+
+/// Sums over the averaging window.
+struct Window {
+    bins: Vec<BinSums>,
+    samples: usize,
+    density_ratio: f64,
+    density_count: usize,
+    surface: f64,
+    kinetic: f64,
+    max_speed: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct BinSums {
+    y: f64,
+    pressure: f64,
+    density: f64,
+    count: usize,
+}
+
+struct Runner<V> {
+    particles: Particles<V>,
+    params: Params,
+    dx: f64,
+    /// Horizontal extent of the core: [h, width - h].
+    core: (f64, f64),
+    /// Core particles in one lattice layer, the size of the top layer.
+    layer: usize,
+    heights: Vec<f64>,
+}
+
+impl<V: Vector> Runner<V> {
+    fn run(
+        case: &ColumnCase,
+        simulated: &Column,
+        reference: &Column,
+        progress: &Progress,
+    ) -> ColumnRun {
+        let scene = case.scene(simulated);
+        let mut run = ColumnRun {
+            case: *case,
+            fluid_particles: 0,
+            steps: 0,
+            outcome: Outcome::Settled,
+            metrics: None,
+            profile: Vec::new(),
+        };
+        let failed = |run: &mut ColumnRun, reason: String| {
+            run.outcome = Outcome::Failed { reason };
+        };
+        let particles = match scene.validate().and_then(|()| scene.build::<V>()) {
+            Ok(p) => p,
+            Err(e) => {
+                failed(&mut run, e.to_string());
+                return run;
+            }
+        };
+        run.fluid_particles = particles.fluid_count();
+        let mut runner = Runner::new(particles, &scene, case, simulated);
+        match runner.simulate(&scene, simulated, &mut run.steps, progress) {
+            Ok(window) => {
+                let (metrics, profile) = runner.measure(&window, simulated, reference);
+                run.outcome = if metrics.max_speed_ratio > std::f64::consts::SQRT_2 {
+                    Outcome::Unstable {
+                        max_speed_ratio: metrics.max_speed_ratio,
+                    }
+                } else if metrics.kinetic_ratio < SETTLED_FRACTION {
+                    Outcome::Settled
+                } else {
+                    Outcome::Moving {
+                        kinetic_ratio: metrics.kinetic_ratio,
+                    }
+                };
+                run.metrics = Some(metrics);
+                run.profile = profile;
+            }
+            Err(reason) => failed(&mut run, reason),
+        }
+        progress.inc(case.estimated_steps(simulated).saturating_sub(run.steps));
+        run
+    }
+
+    fn new(particles: Particles<V>, scene: &Scene, case: &ColumnCase, column: &Column) -> Self {
+        let (dx, h) = (scene.spacing, scene.params.h);
+        let core = (h, case.width(column.height) - h);
+        let mut runner = Self {
+            particles,
+            params: scene.params,
+            dx,
+            core,
+            layer: 0,
+            heights: Vec::new(),
+        };
+        let top = column.height - dx;
+        runner.layer = (0..runner.particles.len())
+            .filter(|&i| runner.in_core(i) && runner.particles.position[i].component(1) > top)
+            .count();
+        runner
+    }
+
+    /// A fluid particle at least h from every side wall.
+    fn in_core(&self, i: usize) -> bool {
+        let x = self.particles.position[i];
+        self.particles.kind[i] == Kind::Fluid
+            && (0..V::DIM)
+                .filter(|&a| a != 1)
+                .all(|a| (self.core.0..=self.core.1).contains(&x.component(a)))
+    }
+
+    /// Damping, then the free phase; returns the window's sums or why the run stopped.
+    fn simulate(
+        &mut self,
+        scene: &Scene,
+        column: &Column,
+        steps: &mut u64,
+        progress: &Progress,
+    ) -> Result<Window, String> {
+        let mut solver = Solver::<V>::new(&self.params).map_err(|e| e.to_string())?;
+        let crossing = column.crossing_time();
+        let damp_until = DAMPING_CROSSINGS * crossing;
+        let window_from = scene.end_time - WINDOW_CROSSINGS * crossing;
+        let gamma = std::f64::consts::PI / crossing;
+        let bins = (column.height / self.dx).round() as usize;
+        let mut window = Window {
+            bins: vec![BinSums::default(); bins],
+            samples: 0,
+            density_ratio: 0.0,
+            density_count: 0,
+            surface: 0.0,
+            kinetic: 0.0,
+            max_speed: 0.0,
+        };
+        while solver.time() < scene.end_time {
+            let report = solver
+                .step(&mut self.particles, &self.params)
+                .map_err(|e| e.to_string())?;
+            *steps = report.step;
+            progress.inc(1);
+            if report.time < damp_until {
+                let factor = (-gamma * report.dt).exp();
+                for (v, kind) in self.particles.velocity.iter_mut().zip(&self.particles.kind) {
+                    if *kind == Kind::Fluid {
+                        *v *= factor;
+                    }
+                }
+                solver.invalidate();
+            } else if report.time >= window_from {
+                self.sample(&mut window);
+            }
+        }
+        if window.samples == 0 {
+            return Err("the run ended before its averaging window".into());
+        }
+        Ok(window)
+    }
+
+    /// Adds the current state to the window's sums. Densities and pressures are those the
+    /// step's forces were computed with, positions those after it: they differ by one step's
+    /// motion, far below a bin.
+    fn sample(&mut self, window: &mut Window) {
+        let p = &self.particles;
+        self.heights.clear();
+        for i in 0..p.len() {
+            if p.kind[i] != Kind::Fluid {
+                continue;
+            }
+            let speed = p.velocity[i].length();
+            window.kinetic += 0.5 * p.mass[i] * speed * speed;
+            window.max_speed = window.max_speed.max(speed);
+            if !self.in_core(i) {
+                continue;
+            }
+            let y = p.position[i].component(1);
+            self.heights.push(y);
+            // Particles above the initial surface (thrown out of an unstable column) are left
+            // out of the profile.
+            let Some(bin) = window.bins.get_mut((y / self.dx).floor().max(0.0) as usize) else {
+                continue;
+            };
+            bin.y += y;
+            bin.pressure += p.pressure[i];
+            bin.density += p.density[i];
+            bin.count += 1;
+            window.density_ratio += p.density[i] / self.params.rho0;
+            window.density_count += 1;
+        }
+        let layer = self.layer.min(self.heights.len());
+        if layer > 0 {
+            let split = self.heights.len() - layer;
+            self.heights.select_nth_unstable_by(split, f64::total_cmp);
+            let top = &self.heights[split..];
+            window.surface += top.iter().sum::<f64>() / layer as f64 + 0.5 * self.dx;
+        }
+        window.samples += 1;
+    }
+
+    /// The window's averages against the reference column.
+    fn measure(
+        &self,
+        window: &Window,
+        simulated: &Column,
+        reference: &Column,
+    ) -> (ColumnMetrics, Vec<ProfileBin>) {
+        let profile: Vec<ProfileBin> = window
+            .bins
+            .iter()
+            .filter(|b| b.count > 0)
+            .map(|b| {
+                let n = b.count as f64;
+                ProfileBin {
+                    y: b.y / n,
+                    pressure: b.pressure / n,
+                    density: b.density / n,
+                    reference: reference.pressure(b.y / n),
+                }
+            })
+            .collect();
+        let samples = window.samples as f64;
+        let surface_height = window.surface / samples;
+        let h = self.params.h;
+        let wall: Vec<_> = profile.iter().filter(|b| b.y < h).copied().collect();
+        let surface: Vec<_> = profile
+            .iter()
+            .filter(|b| b.y > surface_height - h)
+            .copied()
+            .collect();
+        let interior: Vec<_> = profile
+            .iter()
+            .filter(|b| b.y >= h && b.y <= surface_height - h)
+            .copied()
+            .collect();
+        let mass: f64 = (0..self.particles.len())
+            .filter(|&i| self.particles.kind[i] == Kind::Fluid)
+            .map(|i| self.particles.mass[i])
+            .sum();
+        let potential_scale = mass * simulated.gravity * simulated.height;
+        let (height, h_s) = (reference.height, reference.surface());
+        let metrics = ColumnMetrics {
+            l2_interior: relative_l2(&interior),
+            l2_wall: relative_l2(&wall),
+            l2_surface: relative_l2(&surface),
+            mean_density_ratio: window.density_ratio / window.density_count.max(1) as f64,
+            gradient_ratio: slope(&interior, |b| b.pressure) / slope(&interior, |b| b.reference),
+            surface_drift: (surface_height - h_s) / height,
+            compression_ratio: (height - surface_height) / (height - h_s),
+            max_speed_ratio: window.max_speed / simulated.speed_scale(),
+            kinetic_ratio: window.kinetic / samples / potential_scale,
+        };
+        (metrics, profile)
+    }
+}
+
+/// `sqrt(sum (p - p_ref)^2 / sum p_ref^2)` over the bins (NaN for no bins).
+fn relative_l2(bins: &[ProfileBin]) -> f64 {
+    let error: f64 = bins
+        .iter()
+        .map(|b| (b.pressure - b.reference).powi(2))
+        .sum();
+    let scale: f64 = bins.iter().map(|b| b.reference.powi(2)).sum();
+    (error / scale).sqrt()
+}
+
+/// The least-squares slope of `value` against height over the bins (NaN for fewer than 2).
+fn slope(bins: &[ProfileBin], value: impl Fn(&ProfileBin) -> f64) -> f64 {
+    least_squares_slope(bins.iter().map(|b| (b.y, value(b))))
+}
+
+/// The least-squares slope of `ln error` against `ln dx` over the (dx, error) points: the
+/// order of convergence (NaN unless at least two errors are finite and positive).
+pub fn convergence_order(points: &[(f64, f64)]) -> f64 {
+    least_squares_slope(
+        points
+            .iter()
+            .filter(|(dx, e)| *dx > 0.0 && *e > 0.0 && e.is_finite())
+            .map(|(dx, e)| (dx.ln(), e.ln())),
+    )
+}
+
+/// The slope b of the least-squares line y = a + b x (NaN for fewer than two points).
+fn least_squares_slope(points: impl Iterator<Item = (f64, f64)> + Clone) -> f64 {
+    let n = points.clone().count() as f64;
+    let (sx, sy) = points
+        .clone()
+        .fold((0.0, 0.0), |(sx, sy), (x, y)| (sx + x, sy + y));
+    let (mx, my) = (sx / n, sy / n);
+    let (sxy, sxx) = points.fold((0.0, 0.0), |(sxy, sxx), (x, y)| {
+        (sxy + (x - mx) * (y - my), sxx + (x - mx) * (x - mx))
+    });
+    if n < 2.0 { f64::NAN } else { sxy / sxx }
+}
+
+impl HydrostaticCheck {
+    /// The runs of one dimension, form and kernel set, by resolution.
+    pub fn of(
+        &self,
+        dim: usize,
+        form: PressureForm,
+        kernel_set: KernelSetName,
+    ) -> impl Iterator<Item = &ColumnRun> {
+        self.runs.iter().filter(move |r| {
+            r.case.dim == dim && r.case.form == form && r.case.kernel_set == kernel_set
+        })
+    }
+}

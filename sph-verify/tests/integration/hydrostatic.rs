@@ -1,0 +1,271 @@
+//! The hydrostatic column: the reference solution, the settled profile of the best
+//! configuration against it with a control that must fail the same assertion, MeanPressure's
+//! doubled gradient, failures recorded as results, and the report's files.
+
+use sph_core::PressureForm;
+use sph_core::glam::DVec2;
+use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
+use sph_verify::checks::hydrostatic::{
+    self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, convergence_order,
+};
+use sph_verify::checks::kernels::lattice_figures;
+use sph_verify::progress::Progress;
+use sph_verify::quadrature::{gauss_legendre, integrate};
+use sph_verify::report::{Report, write_hydrostatic_report};
+use std::process::Command;
+
+/// The test resolution: H/dx = 40 in 2D (400 fluid particles, about 1200 steps).
+const RESOLUTION: usize = 40;
+
+/// The tolerance of the settled interior profile, relative L2.
+///
+/// On a lattice the SPH pressure force is `mu grad p / rho`, with `mu` the pressure kernel's
+/// lattice gradient moment (sph-core's linear-field test), so a settled column carries
+/// `grad p = rho g / mu`. Settling changes the local spacing by a few per cent; over
+/// h/dx in [1.8, 2.2] the cubic spline's moment gives `|1 - 1/mu|` <= 2 %
+/// ([`kernel_bound`], computed below from Check 1's lattice sums). The particles are not
+/// exactly on a lattice after settling, which the lattice sums do not cover: 3 % more is
+/// allowed for that. 5 % is half the 10 % error of the controls, whose gravity or rest
+/// density is 10 % off (the profile is proportional to rho0 g).
+const PROFILE_ALLOWANCE_FOR_DISORDER: f64 = 0.03;
+
+/// `max |1 - 1/mu|` of the cubic spline's 2D lattice gradient moment over h/dx in [1.8, 2.2].
+fn kernel_bound() -> f64 {
+    let dx = 1.0;
+    (0..=20)
+        .map(|i| {
+            let h = (1.8 + 0.02 * i as f64) * dx;
+            let k = CubicSpline::<DVec2>::new(h);
+            let mu = lattice_figures(&k, dx, KernelName::CubicSpline).gradient_moment;
+            (1.0 - 1.0 / mu).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+fn tolerance() -> f64 {
+    kernel_bound() + PROFILE_ALLOWANCE_FOR_DISORDER
+}
+
+fn case(form: PressureForm) -> ColumnCase {
+    ColumnCase {
+        dim: 2,
+        form,
+        kernel_set: KernelSetName::Cubic,
+        resolution: RESOLUTION,
+    }
+}
+
+fn run(case: &ColumnCase, simulated: &Column) -> ColumnRun {
+    hydrostatic::run_case(case, simulated, &Column::water(), &Progress::hidden())
+}
+
+fn interior_error(run: &ColumnRun) -> f64 {
+    run.metrics.map_or(f64::INFINITY, |m| m.l2_interior)
+}
+
+/// The reference holds the initial column's mass, rho0 H per unit width, and its bottom
+/// pressure is the weight above it, rho0 g H. Control: the same profile with its surface at
+/// H instead of H_s holds 0.5 % too much mass, far above the quadrature's round-off.
+#[test]
+fn the_reference_column_holds_the_initial_mass_and_weight() {
+    let column = Column::water();
+    let c2 = column.sound_speed.powi(2);
+    let rule = gauss_legendre(8);
+    let mass_to = |top: f64, p: &dyn Fn(f64) -> f64| {
+        integrate(|y| column.rho0 + p(y) / c2, 0.0, top, 16, &rule)
+    };
+    let expected = column.rho0 * column.height;
+    let mass = mass_to(column.surface(), &|y| column.pressure(y));
+    // exp is smooth on [0, H]: 128 Gauss points are exact to round-off.
+    assert!((mass / expected - 1.0).abs() < 1e-12, "mass {mass}");
+    assert!((column.pressure(0.0) / column.pressure_scale() - 1.0).abs() < 1e-12);
+    assert!(column.pressure(column.surface()).abs() < 1e-9);
+    let shifted = |y: f64| column.pressure(y - (column.height - column.surface()));
+    let wrong = mass_to(column.height, &shifted);
+    assert!(
+        (wrong / expected - 1.0).abs() > 1e-3,
+        "control mass {wrong}"
+    );
+    // Particle-averaged density: integral rho^2 / integral rho, against the closed form.
+    let rho = |y: f64| column.rho0 + column.pressure(y) / c2;
+    let mean =
+        integrate(|y| rho(y) * rho(y), 0.0, column.surface(), 16, &rule) / (column.rho0 * mass);
+    assert!((mean - column.mean_density_ratio()).abs() < 1e-12, "{mean}");
+}
+
+/// The order fit recovers the exponent of a power law exactly (and a different one for a
+/// different law), and refuses fewer than two usable points.
+#[test]
+fn convergence_order_is_the_power_law_exponent() {
+    let law = |p: i32| -> Vec<(f64, f64)> {
+        [0.05, 0.025, 0.0125]
+            .iter()
+            .map(|&dx: &f64| (dx, 3.0 * dx.powi(p)))
+            .collect()
+    };
+    assert!((convergence_order(&law(2)) - 2.0).abs() < 1e-12);
+    assert!((convergence_order(&law(1)) - 1.0).abs() < 1e-12);
+    assert!(convergence_order(&[(0.1, 1.0), (0.05, f64::NAN)]).is_nan());
+}
+
+/// The best configuration (cubic spline, density-weighted) settles, and its time-averaged
+/// interior pressure is within the derived tolerance of the exact column; near the bottom
+/// wall too (the wall pressure is extrapolated with the hydrostatic term). The controls,
+/// with gravity and with the rest density 10 % too high in the simulation but not in the
+/// reference, fail the same assertion.
+#[test]
+fn the_settled_column_matches_the_exact_profile_and_wrong_physics_does_not() {
+    let tolerance = tolerance();
+    assert!(tolerance < 0.06, "kernel bound {}", kernel_bound());
+    let good = run(&case(PressureForm::DensityWeighted), &Column::water());
+    assert_eq!(good.outcome, Outcome::Settled, "{good:?}");
+    let m = good.metrics.expect("a settled run has metrics");
+    assert!(m.l2_interior < tolerance, "interior {m:?}");
+    assert!(m.l2_wall < tolerance, "wall {m:?}");
+    let heavy = Column {
+        gravity: 1.1 * Column::water().gravity,
+        ..Column::water()
+    };
+    let dense = Column {
+        rho0: 1.1 * Column::water().rho0,
+        ..Column::water()
+    };
+    for (what, control) in [("gravity", heavy), ("rest density", dense)] {
+        let wrong = run(&case(PressureForm::DensityWeighted), &control);
+        let e = interior_error(&wrong);
+        assert!(
+            e > tolerance,
+            "{what} 10 % off gives interior error {e:.4}, within {tolerance:.4}"
+        );
+    }
+}
+
+/// MeanPressure's 1/2 halves the pressure force, so the settled column holds twice the
+/// pressure gradient of the density-weighted form: 2 within the two profiles' tolerances,
+/// `2 (1 - t) / (1 + t)` to `2 (1 + t) / (1 - t)`. (The control is the density-weighted form
+/// itself, whose ratio to itself is 1.)
+#[test]
+fn mean_pressure_holds_twice_the_pressure_gradient() {
+    let t = tolerance();
+    let gradient = |form| {
+        run(&case(form), &Column::water())
+            .metrics
+            .expect("the cubic column reaches its window")
+            .gradient_ratio
+    };
+    let ratio = gradient(PressureForm::MeanPressure) / gradient(PressureForm::DensityWeighted);
+    let (lo, hi) = (2.0 * (1.0 - t) / (1.0 + t), 2.0 * (1.0 + t) / (1.0 - t));
+    assert!(
+        lo < ratio && ratio < hi,
+        "ratio {ratio:.3} not in ({lo:.3}, {hi:.3})"
+    );
+}
+
+/// The non-conservative control does not settle to the profile, and that is a result with
+/// its metrics, not a crash.
+#[test]
+fn the_non_conservative_control_fails_the_profile_assertion() {
+    let control = run(&case(PressureForm::NonConservative), &Column::water());
+    assert_ne!(control.outcome, Outcome::Settled, "{control:?}");
+    assert!(interior_error(&control) > tolerance(), "{control:?}");
+}
+
+/// A configuration that cannot run is recorded with the reason, not a panic.
+#[test]
+fn a_configuration_that_cannot_run_is_recorded_with_its_reason() {
+    let weightless = Column {
+        rho0: 0.0,
+        ..Column::water()
+    };
+    let failed = run(&case(PressureForm::DensityWeighted), &weightless);
+    match &failed.outcome {
+        Outcome::Failed { reason } => assert!(reason.contains("rho0"), "{reason}"),
+        other => panic!("expected a failure, got {other:?}"),
+    }
+    assert!(failed.metrics.is_none());
+}
+
+/// The report writes the table with every column the issue names, the profile and order
+/// tables, the plots, and summary rows.
+#[test]
+fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
+    let column = Column::water();
+    let runs = [PressureForm::DensityWeighted, PressureForm::MeanPressure]
+        .into_iter()
+        .map(|form| {
+            let case = ColumnCase {
+                resolution: 20,
+                ..case(form)
+            };
+            hydrostatic::run_case(&case, &column, &column, &Progress::hidden())
+        })
+        .collect();
+    let check = HydrostaticCheck { column, runs };
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let report = Report::new(dir.path()).expect("report folder");
+    let files = write_hydrostatic_report(&report, &check).expect("report written");
+    for name in [
+        "results/hydrostatic.csv",
+        "results/hydrostatic_profile.csv",
+        "results/hydrostatic_order.csv",
+        "plots/hydrostatic_pressure_2d.png",
+        "plots/hydrostatic_pressure_2d.svg",
+        "plots/hydrostatic_convergence.png",
+        "plots/hydrostatic_density.svg",
+        "results/summary.md",
+    ] {
+        assert!(files.contains(&dir.path().join(name)), "{name} not written");
+    }
+    let mut table =
+        csv::Reader::from_path(dir.path().join("results/hydrostatic.csv")).expect("table readable");
+    let header = table.headers().expect("header").clone();
+    for column in [
+        "dim",
+        "form",
+        "kernel_set",
+        "h_over_dx",
+        "resolution",
+        "settled",
+        "l2_interior",
+        "l2_wall",
+        "l2_surface",
+        "mean_density_ratio",
+        "max_speed_ratio",
+        "surface_drift",
+    ] {
+        assert!(header.iter().any(|h| h == column), "no column {column}");
+    }
+    let rows: Vec<csv::StringRecord> = table.records().map(|r| r.expect("row")).collect();
+    assert_eq!(rows.len(), 2);
+    let h_over_dx = header
+        .iter()
+        .position(|h| h == "h_over_dx")
+        .expect("column");
+    assert_eq!(
+        rows[0][h_over_dx].parse::<f64>().expect("number"),
+        H_OVER_DX
+    );
+    let summary =
+        std::fs::read_to_string(dir.path().join("results/summary.md")).expect("summary readable");
+    assert!(summary.contains("| hydrostatic | mean-pressure (with the 1/2)"));
+}
+
+/// `sph-verify hydrostatic --quick` runs the quick variant end to end.
+#[test]
+fn the_quick_hydrostatic_command_writes_its_report() {
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let output = Command::new(env!("CARGO_BIN_EXE_sph-verify"))
+        .args(["hydrostatic", "--quick", "--out"])
+        .arg(dir.path())
+        .output()
+        .expect("sph-verify runs");
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let table =
+        std::fs::read_to_string(dir.path().join("results/hydrostatic.csv")).expect("table written");
+    // Quick: 2D at one resolution and 3D at one, 16 configurations each, plus the header.
+    assert_eq!(table.lines().count(), 1 + 2 * 16);
+}
