@@ -40,6 +40,8 @@ pub struct Panel {
     pub y_range: Option<Range<f64>>,
     /// A horizontal reference line (e.g. the ideal value 1) and its label.
     pub reference: Option<(f64, String)>,
+    /// Mark every point with a dot (for sparse data, where single points must show).
+    pub markers: bool,
 }
 
 /// A figure: panels on a grid of `columns` columns under a title.
@@ -191,6 +193,9 @@ fn draw_panel<DB: DrawingBackend>(
             .iter()
             .copied()
             .filter(|(x, y)| x.is_finite() && y.is_finite());
+        if panel.markers {
+            chart.draw_series(points.clone().map(|p| Circle::new(p, 3, style.filled())))?;
+        }
         chart
             .draw_series(LineSeries::new(points, style))?
             .label(&series.label)

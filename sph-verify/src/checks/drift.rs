@@ -112,10 +112,6 @@ pub const ARTIFICIAL_ALPHA: f64 = 0.05;
 /// compressed): 2 x 46 x 1.1e-16 ~ 1e-14 per step, rounded up to 100 eps = 2.2e-14. The
 /// summation of the totals themselves adds ~N u ~ 1e-13 once, well inside `steps x` this.
 pub const ROUND_OFF_PER_STEP: f64 = 100.0 * f64::EPSILON;
-/// The bound the non-conservative control's momentum drift must exceed: far above the
-/// round-off tolerance of any run here (2.2e-11 at 1000 steps), far below the 0.1 to 1 that
-/// its unbalanced pair forces give (measured).
-pub const CONTROL_THRESHOLD: f64 = 1e-6;
 
 /// The tolerance on the relative linear and angular momentum drift of a conservative run of
 /// `steps` steps: the worst case in which every step's round-off adds up in the same
@@ -211,7 +207,6 @@ impl DriftCheckConfig {
     /// on two cores. `quick`: the disc only, radius 0.07 m (156 particles), still 1000 steps,
     /// refinement of form A only; about 3 s.
     pub fn new(quick: bool) -> Self {
-        let both = vec![Integrator::SymplecticEuler, Integrator::Leapfrog];
         Self {
             radius_2d: Some(if quick { 0.07 } else { 0.1 }),
             radius_3d: if quick { None } else { Some(0.04) },
@@ -220,7 +215,7 @@ impl DriftCheckConfig {
             seed: 2026,
             forms: PressureForm::ALL.to_vec(),
             kernel_sets: KernelSetName::ALL.to_vec(),
-            integrators: both,
+            integrators: Integrator::ALL.to_vec(),
             viscous_integrators: vec![Integrator::Leapfrog],
             viscous_dims: if quick { vec![2] } else { vec![2, 3] },
             refinement_forms: if quick {
@@ -662,20 +657,15 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
             *v *= RELAX_DAMPING;
         }
     }
-    let residual_ke = kinetic(&particles);
+    let residual_ke = totals(&particles, &relax).kinetic;
     for (i, n) in noise.into_iter().enumerate() {
         particles.velocity[i] = spin(particles.position[i]) + n;
     }
     Ok(Start {
         dt,
-        residual: residual_ke / kinetic(&particles),
+        residual: residual_ke / totals(&particles, &relax).kinetic,
         particles,
     })
-}
-
-/// `sum_i m_i |v_i|^2 / 2`.
-fn kinetic<V: Vector>(p: &Particles<V>) -> f64 {
-    sum_over(p, |m, _, v| 0.5 * m * v.length_squared())
 }
 
 /// Runs a case from its relaxed start, filling `run` as it goes, so that a failure keeps
@@ -743,7 +733,8 @@ fn simulate<V: Vector>(
     Ok(())
 }
 
-/// `sum_i f(m_i, x_i, v_i)` over the particles.
+/// `sum_i f(m_i, x_i, v_i)` over the particles: the sums of magnitudes that normalise the
+/// drifts, which [`totals`] (sums of vectors) does not give.
 fn sum_over<V: Vector>(p: &Particles<V>, f: impl Fn(f64, V, V) -> f64) -> f64 {
     (0..p.len())
         .map(|i| f(p.mass[i], p.position[i], p.velocity[i]))

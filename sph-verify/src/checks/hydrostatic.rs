@@ -1,8 +1,7 @@
 //! Check 3: the hydrostatic column, every pressure form against every kernel set.
 //!
-//! A column of water of height H fills a walled tank of width H/4 in 2D (H/2 by H/2 in 3D, so
-//! that the core defined below is more than a few particles across at the coarser 3D
-//! resolution). It starts on the lattice at rest density with the lattice mass, under gravity g, with the
+//! A column of water of height H fills a walled tank of width H/2 (H/2 by H/2 in 3D). It
+//! starts on the lattice at rest density with the lattice mass, under gravity g, with the
 //! linear equation of state `p = c^2 (rho - rho0)` at `c = 10 sqrt(g H)`, and is run in two
 //! phases of symplectic Euler at the adaptive CFL step:
 //!
@@ -14,15 +13,17 @@
 //!    the equilibrium, only the way to it.
 //! 2. **Free** for [`FREE_CROSSINGS`] crossings with nothing but the scheme's own artificial
 //!    viscosity; the last [`WINDOW_CROSSINGS`] of them are the averaging window, sampled every
-//!    step.
+//!    step: two periods `4 H / c` of the slowest mode, so that its oscillation averages out.
 //!
-//! **Settled** means the mean kinetic energy over the window is below [`SETTLED_FRACTION`] of
-//! the potential-energy scale `M g H` (M the fluid mass). The mean square speed is then below
-//! `2e-3 g H`, so the dynamic pressure `rho v^2` of the motion left over is below 0.2 % of
-//! the bottom pressure `rho0 g H`: too small to move the time-averaged profile at the
-//! accuracy it is measured with. (The column never comes fully to rest: started on a square
-//! lattice, the particles keep rearranging at a few per cent of `sqrt(g H)` once the damping
-//! stops; the window's largest speed is reported.)
+//! **Settled** means the time-averaged profile has stopped changing: the pressure profiles
+//! of the window's two halves (one period of the slowest mode each) differ by less than
+//! [`SETTLED_TOLERANCE`] of `rho0 g H` (root mean square over the bins). The column never
+//! comes fully to rest: started on a square lattice, the particles keep rearranging at a few
+//! per cent of `sqrt(g H)`, which the report gives as the window's largest speed and its
+//! kinetic energy over the elastic energy of the compression, `E_el = M g^2 H^2 / (6 c^2)`
+//! (`integral p^2 / (2 rho0 c^2) dV` for `p = rho0 g (H - y)`). **Unstable** means a fluid
+//! particle in the window was faster than the free-fall speed `sqrt(2 g H)` from the full
+//! height, which nothing in a settling column can reach.
 //!
 //! **Reference**: the exact hydrostatic column of the linear EOS, `dp/dy = -rho g` with
 //! `rho = rho0 + p/c^2`, holding the mass of the initial column (rho0 H per unit area):
@@ -31,7 +32,8 @@
 //! incompressible `rho0 g (H - y)`, from which it differs by at most `g H / (2 c^2)` = 0.5 % of
 //! `rho0 g H` at the chosen c. Its particle-averaged density is exactly
 //! `rho0 (1 + g H / (2 c^2))` (equal-mass particles sample `rho` with weight `rho`:
-//! `integral rho^2 dy / integral rho dy`).
+//! `integral rho^2 dy / integral rho dy`), and its centre of mass is at
+//! `H (e - ln(1 + e)) / e^2` with `e = g H / c^2`, about `H/2 - e H / 3`.
 //!
 //! **Metrics**, over the *core* (fluid particles at least one support radius h from the side
 //! walls) and time-averaged over the window, binned by height in bins of one spacing dx from
@@ -39,18 +41,20 @@
 //! L2 error `sqrt(sum_b (p_b - p(y_b))^2 / sum_b p(y_b)^2)` of the bin-mean pressure `p_b` at
 //! the bin-mean height `y_b`, separately for the bins within h of the bottom wall, the bins
 //! within h of the surface, and the interior between them; the mean density;
-//! the interior pressure gradient against the reference's; the surface height (mean height of
-//! the top layer plus dx/2, which is H at the start) and how much of the reference's
-//! compression `H - H_s` the column shows; the largest speed in the window against
-//! `sqrt(g H)`. The surface is the measured one: a column that sinks further than the
-//! reference is measured at its own surface.
+//! the interior pressure gradient against the reference's; the compression, as the drop of
+//! the fluid's centre of mass (H/2 at the start, every particle counts) over the
+//! reference's; the drift of the surface height (mean height of the top layer) from the
+//! first half of the window to the second; the largest speed in the window against
+//! `sqrt(g H)`. The surface regions are measured from that surface height plus dx/2 (H at the
+//! start): a column that sinks further than the reference is measured at its own surface.
 
 use crate::checks::kernels::gradient_moment;
 use crate::progress::Progress;
 use rayon::prelude::*;
+use sph_core::diagnostics::totals;
 use sph_core::{
     Eos, Geometry, Integrator, Kind, Mass, MassRule, Params, Particles, PressureForm, Scene,
-    Solver, TimeStep, Viscosity,
+    Solver, TimeStep, Viscosity, lattice_mass,
 };
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
@@ -58,11 +62,14 @@ use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
 /// Acoustic crossing times H/c of the damping phase.
 pub const DAMPING_CROSSINGS: f64 = 7.0;
 /// Acoustic crossing times H/c of the free phase after the damping.
-pub const FREE_CROSSINGS: f64 = 5.0;
-/// Acoustic crossing times H/c at the end of the free phase that are averaged over.
-pub const WINDOW_CROSSINGS: f64 = 3.0;
-/// Settled: mean kinetic energy over the window below this fraction of `M g H`.
-pub const SETTLED_FRACTION: f64 = 1e-3;
+pub const FREE_CROSSINGS: f64 = 10.0;
+/// Acoustic crossing times H/c at the end of the free phase that are averaged over: two
+/// periods of the slowest acoustic mode.
+pub const WINDOW_CROSSINGS: f64 = 8.0;
+/// Settled: the two half-window pressure profiles differ by less than this fraction of
+/// `rho0 g H` (root mean square over the bins): the time-averaged profile is reproducible to
+/// well within the 6 % to which the tests hold the settled profile.
+pub const SETTLED_TOLERANCE: f64 = 0.02;
 /// Support radius over spacing, for every configuration.
 pub const H_OVER_DX: f64 = 2.0;
 /// Sound speed over sqrt(g H) (the issue asks for at least 10).
@@ -117,6 +124,18 @@ impl Column {
         self.rho0 * c2 * (self.gravity * (self.surface() - y) / c2).exp_m1()
     }
 
+    /// The reference centre-of-mass height `H (e - ln(1 + e)) / e^2`, `e = g H / c^2` (m).
+    pub fn centre_of_mass(&self) -> f64 {
+        let e = self.epsilon();
+        self.height * (e - e.ln_1p()) / (e * e)
+    }
+
+    /// The elastic energy per unit mass of the compressed column, `g^2 H^2 / (6 c^2)`
+    /// (J/kg), to leading order in `g H / c^2`.
+    pub fn elastic_energy_per_mass(&self) -> f64 {
+        (self.gravity * self.height / self.sound_speed).powi(2) / 6.0
+    }
+
     /// The reference particle-averaged density over rho0, `1 + g H / (2 c^2)`.
     pub fn mean_density_ratio(&self) -> f64 {
         1.0 + 0.5 * self.epsilon()
@@ -152,13 +171,9 @@ impl ColumnCase {
         height / self.resolution as f64
     }
 
-    /// The width of the column (and its depth in 3D) (m): H/4 in 2D, H/2 in 3D.
+    /// The width of the column (and its depth in 3D) (m): H/2.
     pub fn width(&self, height: f64) -> f64 {
-        if self.dim == 2 {
-            0.25 * height
-        } else {
-            0.5 * height
-        }
+        0.5 * height
     }
 
     /// The scene: the column in its tank (walls one support radius above the water, enough
@@ -200,21 +215,23 @@ impl ColumnCase {
     }
 
     /// The interior pressure gradient over the exact one that a column settled on the lattice
-    /// would hold. With `sum_j V_j gradW_ij = 0` on a lattice, the pressure acceleration of a
-    /// linear pressure field is `-f mu grad p / rho` (mu the pressure kernel's lattice gradient
-    /// moment at h = [`H_OVER_DX`] dx, as in Check 1; f = 1/2 for MeanPressure, 1 for the
-    /// others), so the column is in equilibrium at `grad p = -rho g / (f mu)`.
+    /// would hold. With the lattice mass `m = rho0 dx^D / S` (S the density kernel's lattice
+    /// sum of V W at h = [`H_OVER_DX`] dx) the particle volumes are `dx^D / S`, and with
+    /// `sum_j V_j gradW_ij = 0` on a lattice the pressure acceleration of a linear pressure
+    /// field is `-(f mu / S) grad p / rho` (mu the pressure kernel's lattice gradient moment,
+    /// as in Check 1; f = 1/2 for MeanPressure, 1 for the others): the column is in equilibrium
+    /// at `grad p = -rho g S / (f mu)`.
     pub fn lattice_gradient_ratio(&self) -> f64 {
         let f = if self.form == PressureForm::MeanPressure {
             0.5
         } else {
             1.0
         };
-        let mu = match self.dim {
-            2 => self.kernel_set.visit::<DVec2, _>(H_OVER_DX, PressureMoment),
-            _ => self.kernel_set.visit::<DVec3, _>(H_OVER_DX, PressureMoment),
+        let sum_over_moment = match self.dim {
+            2 => self.kernel_set.visit::<DVec2, _>(H_OVER_DX, LatticeRatio),
+            _ => self.kernel_set.visit::<DVec3, _>(H_OVER_DX, LatticeRatio),
         };
-        1.0 / (f * mu)
+        sum_over_moment / f
     }
 
     /// Steps the run takes at rest, for progress bars: `t_end c / (cfl h)`.
@@ -225,20 +242,22 @@ impl ColumnCase {
     }
 }
 
-/// The pressure kernel's lattice gradient moment at unit spacing.
-struct PressureMoment;
+/// The density kernel's lattice sum S over the pressure kernel's lattice gradient moment mu,
+/// at unit spacing (`lattice_mass` at rho0 = 1 is 1/S).
+struct LatticeRatio;
 
-impl<V: Vector> KernelSetVisitor<V> for PressureMoment {
+impl<V: Vector> KernelSetVisitor<V> for LatticeRatio {
     type Output = f64;
     fn visit<S: KernelSet<V>>(self, set: S) -> f64 {
-        gradient_moment(&set.pressure(), 1.0)
+        let sum = 1.0 / lattice_mass(&set.density(), 1.0, 1.0);
+        sum / gradient_moment(&set.pressure(), 1.0)
     }
 }
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Kinetic energy in the window below the settled fraction of `M g H`.
+    /// The two half-window profiles agree within [`SETTLED_TOLERANCE`].
     Settled,
     /// A fluid particle in the window was faster than the free-fall speed `sqrt(2 g H)` from
     /// the full height, which nothing in a settling column can reach: the scheme is unstable
@@ -247,10 +266,10 @@ pub enum Outcome {
         /// The largest speed in the window over sqrt(g H).
         max_speed_ratio: f64,
     },
-    /// Ran to the end but still moving: the kinetic-energy ratio over the window.
+    /// Ran to the end, but the profile still changes.
     Moving {
-        /// Mean kinetic energy over the window / (M g H).
-        kinetic_ratio: f64,
+        /// The rms difference of the two half-window profiles over rho0 g H.
+        profile_change: f64,
     },
     /// Stopped with an error (a blow-up names the step and particle).
     Failed {
@@ -260,6 +279,21 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// The outcome of a run that reached the end of its window with `metrics`.
+    fn of(metrics: &ColumnMetrics) -> Self {
+        if metrics.max_speed_ratio > std::f64::consts::SQRT_2 {
+            Outcome::Unstable {
+                max_speed_ratio: metrics.max_speed_ratio,
+            }
+        } else if metrics.profile_change < SETTLED_TOLERANCE {
+            Outcome::Settled
+        } else {
+            Outcome::Moving {
+                profile_change: metrics.profile_change,
+            }
+        }
+    }
+
     /// "settled", "unstable", "moving" or "failed".
     pub fn as_str(&self) -> &'static str {
         match self {
@@ -298,13 +332,16 @@ pub struct ColumnMetrics {
     /// Interior pressure gradient (least-squares slope over the interior bins) over the
     /// reference's slope on the same bins: 1 is right, 2 a column holding twice the pressure.
     pub gradient_ratio: f64,
-    /// (surface height - H_s) / H, time-averaged over the window.
+    /// Change of the surface height from the window's first half to its second, over H.
     pub surface_drift: f64,
-    /// (H - surface height) / (H - H_s): the compression shown over the reference's.
+    /// Drop of the centre of mass from H/2 over the reference's drop: the compression shown
+    /// over the reference's.
     pub compression_ratio: f64,
+    /// The rms difference of the two half-window pressure profiles over rho0 g H.
+    pub profile_change: f64,
     /// Largest fluid speed in the window over sqrt(g H).
     pub max_speed_ratio: f64,
-    /// Mean kinetic energy in the window over `M g H`.
+    /// Mean kinetic energy in the window over the elastic energy `M g^2 H^2 / (6 c^2)`.
     pub kinetic_ratio: f64,
 }
 
@@ -382,16 +419,26 @@ pub struct HydrostaticCheck {
     pub runs: Vec<ColumnRun>,
 }
 
-/// Runs every configuration (in parallel; each run is deterministic).
+/// Runs every configuration (in parallel, the most expensive first so that no large run is
+/// left alone at the end; each run is deterministic) and returns them in
+/// [`HydrostaticCheckConfig::cases`] order.
 pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticCheck {
     let cases = config.cases();
     let column = config.column;
     progress.set_length(cases.iter().map(|c| c.estimated_steps(&column)).sum());
-    let runs = cases
+    let cost =
+        |c: &ColumnCase| c.estimated_steps(&column) * (c.resolution as u64).pow(c.dim as u32);
+    let mut order: Vec<usize> = (0..cases.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(cost(&cases[i])));
+    let mut runs: Vec<(usize, ColumnRun)> = order
         .par_iter()
-        .map(|case| run_case(case, &column, &column, progress))
+        .map(|&i| (i, run_case(&cases[i], &column, &column, progress)))
         .collect();
-    HydrostaticCheck { column, runs }
+    runs.sort_by_key(|(i, _)| *i);
+    HydrostaticCheck {
+        column,
+        runs: runs.into_iter().map(|(_, run)| run).collect(),
+    }
 }
 
 /// Runs one configuration of `simulated` and measures it against the reference column
@@ -408,15 +455,85 @@ pub fn run_case(
     }
 }
 
-/// Sums over the averaging window.
-struct Window {
+/// Sums over one half of the averaging window.
+#[derive(Debug, Clone, Default)]
+struct HalfWindow {
     bins: Vec<BinSums>,
     samples: usize,
     density_ratio: f64,
     density_count: usize,
+    /// Sum over samples of the top layer's mean height plus dx/2.
     surface: f64,
+    /// Sum over samples of the fluid's mean height.
+    centre: f64,
     kinetic: f64,
+}
+
+impl HalfWindow {
+    fn new(bins: usize) -> Self {
+        Self {
+            bins: vec![BinSums::default(); bins],
+            ..Self::default()
+        }
+    }
+
+    /// The time-averaged profile of `sums`' bins, with the reference pressure at each bin's
+    /// mean height.
+    fn profile(sums: &[BinSums], reference: &Column) -> Vec<ProfileBin> {
+        sums.iter()
+            .filter(|b| b.count > 0)
+            .map(|b| {
+                let n = b.count as f64;
+                ProfileBin {
+                    y: b.y / n,
+                    pressure: b.pressure / n,
+                    density: b.density / n,
+                    reference: reference.pressure(b.y / n),
+                }
+            })
+            .collect()
+    }
+
+    fn mean(&self, sum: f64) -> f64 {
+        sum / self.samples as f64
+    }
+}
+
+/// The averaging window: its two halves, and the largest speed seen in it.
+struct Window {
+    halves: [HalfWindow; 2],
     max_speed: f64,
+}
+
+impl Window {
+    /// Both halves' bins added up.
+    fn bins(&self) -> Vec<BinSums> {
+        let [a, b] = &self.halves;
+        a.bins.iter().zip(&b.bins).map(|(a, b)| a.plus(b)).collect()
+    }
+
+    fn sum(&self, value: impl Fn(&HalfWindow) -> f64) -> f64 {
+        self.halves.iter().map(value).sum()
+    }
+
+    fn samples(&self) -> f64 {
+        self.sum(|h| h.samples as f64)
+    }
+
+    /// The rms over the bins of the difference between the halves' mean pressures.
+    fn profile_change(&self) -> f64 {
+        let [a, b] = &self.halves;
+        let (sum, n) = a
+            .bins
+            .iter()
+            .zip(&b.bins)
+            .filter(|(a, b)| a.count > 0 && b.count > 0)
+            .fold((0.0, 0usize), |(sum, n), (a, b)| {
+                let d = a.pressure / a.count as f64 - b.pressure / b.count as f64;
+                (sum + d * d, n + 1)
+            });
+        (sum / n as f64).sqrt()
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -427,6 +544,17 @@ struct BinSums {
     count: usize,
 }
 
+impl BinSums {
+    fn plus(&self, other: &BinSums) -> BinSums {
+        BinSums {
+            y: self.y + other.y,
+            pressure: self.pressure + other.pressure,
+            density: self.density + other.density,
+            count: self.count + other.count,
+        }
+    }
+}
+
 struct Runner<V> {
     particles: Particles<V>,
     params: Params,
@@ -435,6 +563,8 @@ struct Runner<V> {
     core: (f64, f64),
     /// Core particles in one lattice layer, the size of the top layer.
     layer: usize,
+    /// Total fluid mass.
+    mass: f64,
     heights: Vec<f64>,
 }
 
@@ -446,6 +576,7 @@ impl<V: Vector> Runner<V> {
         progress: &Progress,
     ) -> ColumnRun {
         let scene = case.scene(simulated);
+        let estimate = case.estimated_steps(simulated);
         let mut run = ColumnRun {
             case: *case,
             fluid_particles: 0,
@@ -454,50 +585,44 @@ impl<V: Vector> Runner<V> {
             metrics: None,
             profile: Vec::new(),
         };
-        let failed = |run: &mut ColumnRun, reason: String| {
-            run.outcome = Outcome::Failed { reason };
-        };
-        let particles = match scene.validate().and_then(|()| scene.build::<V>()) {
-            Ok(p) => p,
+        match scene.validate().and_then(|()| scene.build::<V>()) {
+            Ok(particles) => {
+                run.fluid_particles = particles.fluid_count();
+                let mut runner = Runner::new(particles, &scene, case, simulated);
+                match runner.simulate(&scene, simulated, &mut run.steps, estimate, progress) {
+                    Ok(window) => {
+                        let (metrics, profile) = runner.measure(&window, simulated, reference);
+                        run.outcome = Outcome::of(&metrics);
+                        run.metrics = Some(metrics);
+                        run.profile = profile;
+                    }
+                    Err(reason) => run.outcome = Outcome::Failed { reason },
+                }
+            }
             Err(e) => {
-                failed(&mut run, e.to_string());
-                return run;
+                run.outcome = Outcome::Failed {
+                    reason: e.to_string(),
+                }
             }
-        };
-        run.fluid_particles = particles.fluid_count();
-        let mut runner = Runner::new(particles, &scene, case, simulated);
-        match runner.simulate(&scene, simulated, &mut run.steps, progress) {
-            Ok(window) => {
-                let (metrics, profile) = runner.measure(&window, simulated, reference);
-                run.outcome = if metrics.max_speed_ratio > std::f64::consts::SQRT_2 {
-                    Outcome::Unstable {
-                        max_speed_ratio: metrics.max_speed_ratio,
-                    }
-                } else if metrics.kinetic_ratio < SETTLED_FRACTION {
-                    Outcome::Settled
-                } else {
-                    Outcome::Moving {
-                        kinetic_ratio: metrics.kinetic_ratio,
-                    }
-                };
-                run.metrics = Some(metrics);
-                run.profile = profile;
-            }
-            Err(reason) => failed(&mut run, reason),
         }
-        progress.inc(case.estimated_steps(simulated).saturating_sub(run.steps));
+        // Every run moves the bar by its estimate, however many steps it took.
+        progress.inc(estimate.saturating_sub(run.steps));
         run
     }
 
     fn new(particles: Particles<V>, scene: &Scene, case: &ColumnCase, column: &Column) -> Self {
         let (dx, h) = (scene.spacing, scene.params.h);
-        let core = (h, case.width(column.height) - h);
+        let mass = (0..particles.len())
+            .filter(|&i| particles.kind[i] == Kind::Fluid)
+            .map(|i| particles.mass[i])
+            .sum();
         let mut runner = Self {
             particles,
             params: scene.params,
             dx,
-            core,
+            core: (h, case.width(column.height) - h),
             layer: 0,
+            mass,
             heights: Vec::new(),
         };
         let top = column.height - dx;
@@ -522,21 +647,18 @@ impl<V: Vector> Runner<V> {
         scene: &Scene,
         column: &Column,
         steps: &mut u64,
+        estimate: u64,
         progress: &Progress,
     ) -> Result<Window, String> {
         let mut solver = Solver::<V>::new(&self.params).map_err(|e| e.to_string())?;
         let crossing = column.crossing_time();
         let damp_until = DAMPING_CROSSINGS * crossing;
         let window_from = scene.end_time - WINDOW_CROSSINGS * crossing;
+        let halfway = scene.end_time - 0.5 * WINDOW_CROSSINGS * crossing;
         let gamma = std::f64::consts::PI / crossing;
         let bins = (column.height / self.dx).round() as usize;
         let mut window = Window {
-            bins: vec![BinSums::default(); bins],
-            samples: 0,
-            density_ratio: 0.0,
-            density_count: 0,
-            surface: 0.0,
-            kinetic: 0.0,
+            halves: [HalfWindow::new(bins), HalfWindow::new(bins)],
             max_speed: 0.0,
         };
         while solver.time() < scene.end_time {
@@ -544,7 +666,9 @@ impl<V: Vector> Runner<V> {
                 .step(&mut self.particles, &self.params)
                 .map_err(|e| e.to_string())?;
             *steps = report.step;
-            progress.inc(1);
+            if report.step <= estimate {
+                progress.inc(1);
+            }
             if report.time < damp_until {
                 let factor = (-gamma * report.dt).exp();
                 for (v, kind) in self.particles.velocity.iter_mut().zip(&self.particles.kind) {
@@ -554,53 +678,58 @@ impl<V: Vector> Runner<V> {
                 }
                 solver.invalidate();
             } else if report.time >= window_from {
-                self.sample(&mut window);
+                let half = usize::from(report.time >= halfway);
+                window.max_speed = window.max_speed.max(self.sample(&mut window.halves[half]));
             }
         }
-        if window.samples == 0 {
+        if window.halves.iter().any(|h| h.samples == 0) {
             return Err("the run ended before its averaging window".into());
         }
         Ok(window)
     }
 
-    /// Adds the current state to the window's sums. Densities and pressures are those the
-    /// step's forces were computed with, positions those after it: they differ by one step's
-    /// motion, far below a bin.
-    fn sample(&mut self, window: &mut Window) {
+    /// Adds the current state to one half-window's sums and returns the largest fluid speed.
+    /// Densities and pressures are those the step's forces were computed with, positions
+    /// those after it: they differ by one step's motion, far below a bin.
+    fn sample(&mut self, half: &mut HalfWindow) -> f64 {
         let p = &self.particles;
         self.heights.clear();
+        let (mut max_speed, mut height_sum, mut fluid) = (0.0_f64, 0.0, 0usize);
         for i in 0..p.len() {
             if p.kind[i] != Kind::Fluid {
                 continue;
             }
-            let speed = p.velocity[i].length();
-            window.kinetic += 0.5 * p.mass[i] * speed * speed;
-            window.max_speed = window.max_speed.max(speed);
+            let y = p.position[i].component(1);
+            max_speed = max_speed.max(p.velocity[i].length());
+            height_sum += y;
+            fluid += 1;
             if !self.in_core(i) {
                 continue;
             }
-            let y = p.position[i].component(1);
             self.heights.push(y);
             // Particles above the initial surface (thrown out of an unstable column) are left
             // out of the profile.
-            let Some(bin) = window.bins.get_mut((y / self.dx).floor().max(0.0) as usize) else {
+            let Some(bin) = half.bins.get_mut((y / self.dx).floor().max(0.0) as usize) else {
                 continue;
             };
             bin.y += y;
             bin.pressure += p.pressure[i];
             bin.density += p.density[i];
             bin.count += 1;
-            window.density_ratio += p.density[i] / self.params.rho0;
-            window.density_count += 1;
+            half.density_ratio += p.density[i] / self.params.rho0;
+            half.density_count += 1;
         }
+        half.kinetic += totals(p, &self.params).kinetic;
+        half.centre += height_sum / fluid.max(1) as f64;
         let layer = self.layer.min(self.heights.len());
         if layer > 0 {
             let split = self.heights.len() - layer;
             self.heights.select_nth_unstable_by(split, f64::total_cmp);
             let top = &self.heights[split..];
-            window.surface += top.iter().sum::<f64>() / layer as f64 + 0.5 * self.dx;
+            half.surface += top.iter().sum::<f64>() / layer as f64 + 0.5 * self.dx;
         }
-        window.samples += 1;
+        half.samples += 1;
+        max_speed
     }
 
     /// The window's averages against the reference column.
@@ -610,50 +739,34 @@ impl<V: Vector> Runner<V> {
         simulated: &Column,
         reference: &Column,
     ) -> (ColumnMetrics, Vec<ProfileBin>) {
-        let profile: Vec<ProfileBin> = window
-            .bins
-            .iter()
-            .filter(|b| b.count > 0)
-            .map(|b| {
-                let n = b.count as f64;
-                ProfileBin {
-                    y: b.y / n,
-                    pressure: b.pressure / n,
-                    density: b.density / n,
-                    reference: reference.pressure(b.y / n),
-                }
-            })
-            .collect();
-        let samples = window.samples as f64;
-        let surface_height = window.surface / samples;
+        let profile = HalfWindow::profile(&window.bins(), reference);
+        let samples = window.samples();
+        let surface_height = window.sum(|h| h.surface) / samples;
         let h = self.params.h;
-        let wall: Vec<_> = profile.iter().filter(|b| b.y < h).copied().collect();
-        let surface: Vec<_> = profile
-            .iter()
-            .filter(|b| b.y > surface_height - h)
-            .copied()
-            .collect();
-        let interior: Vec<_> = profile
-            .iter()
-            .filter(|b| b.y >= h && b.y <= surface_height - h)
-            .copied()
-            .collect();
-        let mass: f64 = (0..self.particles.len())
-            .filter(|&i| self.particles.kind[i] == Kind::Fluid)
-            .map(|i| self.particles.mass[i])
-            .sum();
-        let potential_scale = mass * simulated.gravity * simulated.height;
-        let (height, h_s) = (reference.height, reference.surface());
+        let region = |keep: &dyn Fn(f64) -> bool| -> Vec<ProfileBin> {
+            profile.iter().filter(|b| keep(b.y)).copied().collect()
+        };
+        let wall = region(&|y| y < h);
+        let surface = region(&|y| y > surface_height - h);
+        let interior = region(&|y| y >= h && y <= surface_height - h);
+        let [first, second] = &window.halves;
+        let half_height = 0.5 * reference.height;
         let metrics = ColumnMetrics {
             l2_interior: relative_l2(&interior),
             l2_wall: relative_l2(&wall),
             l2_surface: relative_l2(&surface),
-            mean_density_ratio: window.density_ratio / window.density_count.max(1) as f64,
+            mean_density_ratio: window.sum(|h| h.density_ratio)
+                / window.sum(|h| h.density_count as f64),
             gradient_ratio: slope(&interior, |b| b.pressure) / slope(&interior, |b| b.reference),
-            surface_drift: (surface_height - h_s) / height,
-            compression_ratio: (height - surface_height) / (height - h_s),
+            surface_drift: (second.mean(second.surface) - first.mean(first.surface))
+                / reference.height,
+            compression_ratio: (half_height - window.sum(|h| h.centre) / samples)
+                / (half_height - reference.centre_of_mass()),
+            profile_change: window.profile_change() / reference.pressure_scale(),
             max_speed_ratio: window.max_speed / simulated.speed_scale(),
-            kinetic_ratio: window.kinetic / samples / potential_scale,
+            kinetic_ratio: window.sum(|h| h.kinetic)
+                / samples
+                / (self.mass * simulated.elastic_energy_per_mass()),
         };
         (metrics, profile)
     }

@@ -31,8 +31,12 @@ use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
 /// bit since `x_j - x_i = -(x_i - x_j)` exactly), so only the summation's round-off remains,
 /// ~N eps ~ 150 x 1.1e-16 ~ 2e-14 relative to the sum of magnitudes.
 pub const CONSERVATION_TOLERANCE: f64 = 1e-12;
-/// The bound the non-conservative control must exceed: far above round-off, far below the
-/// O(1e-2) that random pressures give it.
+/// The bound a non-conservative control's relative momentum figure must exceed, here and in
+/// the drift check ([`crate::checks::drift`]), whose figures are relative the same way (to a
+/// sum of magnitudes, so that round-off is ~eps per operation): far above round-off (~2e-14
+/// here, at most [`crate::checks::drift::round_off_tolerance`] = 2.2e-11 over the drift
+/// check's 1000 steps), far below what the control's unbalanced pair forces give (measured
+/// ~2e-2 here with random pressures, 0.1 to 1 over a drift run).
 pub const CONTROL_THRESHOLD: f64 = 1e-6;
 
 /// Lattice spacing dx (m).

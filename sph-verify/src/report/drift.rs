@@ -3,11 +3,12 @@
 //! (2D, every form, both integrators) and `momentum_drift_energy_{2d,3d}` (energy drift per
 //! kernel set).
 
-use super::{Report, ReportError, SummaryRow, Verdict, form_colour};
+use super::{Report, ReportError, SummaryRow, Verdict, form_colour, max_nan, min_nan};
 use crate::checks::drift::{
-    ARTIFICIAL_ALPHA, CONTROL_THRESHOLD, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET,
-    ViscosityCase, round_off_tolerance,
+    ARTIFICIAL_ALPHA, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET, ViscosityCase,
+    round_off_tolerance,
 };
+use crate::checks::momentum::CONTROL_THRESHOLD;
 use crate::plot::{Figure, Panel, Series};
 use serde::Serialize;
 use sph_core::{Integrator, PressureForm};
@@ -188,7 +189,7 @@ fn drift_figure(check: &DriftCheck) -> Option<Figure> {
                 && r.viscosity == ViscosityCase::None
         })
     };
-    let integrators: Vec<Integrator> = [Integrator::SymplecticEuler, Integrator::Leapfrog]
+    let integrators: Vec<Integrator> = Integrator::ALL
         .into_iter()
         .filter(|&i| runs(i).next().is_some())
         .collect();
@@ -238,6 +239,7 @@ fn drift_figure(check: &DriftCheck) -> Option<Figure> {
                     ENERGY_RANGE
                 }),
                 reference: round_off.then(|| (tolerance, "round-off tolerance".to_owned())),
+                markers: false,
             });
         }
     }
@@ -331,15 +333,10 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
     })
 }
 
-/// `max` that propagates NaN (a NaN drift must not pass as small).
-fn max_nan(values: impl Iterator<Item = f64>) -> f64 {
-    values.fold(0.0, |m, v| {
-        if v.is_nan() || m.is_nan() {
-            f64::NAN
-        } else {
-            m.max(v)
-        }
-    })
+/// Whether a run stopped at its first step: it measured its start (one sample) and took no
+/// step, so it has no drift to show.
+fn stopped_at_first_step(r: &DriftRun) -> bool {
+    !r.completed() && r.steps == 0 && !r.samples.is_empty()
 }
 
 fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
@@ -359,10 +356,17 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
         .iter()
         .filter(|r| r.form.conserves_momentum() && !r.samples.is_empty())
         .collect();
-    let control: Vec<&DriftRun> = check
-        .of_form(PressureForm::NonConservative)
-        .filter(|r| r.samples.len() > 1)
+    // Every control run counts: one that took steps by its drift; one that stopped at its
+    // first step (a blow-up at once: it certainly did not conserve) as failing to conserve;
+    // one that could not start (no sample) is named, and leaves the control unshown.
+    let control: Vec<&DriftRun> = check.of_form(PressureForm::NonConservative).collect();
+    let control_measured: Vec<&DriftRun> = control
+        .iter()
+        .copied()
+        .filter(|r| !r.samples.is_empty() && !stopped_at_first_step(r))
         .collect();
+    let control_stopped = control.iter().filter(|r| stopped_at_first_step(r)).count();
+    let control_unstarted = control.iter().filter(|r| r.samples.is_empty()).count();
     let scope = scope_text(check);
     let quantities: [(&str, RunValue); 2] = [
         ("linear momentum", DriftRun::max_momentum_drift),
@@ -388,19 +392,41 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             ));
         }
         if !control.is_empty() {
-            let min = control
-                .iter()
-                .map(|r| drift(r))
-                .fold(f64::INFINITY, f64::min);
+            let min = min_nan(control_measured.iter().map(|r| drift(r)));
+            let mut measured = if control_measured.is_empty() {
+                "no run took a step".to_owned()
+            } else if control_measured.len() < control.len() {
+                format!(
+                    "{min:.1e} ({} runs that took steps)",
+                    control_measured.len()
+                )
+            } else {
+                format!("{min:.1e}")
+            };
+            if control_stopped > 0 {
+                let _ = write!(
+                    measured,
+                    "; {control_stopped} stopped at the first step (a blow-up: counted as failing \
+                     to conserve)"
+                );
+            }
+            if control_unstarted > 0 {
+                let _ = write!(
+                    measured,
+                    "; {control_unstarted} did not start (no measurement: not shown to fail)"
+                );
+            }
+            let ok =
+                control_unstarted == 0 && (control_measured.is_empty() || min > CONTROL_THRESHOLD);
             rows.push(row(
                 format!(
                     "{name}: min rel. drift, {} (control, {} runs)",
                     PressureForm::NonConservative,
                     control.len()
                 ),
-                format!("{min:.1e}"),
+                measured,
                 format!("> {CONTROL_THRESHOLD:.0e} (the control must fail)"),
-                Verdict::from_pass(min > CONTROL_THRESHOLD),
+                Verdict::from_pass(ok),
             ));
         }
     }
@@ -454,7 +480,7 @@ fn scope_text(check: &DriftCheck) -> String {
         .iter()
         .filter(|&&s| check.runs.iter().any(|r| r.kernel_set == s))
         .count();
-    let integrators = [Integrator::SymplecticEuler, Integrator::Leapfrog]
+    let integrators = Integrator::ALL
         .iter()
         .filter(|&&i| check.runs.iter().any(|r| r.integrator == i))
         .count();
@@ -473,19 +499,27 @@ fn scope_text(check: &DriftCheck) -> String {
     )
 }
 
-/// A run's max energy drift, marked if the run stopped early.
+/// A run's max energy drift, with its final drift beside it (the max is set by the acoustic
+/// transient of the first ~10 steps; the final one is what the integrator and form leave
+/// after it), marked if the run stopped early.
 fn energy_text(r: &DriftRun) -> String {
-    let mut text = format!("{:.1e}", r.max_energy_drift());
+    let mut text = format!(
+        "{:.1e} (final {:+.1e}",
+        r.max_energy_drift(),
+        r.final_energy_drift()
+    );
     if !r.completed() {
-        let _ = write!(text, " (stopped after {} steps)", r.steps);
+        let _ = write!(text, ", stopped after {} steps", r.steps);
     }
+    text.push(')');
     text
 }
 
-/// Per integrator and form, no viscosity, base dt: max |E - E0| / KE0 per kernel set.
+/// Per integrator and form, no viscosity, base dt: max |E - E0| / KE0 per kernel set, and
+/// the final (E - E0) / KE0.
 fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for integrator in [Integrator::SymplecticEuler, Integrator::Leapfrog] {
+    for integrator in Integrator::ALL {
         for form in PressureForm::ALL {
             let runs: Vec<&DriftRun> = check
                 .of_form(form)
@@ -509,7 +543,8 @@ fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             rows.push(SummaryRow::new(
                 CHECK,
                 format!(
-                    "energy, {form}, {}, no viscosity: max abs(E - E0) / KE0 over every step of {t_end:.3} s",
+                    "energy, {form}, {}, no viscosity: max abs(E - E0) / KE0 over every step of \
+                     {t_end:.3} s (final (E - E0) / KE0, at the last step)",
                     integrator.as_str()
                 ),
                 measured.join("; "),
@@ -556,7 +591,7 @@ fn energy_criterion(form: PressureForm, integrator: Integrator) -> String {
 /// The energy lost to artificial viscosity: final (E - E0) / KE0 per form, over kernel sets.
 fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for integrator in [Integrator::SymplecticEuler, Integrator::Leapfrog] {
+    for integrator in Integrator::ALL {
         let runs: Vec<&DriftRun> = check
             .base_runs()
             .filter(|r| {
@@ -578,8 +613,8 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                         .filter(|r| r.dim == dim && r.kernel_set == set)
                         .map(|r| r.final_energy_drift())
                         .collect();
-                    let lo = finals.iter().copied().fold(f64::INFINITY, f64::min);
-                    let hi = finals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let lo = min_nan(finals.iter().copied());
+                    let hi = max_nan(finals.iter().copied());
                     (!finals.is_empty()).then(|| format!("{set} {lo:+.2} to {hi:+.2}"))
                 })
                 .collect();
@@ -596,7 +631,11 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                 integrator.as_str()
             ),
             measured.join("; "),
-            "none; dissipation, negative by construction (viscosity-limited)".into(),
+            "none; the viscosity only dissipates, so E falls where the pressure force conserves \
+             it (poly6-only, cubic, wendland-c2); not with muller (poly6 density, spiky \
+             gradient: not variational), whose pressure force adds energy faster than the \
+             viscosity removes it, so E rises instead"
+                .into(),
             Verdict::Finding,
         ));
     }
@@ -621,7 +660,7 @@ fn refinement_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             .map(|(base, fine)| {
                 let (coarse, finer) = (base.max_energy_drift(), fine.max_energy_drift());
                 format!(
-                    "{}: {} -> {} (ratio {:.1})",
+                    "{}: {} -> {} (ratio of the maxima {:.1})",
                     base.integrator.as_str(),
                     energy_text(base),
                     energy_text(fine),

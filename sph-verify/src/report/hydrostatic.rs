@@ -2,7 +2,8 @@
 
 use super::{Report, ReportError, SummaryRow, Verdict, form_colour};
 use crate::checks::hydrostatic::{
-    Column, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, convergence_order,
+    Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome,
+    SETTLED_TOLERANCE, convergence_order,
 };
 use crate::plot::{Figure, Panel, Series};
 use serde::Serialize;
@@ -74,6 +75,7 @@ struct RunRow {
     lattice_gradient_ratio: f64,
     surface_drift: f64,
     compression_ratio: f64,
+    profile_change: f64,
     max_speed_ratio: f64,
     kinetic_ratio: f64,
     /// Why a run failed (empty otherwise).
@@ -103,6 +105,7 @@ impl RunRow {
             lattice_gradient_ratio: run.case.lattice_gradient_ratio(),
             surface_drift: get(|m| m.surface_drift),
             compression_ratio: get(|m| m.compression_ratio),
+            profile_change: get(|m| m.profile_change),
             max_speed_ratio: get(|m| m.max_speed_ratio),
             kinetic_ratio: get(|m| m.kinetic_ratio),
             reason: match &run.outcome {
@@ -154,13 +157,11 @@ pub fn write_hydrostatic_report(
         report.write_csv("hydrostatic_profile.csv", profile_rows(check))?,
         report.write_csv("hydrostatic_order.csv", order_rows(check))?,
     ];
-    for dim in [2, 3] {
-        if let Some(resolution) = finest(check, dim) {
-            files.extend(report.save_figure(
-                &format!("hydrostatic_pressure_{dim}d"),
-                &pressure_figure(check, dim, resolution),
-            )?);
-        }
+    for (dim, resolution) in configurations(check) {
+        files.extend(report.save_figure(
+            &format!("hydrostatic_pressure_{dim}d_h{resolution}"),
+            &pressure_figure(check, dim, resolution),
+        )?);
     }
     files.extend(report.save_figure("hydrostatic_convergence", &convergence_figure(check))?);
     files.extend(report.save_figure("hydrostatic_density", &density_figure(check))?);
@@ -178,17 +179,45 @@ fn finest(check: &HydrostaticCheck, dim: usize) -> Option<usize> {
         .max()
 }
 
-/// The 2D resolutions, coarse to fine.
-fn resolutions_2d(check: &HydrostaticCheck) -> Vec<usize> {
-    let mut resolutions: Vec<usize> = check
+/// The (dimension, resolution) pairs that were run, 2D first, coarse to fine.
+fn configurations(check: &HydrostaticCheck) -> Vec<(usize, usize)> {
+    let mut pairs: Vec<(usize, usize)> = check
         .runs
         .iter()
-        .filter(|r| r.case.dim == 2)
-        .map(|r| r.case.resolution)
+        .map(|r| (r.case.dim, r.case.resolution))
         .collect();
-    resolutions.sort_unstable();
-    resolutions.dedup();
-    resolutions
+    pairs.sort_unstable();
+    pairs.dedup();
+    pairs
+}
+
+/// The 2D resolutions, coarse to fine.
+fn resolutions_2d(check: &HydrostaticCheck) -> Vec<usize> {
+    configurations(check)
+        .into_iter()
+        .filter(|&(dim, _)| dim == 2)
+        .map(|(_, resolution)| resolution)
+        .collect()
+}
+
+/// The metrics of a run that settled.
+fn settled(run: &ColumnRun) -> Option<ColumnMetrics> {
+    run.metrics.filter(|_| run.outcome == Outcome::Settled)
+}
+
+/// The metrics of a run that settled or is still moving, but not unstable or failed.
+fn reached_window(run: &ColumnRun) -> Option<ColumnMetrics> {
+    run.metrics
+        .filter(|_| matches!(run.outcome, Outcome::Settled | Outcome::Moving { .. }))
+}
+
+/// " (moving / settled)" if any of `runs` did not settle, else "".
+fn outcomes_unless_settled(runs: &[&ColumnRun]) -> String {
+    if runs.iter().all(|r| r.outcome == Outcome::Settled) {
+        return String::new();
+    }
+    let names: Vec<&str> = runs.iter().map(|r| r.outcome.as_str()).collect();
+    format!(" ({})", names.join(" / "))
 }
 
 fn profile_rows(check: &HydrostaticCheck) -> impl Iterator<Item = ProfileRow> + '_ {
@@ -209,7 +238,8 @@ fn profile_rows(check: &HydrostaticCheck) -> impl Iterator<Item = ProfileRow> + 
     })
 }
 
-/// The (dx / H, error) points of one form, set and region over the 2D resolutions.
+/// The (dx / H, error) points of one form, set and region over the 2D resolutions at
+/// which it settled.
 fn error_points(
     check: &HydrostaticCheck,
     form: PressureForm,
@@ -218,10 +248,7 @@ fn error_points(
 ) -> Vec<(f64, f64)> {
     check
         .of(2, form, kernel_set)
-        .filter_map(|r| {
-            let m = r.metrics.as_ref()?;
-            Some((1.0 / r.case.resolution as f64, region.error(m)))
-        })
+        .filter_map(|r| Some((1.0 / r.case.resolution as f64, region.error(&settled(r)?))))
         .collect()
 }
 
@@ -293,21 +320,22 @@ fn pressure_figure(check: &HydrostaticCheck, dim: usize, resolution: usize) -> F
                 y_label: "p / (rho0 g H)".into(),
                 series,
                 y_range: Some(PRESSURE_AXIS),
-                reference: None,
+                ..Panel::default()
             }
         })
         .collect();
     Figure {
         title: format!(
-            "Settled column, {dim}D, H/dx = {resolution}, h = {H_OVER_DX} dx: time-averaged pressure"
+            "Hydrostatic column, {dim}D, H/dx = {resolution}, h = {H_OVER_DX} dx: time-averaged pressure (outcome in brackets)"
         ),
         panels,
         columns: 2,
     }
 }
 
-/// log10 of the 2D pressure error against log10 (H/dx): one row of panels per region, one
-/// panel per kernel set, forms as series labelled with the fitted order.
+/// log10 of the 2D pressure error of the settled runs against log10 (dx/H), so that the
+/// drawn slope is the fitted order: one row of panels per region, one panel per kernel set,
+/// forms as series labelled with the order.
 fn convergence_figure(check: &HydrostaticCheck) -> Figure {
     let mut panels = Vec::new();
     for region in Region::ALL {
@@ -320,7 +348,7 @@ fn convergence_figure(check: &HydrostaticCheck) -> Figure {
                         label: format!("{form} (order {:.2})", convergence_order(&points)),
                         points: points
                             .iter()
-                            .map(|(dx, e)| ((1.0 / dx).log10(), e.log10()))
+                            .map(|(dx, e)| (dx.log10(), e.log10()))
                             .collect(),
                         colour: form_colour(form),
                     }
@@ -328,173 +356,227 @@ fn convergence_figure(check: &HydrostaticCheck) -> Figure {
                 .collect();
             panels.push(Panel {
                 title: format!("{kernel_set}, {}", region.as_str()),
-                x_label: "log10(H/dx)".into(),
+                x_label: "log10(dx/H)".into(),
                 y_label: "log10(rel. L2 pressure error)".into(),
                 series,
                 y_range: Some(-3.0..1.0),
-                reference: None,
+                markers: true,
+                ..Panel::default()
             });
         }
     }
     Figure {
-        title: "Hydrostatic pressure error against resolution (2D; order fitted to ln e vs ln dx)"
-            .into(),
+        title:
+            "Hydrostatic pressure error of the settled runs against resolution (2D; slope = order)"
+                .into(),
         panels,
         columns: KernelSetName::ALL.len(),
     }
 }
 
-/// Mean density over rho0 against resolution (2D), one panel per kernel set.
+/// Mean density over rho0 of every configuration (x: its index in [`configurations`]), one
+/// panel per kernel set, forms as series; unstable and failed runs are left out.
 fn density_figure(check: &HydrostaticCheck) -> Figure {
     let reference = check.column.mean_density_ratio();
+    let configurations = configurations(check);
+    let x_label = configurations
+        .iter()
+        .enumerate()
+        .map(|(i, (dim, resolution))| format!("{}: {dim}D H/dx {resolution}", i + 1))
+        .collect::<Vec<_>>()
+        .join(", ");
     let panels = KernelSetName::ALL
         .iter()
         .map(|&kernel_set| Panel {
-            title: format!("{kernel_set} (2D)"),
-            x_label: "H/dx".into(),
+            title: format!("{kernel_set}"),
+            x_label: x_label.clone(),
             y_label: "mean rho / rho0".into(),
             series: PressureForm::ALL
                 .iter()
                 .map(|&form| Series {
                     label: form.to_string(),
-                    points: check
-                        .of(2, form, kernel_set)
-                        .filter_map(|r| {
-                            let m = r.metrics.as_ref()?;
-                            Some((r.case.resolution as f64, m.mean_density_ratio))
+                    points: configurations
+                        .iter()
+                        .enumerate()
+                        .filter_map(|(i, &(dim, resolution))| {
+                            let run = check
+                                .of(dim, form, kernel_set)
+                                .find(|r| r.case.resolution == resolution)?;
+                            Some(((i + 1) as f64, reached_window(run)?.mean_density_ratio))
                         })
                         .collect(),
                     colour: form_colour(form),
                 })
                 .collect(),
-            y_range: Some(0.99..1.02),
+            y_range: Some(0.995..1.02),
             reference: Some((reference, format!("exact {reference:.4}"))),
+            markers: true,
         })
         .collect();
     Figure {
-        title: "Mean density of the settled column (core particles, time-averaged)".into(),
+        title: "Mean density of the column (core particles, time-averaged; unstable runs left out)"
+            .into(),
         panels,
         columns: 2,
     }
 }
 
 fn summary_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
-    let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(CHECK, item, measured, criterion, verdict)
-    };
     let mut rows = vec![row(
-        "outcomes of all configurations (settled: mean kinetic energy < 1e-3 M g H)".into(),
+        format!(
+            "outcomes of all configurations (settled: half-window profiles within \
+             {SETTLED_TOLERANCE} rho0 g H; unstable: a speed above sqrt(2 g H))"
+        ),
         outcome_counts(check),
         "reported".into(),
-        Verdict::Finding,
     )];
-    let Some(resolution) = finest(check, 2) else {
-        return rows;
-    };
-    let at = |form, kernel_set| {
-        check
-            .of(2, form, kernel_set)
-            .find(|r| r.case.resolution == resolution)
-            .and_then(|r| r.metrics.map(|m| (r, m)))
-    };
-    let compared = [
-        PressureForm::DensityWeighted,
-        PressureForm::MeanPressure,
-        PressureForm::PressureSum,
-    ];
-    for region in Region::ALL {
-        let mut measured = String::new();
-        let mut wins = [0usize; 3];
-        for kernel_set in KernelSetName::ALL {
-            // The error of each compared form, if its run settled (only those are ranked).
-            let errors: Vec<(String, Option<f64>)> = compared
-                .iter()
-                .map(|&f| match at(f, kernel_set) {
-                    Some((run, m)) if run.outcome == Outcome::Settled => {
-                        let e = region.error(&m);
-                        (format!("{e:.3}"), Some(e).filter(|e| e.is_finite()))
-                    }
-                    Some((run, _)) => (run.outcome.as_str().to_owned(), None),
-                    None => ("-".to_owned(), None),
-                })
-                .collect();
-            let texts: Vec<&str> = errors.iter().map(|(t, _)| t.as_str()).collect();
-            let _ = write!(measured, "{kernel_set}: {}; ", texts.join(" / "));
-            if let Some(best) = (0..3)
-                .filter_map(|i| errors[i].1.map(|e| (i, e)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-            {
-                wins[best.0] += 1;
-            }
-        }
-        let verdict_text = compared
-            .iter()
-            .zip(wins)
-            .filter(|(_, w)| *w > 0)
-            .map(|(f, w)| format!("{f} best in {w}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        let _ = write!(measured, "{verdict_text} (of the settled runs)");
-        rows.push(row(
-            format!(
-                "rel. L2 pressure error {}, 2D H/dx = {resolution} \
-                 (density-weighted / mean-pressure / pressure-sum)",
-                region.description()
-            ),
-            measured,
-            "exact linear-EOS column; lower is better".into(),
-            Verdict::Finding,
-        ));
+    rows.extend(Region::ALL.map(|region| form_ratio_row(check, region)));
+    if let Some(resolution) = finest(check, 2) {
+        rows.extend(Region::ALL.map(|region| region_row(check, resolution, region)));
+        rows.push(mean_pressure_row(check, resolution));
+        rows.push(lattice_prediction_row(check, resolution));
     }
+    rows.extend(
+        [PressureForm::DensityWeighted, PressureForm::PressureSum].map(|f| order_row(check, f)),
+    );
+    rows
+}
+
+/// A finding of this check.
+fn row(item: String, measured: String, criterion: String) -> SummaryRow {
+    SummaryRow::new(CHECK, item, measured, criterion, Verdict::Finding)
+}
+
+/// The 2D run of `form` and `kernel_set` at `resolution`.
+fn run_at(
+    check: &HydrostaticCheck,
+    form: PressureForm,
+    kernel_set: KernelSetName,
+    resolution: usize,
+) -> Option<&ColumnRun> {
+    check
+        .of(2, form, kernel_set)
+        .find(|r| r.case.resolution == resolution)
+}
+
+/// The forms the accuracy rows compare (the control is left out).
+const COMPARED: [PressureForm; 3] = [
+    PressureForm::DensityWeighted,
+    PressureForm::MeanPressure,
+    PressureForm::PressureSum,
+];
+
+/// The error in `region` of each compared form at the finest 2D resolution, per kernel set,
+/// and which form is lowest, counted over the kernel sets in which all three settled.
+fn region_row(check: &HydrostaticCheck, resolution: usize, region: Region) -> SummaryRow {
     let mut measured = String::new();
+    let mut wins = [0usize; 3];
     for kernel_set in KernelSetName::ALL {
-        let (Some((ra, a)), Some((rb, b))) = (
-            at(PressureForm::DensityWeighted, kernel_set),
-            at(PressureForm::MeanPressure, kernel_set),
-        ) else {
-            continue;
-        };
-        if ra.outcome != Outcome::Settled || rb.outcome != Outcome::Settled {
-            let _ = write!(
-                measured,
-                "{kernel_set}: not compared ({} / {}); ",
-                rb.outcome.as_str(),
-                ra.outcome.as_str()
-            );
-        } else {
-            let _ = write!(
-                measured,
-                "{kernel_set}: gradient {:.2} vs {:.2}, mean rho/rho0 - 1 {:.4} vs {:.4} (x{:.2}), \
-                 surface drop x{:.2} vs x{:.2}; ",
-                b.gradient_ratio,
-                a.gradient_ratio,
-                b.mean_density_ratio - 1.0,
-                a.mean_density_ratio - 1.0,
-                (b.mean_density_ratio - 1.0) / (a.mean_density_ratio - 1.0),
-                b.compression_ratio,
-                a.compression_ratio,
-            );
+        let runs: Vec<Option<&ColumnRun>> = COMPARED
+            .iter()
+            .map(|&f| run_at(check, f, kernel_set, resolution))
+            .collect();
+        let texts: Vec<String> = runs
+            .iter()
+            .map(|r| match r {
+                Some(run) => settled(run).map_or_else(
+                    || run.outcome.as_str().to_owned(),
+                    |m| format!("{:.3}", region.error(&m)),
+                ),
+                None => "-".into(),
+            })
+            .collect();
+        let _ = write!(measured, "{kernel_set}: {}; ", texts.join(" / "));
+        let errors: Option<Vec<f64>> = runs
+            .iter()
+            .map(|r| settled((*r)?).map(|m| region.error(&m)))
+            .collect();
+        if let Some(best) = errors.and_then(|e| {
+            (0..3)
+                .filter(|&i| e[i].is_finite())
+                .min_by(|&a, &b| e[a].total_cmp(&e[b]))
+        }) {
+            wins[best] += 1;
         }
     }
-    rows.push(row(
+    let ranked = COMPARED
+        .iter()
+        .zip(wins)
+        .filter(|(_, w)| *w > 0)
+        .map(|(f, w)| format!("{f} lowest in {w}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let _ = write!(
+        measured,
+        "{} (kernel sets where all three settled)",
+        if ranked.is_empty() {
+            "none ranked"
+        } else {
+            &ranked
+        }
+    );
+    row(
+        format!(
+            "rel. L2 pressure error {}, 2D H/dx = {resolution} \
+             (density-weighted / mean-pressure / pressure-sum)",
+            region.description()
+        ),
+        measured,
+        "exact linear-EOS column; lower is better".into(),
+    )
+}
+
+/// What MeanPressure's 1/2 does to the settled column, against DensityWeighted.
+fn mean_pressure_row(check: &HydrostaticCheck, resolution: usize) -> SummaryRow {
+    let mut parts = Vec::new();
+    for kernel_set in KernelSetName::ALL {
+        let pair = (
+            run_at(check, PressureForm::MeanPressure, kernel_set, resolution),
+            run_at(check, PressureForm::DensityWeighted, kernel_set, resolution),
+        );
+        let (Some(b), Some(a)) = pair else { continue };
+        parts.push(match (reached_window(b), reached_window(a)) {
+            (Some(mb), Some(ma)) => format!(
+                "{kernel_set}{}: gradient {:.2} vs {:.2}, mean rho/rho0 - 1 {:.4} vs {:.4} \
+                 (x{:.2}), centre-of-mass drop x{:.2} vs x{:.2}",
+                outcomes_unless_settled(&[b, a]),
+                mb.gradient_ratio,
+                ma.gradient_ratio,
+                mb.mean_density_ratio - 1.0,
+                ma.mean_density_ratio - 1.0,
+                (mb.mean_density_ratio - 1.0) / (ma.mean_density_ratio - 1.0),
+                mb.compression_ratio,
+                ma.compression_ratio,
+            ),
+            _ => format!(
+                "{kernel_set}: not compared ({} / {})",
+                b.outcome.as_str(),
+                a.outcome.as_str()
+            ),
+        });
+    }
+    row(
         format!(
             "mean-pressure (with the 1/2) against density-weighted, 2D H/dx = {resolution}: \
-             interior pressure gradient / exact, compression, surface drop / exact"
+             interior pressure gradient / exact, compression, centre-of-mass drop / exact"
         ),
-        measured.trim_end_matches("; ").to_owned(),
+        parts.join("; "),
         format!(
-            "exact: gradient 1, mean rho/rho0 - 1 = {:.4}, surface drop 1",
+            "exact: gradient 1, mean rho/rho0 - 1 = {:.4}, drop 1",
             check.column.mean_density_ratio() - 1.0
         ),
-        Verdict::Finding,
-    ));
+    )
+}
+
+/// The settled runs' interior gradient against the lattice prediction S/(f mu).
+fn lattice_prediction_row(check: &HydrostaticCheck, resolution: usize) -> SummaryRow {
     let predictions: Vec<String> = check
         .runs
         .iter()
-        .filter(|r| r.outcome == Outcome::Settled && r.case.form != PressureForm::PressureSum)
+        .filter(|r| r.case.form != PressureForm::PressureSum)
         .filter(|r| r.case.dim == 3 || r.case.resolution == resolution)
         .filter_map(|r| {
-            let m = r.metrics?;
+            let m = settled(r)?;
             Some(format!(
                 "{}D {} {}: {:.3} vs {:.3}",
                 r.case.dim,
@@ -505,34 +587,82 @@ fn summary_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
             ))
         })
         .collect();
-    rows.push(row(
+    row(
         format!(
-            "interior pressure gradient / exact against the lattice prediction 1/(f mu) \
+            "interior pressure gradient / exact against the lattice prediction S/(f mu) \
              (settled runs, 2D H/dx = {resolution} and 3D; pressure-sum as density-weighted)"
         ),
         predictions.join("; "),
-        "mu: the pressure kernel's lattice gradient moment at h = 2 dx (Check 1); f = 1/2 for mean-pressure".into(),
-        Verdict::Finding,
-    ));
-    for form in [PressureForm::DensityWeighted, PressureForm::PressureSum] {
-        let orders: Vec<String> = KernelSetName::ALL
-            .iter()
-            .map(|&k| {
-                let order = convergence_order(&error_points(check, form, k, Region::Interior));
-                format!("{k} {order:.2}")
-            })
-            .collect();
-        rows.push(row(
+        "S: the density kernel's lattice sum, mu: the pressure kernel's lattice gradient \
+         moment, at h = 2 dx (Check 1); f = 1/2 for mean-pressure"
+            .into(),
+    )
+}
+
+/// The fitted order of the interior error of `form`, per kernel set.
+fn order_row(check: &HydrostaticCheck, form: PressureForm) -> SummaryRow {
+    let orders: Vec<String> = KernelSetName::ALL
+        .iter()
+        .map(|&k| {
+            let points = error_points(check, form, k, Region::Interior);
             format!(
-                "{form}: fitted order of the interior pressure error, 2D H/dx = {:?}, h = {H_OVER_DX} dx",
-                resolutions_2d(check)
-            ),
-            orders.join(", "),
-            "h/dx fixed: no convergence expected from the kernel's lattice error".into(),
-            Verdict::Finding,
-        ));
-    }
-    rows
+                "{k} {:.2} ({} resolutions)",
+                convergence_order(&points),
+                points.len()
+            )
+        })
+        .collect();
+    row(
+        format!(
+            "{form}: fitted order of the interior pressure error over the settled 2D runs, \
+             H/dx = {:?}, h = {H_OVER_DX} dx",
+            resolutions_2d(check)
+        ),
+        orders.join(", "),
+        "h/dx fixed: no convergence expected from the kernel's lattice error".into(),
+    )
+}
+
+/// The pressure-sum error over the density-weighted one in `region`, over every
+/// configuration (dimension, resolution, kernel set) in which both settled: median and range.
+fn form_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
+    let settled_error = |form, case: &ColumnCase| {
+        check
+            .runs
+            .iter()
+            .find(|r| r.case == ColumnCase { form, ..*case })
+            .and_then(settled)
+            .map(|m| region.error(&m))
+    };
+    let mut ratios: Vec<f64> = check
+        .runs
+        .iter()
+        .filter(|r| r.case.form == PressureForm::DensityWeighted)
+        .filter_map(|r| {
+            let a = settled_error(PressureForm::DensityWeighted, &r.case)?;
+            let b = settled_error(PressureForm::PressureSum, &r.case)?;
+            Some(b / a).filter(|x| x.is_finite())
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let measured = match (ratios.first(), ratios.last()) {
+        (Some(lo), Some(hi)) => format!(
+            "median {:.2}, range {lo:.2} to {hi:.2}; lower in {} of {}",
+            (ratios[(ratios.len() - 1) / 2] + ratios[ratios.len() / 2]) / 2.0,
+            ratios.iter().filter(|&&x| x < 1.0).count(),
+            ratios.len()
+        ),
+        _ => "no configuration where both settled".into(),
+    };
+    row(
+        format!(
+            "pressure-sum / density-weighted rel. L2 pressure error {}, every configuration \
+             where both settled",
+            region.description()
+        ),
+        measured,
+        "below 1: pressure-sum (form B without the 1/2) more accurate".into(),
+    )
 }
 
 /// "settled 40, moving 12, unstable 10, failed 2 of 64: unstable ...".

@@ -206,3 +206,32 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
     }
     md
 }
+
+/// The largest of `values`, NaN if any value is NaN or there are none: a NaN figure (or no
+/// figure at all) must not pass as small ([`f64::max`] drops NaN, and a fold from zero or
+/// minus infinity turns an empty or all-NaN list into a passing number).
+pub(crate) fn max_nan(values: impl IntoIterator<Item = f64>) -> f64 {
+    extreme_nan(values, f64::max)
+}
+
+/// The smallest of `values`, NaN if any value is NaN or there are none: a NaN figure (or no
+/// figure at all) must not pass as large ([`f64::min`] drops NaN, and a fold from infinity
+/// turns an empty or all-NaN list into infinity, which passes any "must exceed" bound).
+pub(crate) fn min_nan(values: impl IntoIterator<Item = f64>) -> f64 {
+    extreme_nan(values, f64::min)
+}
+
+/// `values` folded with `pick`, NaN if any value is NaN or there are none.
+fn extreme_nan(values: impl IntoIterator<Item = f64>, pick: fn(f64, f64) -> f64) -> f64 {
+    let mut values = values.into_iter();
+    let Some(first) = values.next() else {
+        return f64::NAN;
+    };
+    values.fold(first, |m, v| {
+        if m.is_nan() || v.is_nan() {
+            f64::NAN
+        } else {
+            pick(m, v)
+        }
+    })
+}

@@ -1,6 +1,6 @@
 //! The momentum check's table and summary rows.
 
-use super::{Report, ReportError, SummaryRow, Verdict};
+use super::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
 use crate::checks::momentum::{
     CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures,
 };
@@ -53,9 +53,10 @@ fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
     let row = |item, measured, criterion, verdict| {
         SummaryRow::new(CHECK, item, measured, criterion, verdict)
     };
-    let max = |force, form, value: fn(&MomentumFigures) -> f64| {
-        check.of(force, form).map(value).fold(0.0_f64, f64::max)
-    };
+    // NaN-propagating (and NaN over no figures), so that neither a NaN nor a missing
+    // figure passes.
+    let max =
+        |force, form, value: fn(&MomentumFigures) -> f64| max_nan(check.of(force, form).map(value));
     let criterion = format!("< {CONSERVATION_TOLERANCE:.0e}");
     let mut rows = Vec::new();
     let conserving = PressureForm::ALL
@@ -80,8 +81,9 @@ fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
         ));
         let t = max(force, form, |m| m.rel_torque_sum);
         // Müller's pair force is along v_j - v_i, not r_ij: it need not conserve angular
-        // momentum, so a torque above round-off is reported as a finding, not a failure.
-        let (t_criterion, verdict) = if force == ForceKind::MullerViscosity {
+        // momentum, so a torque above round-off is reported as a finding, not a failure (a
+        // NaN torque is still a failure: it measures nothing).
+        let (t_criterion, verdict) = if force == ForceKind::MullerViscosity && !t.is_nan() {
             if t < CONSERVATION_TOLERANCE {
                 (criterion.clone(), Verdict::Pass)
             } else {
@@ -104,10 +106,11 @@ fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
         ));
     }
     let control = PressureForm::NonConservative;
-    let min = check
-        .of(ForceKind::Pressure, Some(control))
-        .map(|m| m.rel_force_sum)
-        .fold(f64::INFINITY, f64::min);
+    let min = min_nan(
+        check
+            .of(ForceKind::Pressure, Some(control))
+            .map(|m| m.rel_force_sum),
+    );
     rows.push(row(
         format!("pressure, {control} (control): min rel. force sum"),
         format!("{min:.1e}"),

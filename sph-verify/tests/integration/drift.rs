@@ -7,19 +7,20 @@
 //!   steps x 100 eps (each step's kicks round every velocity by at most ~(1 + n) eps
 //!   relative, n neighbours; the worst case adds them all up), 2.2e-11 at 1000 steps. The
 //!   measured drifts are ~1e-15.
-//! - the control: [`CONTROL_THRESHOLD`] = 1e-6, four orders above that tolerance and far
-//!   below the O(0.1) drift its unbalanced pair forces give (measured 0.1 to 1).
+//! - the control: [`CONTROL_THRESHOLD`] = 1e-6 (the static momentum check's bound, shared),
+//!   four orders above that tolerance and far below the O(0.1) drift its unbalanced pair
+//!   forces give (measured 0.1 to 1).
 //! - energy: ratios between integrators and between time steps, from the integrators'
 //!   orders (see each test).
 
 use sph_core::{Integrator, PressureForm};
 use sph_kernels::KernelSetName;
 use sph_verify::checks::drift::{
-    self, CONTROL_THRESHOLD, DriftCheck, DriftCheckConfig, DriftRun, ViscosityCase,
-    round_off_tolerance,
+    self, DriftCheck, DriftCheckConfig, DriftMaxima, DriftRun, ViscosityCase, round_off_tolerance,
 };
+use sph_verify::checks::momentum::CONTROL_THRESHOLD;
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, write_drift_report};
+use sph_verify::report::{Report, SummaryRow, Verdict, write_drift_report};
 use std::sync::OnceLock;
 
 const STEPS: u64 = 1000;
@@ -192,7 +193,7 @@ fn form_a_energy_error_shrinks_with_the_integrators_order() {
 /// far above form A's (more than 10 times; measured ~150).
 #[test]
 fn mean_pressure_energy_error_is_the_forms() {
-    for integrator in [Integrator::SymplecticEuler, Integrator::Leapfrog] {
+    for integrator in Integrator::ALL {
         let coarse = base_run(PressureForm::MeanPressure, integrator).max_energy_drift();
         let fine = refined_run(PressureForm::MeanPressure, integrator).max_energy_drift();
         assert!(
@@ -305,4 +306,111 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
     );
     assert!(summary.contains("(the control must fail)"), "{summary}");
     assert!(!summary.contains("FAIL"), "{summary}");
+}
+
+/// The drift summary rows written for `check` (through the report, as a user reads them).
+fn summary_of(check: &DriftCheck) -> Vec<SummaryRow> {
+    let dir = tempfile::tempdir().unwrap();
+    let report = Report::new(dir.path()).unwrap();
+    write_drift_report(&report, check).unwrap();
+    csv::Reader::from_path(dir.path().join("results/summary.csv"))
+        .unwrap()
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap()
+}
+
+/// The summary row of the control's linear momentum drift.
+fn control_row(rows: &[SummaryRow]) -> &SummaryRow {
+    rows.iter()
+        .find(|r| {
+            r.item
+                .starts_with("linear momentum: min rel. drift, non-conservative")
+        })
+        .unwrap_or_else(|| panic!("no control row in {rows:#?}"))
+}
+
+/// The shared check with every control run changed by `change`.
+fn with_control(change: impl Fn(&mut DriftRun)) -> DriftCheck {
+    let mut check = check().clone();
+    for r in &mut check.runs {
+        if r.form == PressureForm::NonConservative {
+            change(r);
+        }
+    }
+    check
+}
+
+/// `r` as if it had blown up in its first step: its start measured, no step taken.
+fn stop_at_first_step(r: &mut DriftRun) {
+    r.samples.truncate(1);
+    r.steps = 0;
+    r.maxima = DriftMaxima::default();
+    r.maxima.include(&r.samples[0]);
+    r.failure = Some("step 1: blow-up".into());
+}
+
+/// Regression: the control's minimum dropped NaN (`fold(INFINITY, f64::min)`), so a control
+/// whose drifts were all NaN showed `inf` and passed "the control must fail".
+#[test]
+fn a_nan_control_drift_does_not_pass_the_control_row() {
+    let check = with_control(|r| r.maxima.momentum = f64::NAN);
+    let rows = summary_of(&check);
+    let row = control_row(&rows);
+    assert_eq!(row.verdict, Verdict::Fail, "{row:?}");
+    assert_eq!(row.measured, "NaN", "{row:?}");
+}
+
+/// Regression: a control run that stopped at its first step was filtered out of the control
+/// row. It blew up at once, so it failed to conserve: it is counted and named, and supports
+/// the verdict.
+#[test]
+fn a_control_that_stops_at_its_first_step_is_counted_as_failing() {
+    let total = check().of_form(PressureForm::NonConservative).count();
+    let mut check = check().clone();
+    let first = check
+        .runs
+        .iter_mut()
+        .find(|r| r.form == PressureForm::NonConservative)
+        .unwrap();
+    stop_at_first_step(first);
+    let rows = summary_of(&check);
+    let row = control_row(&rows);
+    assert_eq!(row.verdict, Verdict::Pass, "{row:?}");
+    assert!(
+        row.item.contains(&format!("(control, {total} runs)")),
+        "{row:?}"
+    );
+    assert!(
+        row.measured.contains("1 stopped at the first step"),
+        "{row:?}"
+    );
+
+    let all_stopped = with_control(stop_at_first_step);
+    let rows = summary_of(&all_stopped);
+    let row = control_row(&rows);
+    assert_eq!(row.verdict, Verdict::Pass, "{row:?}");
+    assert!(
+        row.measured.starts_with("no run took a step")
+            && row
+                .measured
+                .contains(&format!("{total} stopped at the first step")),
+        "{row:?}"
+    );
+}
+
+/// A control run that could not start measured nothing, so the control is not shown to
+/// fail: the row names it and fails.
+#[test]
+fn a_control_that_does_not_start_fails_the_control_row() {
+    let check = with_control(|r| {
+        r.samples.clear();
+        r.steps = 0;
+        r.maxima = DriftMaxima::default();
+        r.failure = Some("relaxation: blow-up".into());
+    });
+    let rows = summary_of(&check);
+    let row = control_row(&rows);
+    assert_eq!(row.verdict, Verdict::Fail, "{row:?}");
+    assert!(row.measured.contains("did not start"), "{row:?}");
 }

@@ -6,7 +6,8 @@ use sph_core::PressureForm;
 use sph_core::glam::DVec2;
 use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
 use sph_verify::checks::hydrostatic::{
-    self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, convergence_order,
+    self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, SETTLED_TOLERANCE,
+    convergence_order,
 };
 use sph_verify::checks::kernels::lattice_figures;
 use sph_verify::progress::Progress;
@@ -17,33 +18,37 @@ use std::process::Command;
 /// The test resolution: H/dx = 40 in 2D (400 fluid particles, about 1200 steps).
 const RESOLUTION: usize = 40;
 
-/// The tolerance of the settled interior profile, relative L2.
+/// The tolerance of the settled interior profile, relative L2, built from:
 ///
-/// On a lattice the SPH pressure force is `mu grad p / rho`, with `mu` the pressure kernel's
-/// lattice gradient moment (sph-core's linear-field test), so a settled column carries
-/// `grad p = rho g / mu`. Settling changes the local spacing by a few per cent; over
-/// h/dx in [1.8, 2.2] the cubic spline's moment gives `|1 - 1/mu|` <= 2 %
-/// ([`kernel_bound`], computed below from Check 1's lattice sums). The particles are not
-/// exactly on a lattice after settling, which the lattice sums do not cover: 3 % more is
-/// allowed for that. 5 % is half the 10 % error of the controls, whose gravity or rest
-/// density is 10 % off (the profile is proportional to rho0 g).
-const PROFILE_ALLOWANCE_FOR_DISORDER: f64 = 0.03;
-
-/// `max |1 - 1/mu|` of the cubic spline's 2D lattice gradient moment over h/dx in [1.8, 2.2].
-fn kernel_bound() -> f64 {
-    let dx = 1.0;
-    (0..=20)
-        .map(|i| {
-            let h = (1.8 + 0.02 * i as f64) * dx;
-            let k = CubicSpline::<DVec2>::new(h);
-            let mu = lattice_figures(&k, dx, KernelName::CubicSpline).gradient_moment;
-            (1.0 - 1.0 / mu).abs()
-        })
-        .fold(0.0, f64::max)
+/// - the lattice error: with the lattice mass, the pressure force on a lattice is
+///   `(mu / S) grad p / rho` (S the density kernel's lattice sum, mu the pressure kernel's
+///   gradient moment; sph-core's linear-field test), so a column settled on the lattice holds
+///   `grad p = rho g S / mu`: [`lattice_bound`] `= |S/mu - 1|`, from Check 1's lattice sums
+///   of the cubic spline at h = 2 dx (1.2 %);
+/// - the compression: the column is compressed by up to `g H / c^2` = 1 %, which changes the
+///   spacing, hence S and mu, and the reference's EOS density, by that order;
+/// - the time average: a settled column's two half-window profiles differ by less than
+///   [`SETTLED_TOLERANCE`] (1 % of rho0 g H);
+/// - [`DISORDER_ALLOWANCE`] for the particles' departure from the lattice after settling,
+///   which the lattice sums do not cover: an allowance, not derived.
+///
+/// About 6 %, well below the 10 % error of the controls, whose gravity or rest density is
+/// 10 % off (the profile is proportional to rho0 g).
+fn tolerance() -> f64 {
+    let column = Column::water();
+    let compression = column.gravity * column.height / column.sound_speed.powi(2);
+    lattice_bound() + compression + SETTLED_TOLERANCE + DISORDER_ALLOWANCE
 }
 
-fn tolerance() -> f64 {
-    kernel_bound() + PROFILE_ALLOWANCE_FOR_DISORDER
+/// See [`tolerance`].
+const DISORDER_ALLOWANCE: f64 = 0.02;
+
+/// `|S/mu - 1|` of the cubic spline in 2D at h = 2 dx.
+fn lattice_bound() -> f64 {
+    let dx = 1.0;
+    let k = CubicSpline::<DVec2>::new(H_OVER_DX * dx);
+    let lattice = lattice_figures(&k, dx, KernelName::CubicSpline);
+    (lattice.lattice_sum / lattice.gradient_moment - 1.0).abs()
 }
 
 fn case(form: PressureForm) -> ColumnCase {
@@ -91,6 +96,12 @@ fn the_reference_column_holds_the_initial_mass_and_weight() {
     let mean =
         integrate(|y| rho(y) * rho(y), 0.0, column.surface(), 16, &rule) / (column.rho0 * mass);
     assert!((mean - column.mean_density_ratio()).abs() < 1e-12, "{mean}");
+    // Centre of mass: integral y rho / integral rho, against the closed form.
+    let centre = integrate(|y| y * rho(y), 0.0, column.surface(), 16, &rule) / mass;
+    assert!(
+        (centre / column.centre_of_mass() - 1.0).abs() < 1e-12,
+        "{centre}"
+    );
 }
 
 /// The order fit recovers the exponent of a power law exactly (and a different one for a
@@ -111,26 +122,31 @@ fn convergence_order_is_the_power_law_exponent() {
 /// The best configuration (cubic spline, density-weighted) settles, and its time-averaged
 /// interior pressure is within the derived tolerance of the exact column; near the bottom
 /// wall too (the wall pressure is extrapolated with the hydrostatic term). The controls,
-/// with gravity and with the rest density 10 % too high in the simulation but not in the
-/// reference, fail the same assertion.
+/// with gravity 10 % too low and with the rest density 10 % too high in the simulation but
+/// not in the reference (errors of both signs), fail the same assertion.
 #[test]
 fn the_settled_column_matches_the_exact_profile_and_wrong_physics_does_not() {
     let tolerance = tolerance();
-    assert!(tolerance < 0.06, "kernel bound {}", kernel_bound());
+    // Clearly below the controls' 10 %, or the test could not tell them apart.
+    assert!(
+        tolerance < 0.075,
+        "tolerance {tolerance}, lattice bound {}",
+        lattice_bound()
+    );
     let good = run(&case(PressureForm::DensityWeighted), &Column::water());
     assert_eq!(good.outcome, Outcome::Settled, "{good:?}");
     let m = good.metrics.expect("a settled run has metrics");
     assert!(m.l2_interior < tolerance, "interior {m:?}");
     assert!(m.l2_wall < tolerance, "wall {m:?}");
-    let heavy = Column {
-        gravity: 1.1 * Column::water().gravity,
+    let light = Column {
+        gravity: 0.9 * Column::water().gravity,
         ..Column::water()
     };
     let dense = Column {
         rho0: 1.1 * Column::water().rho0,
         ..Column::water()
     };
-    for (what, control) in [("gravity", heavy), ("rest density", dense)] {
+    for (what, control) in [("gravity", light), ("rest density", dense)] {
         let wrong = run(&case(PressureForm::DensityWeighted), &control);
         let e = interior_error(&wrong);
         assert!(
@@ -141,9 +157,11 @@ fn the_settled_column_matches_the_exact_profile_and_wrong_physics_does_not() {
 }
 
 /// MeanPressure's 1/2 halves the pressure force, so the settled column holds twice the
-/// pressure gradient of the density-weighted form: 2 within the two profiles' tolerances,
-/// `2 (1 - t) / (1 + t)` to `2 (1 + t) / (1 - t)`. (The control is the density-weighted form
-/// itself, whose ratio to itself is 1.)
+/// pressure gradient of the density-weighted form. Each interior gradient is taken to be
+/// within the profile tolerance t of its own value (a slope fitted to a profile that is
+/// within t of a line), so the ratio is 2 within `2 (1 - t) / (1 + t)` to
+/// `2 (1 + t) / (1 - t)`. Control: pressure-sum, which has the full force, gives a ratio
+/// near 1, outside the band.
 #[test]
 fn mean_pressure_holds_twice_the_pressure_gradient() {
     let t = tolerance();
@@ -153,11 +171,17 @@ fn mean_pressure_holds_twice_the_pressure_gradient() {
             .expect("the cubic column reaches its window")
             .gradient_ratio
     };
-    let ratio = gradient(PressureForm::MeanPressure) / gradient(PressureForm::DensityWeighted);
-    let (lo, hi) = (2.0 * (1.0 - t) / (1.0 + t), 2.0 * (1.0 + t) / (1.0 - t));
+    let form_a = gradient(PressureForm::DensityWeighted);
+    let band = (2.0 * (1.0 - t) / (1.0 + t))..(2.0 * (1.0 + t) / (1.0 - t));
+    let ratio = gradient(PressureForm::MeanPressure) / form_a;
     assert!(
-        lo < ratio && ratio < hi,
-        "ratio {ratio:.3} not in ({lo:.3}, {hi:.3})"
+        band.contains(&ratio),
+        "mean-pressure: {ratio:.3} not in {band:.3?}"
+    );
+    let control = gradient(PressureForm::PressureSum) / form_a;
+    assert!(
+        !band.contains(&control),
+        "pressure-sum: {control:.3} in {band:.3?}"
     );
 }
 
@@ -208,8 +232,8 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         "results/hydrostatic.csv",
         "results/hydrostatic_profile.csv",
         "results/hydrostatic_order.csv",
-        "plots/hydrostatic_pressure_2d.png",
-        "plots/hydrostatic_pressure_2d.svg",
+        "plots/hydrostatic_pressure_2d_h20.png",
+        "plots/hydrostatic_pressure_2d_h20.svg",
         "plots/hydrostatic_convergence.png",
         "plots/hydrostatic_density.svg",
         "results/summary.md",

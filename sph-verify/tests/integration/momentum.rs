@@ -13,6 +13,7 @@ use sph_verify::checks::momentum::{
     MomentumFigures,
 };
 use sph_verify::progress::Progress;
+use sph_verify::report::{Report, SummaryRow, Verdict, write_momentum_report};
 
 fn check() -> MomentumCheck {
     momentum::run(&MomentumCheckConfig::default(), &Progress::hidden())
@@ -104,4 +105,54 @@ fn non_conservative_control_fails_the_force_sum() {
             f.rel_force_sum
         );
     }
+}
+
+/// The momentum summary rows written for `check`.
+fn summary_of(check: &MomentumCheck) -> Vec<SummaryRow> {
+    let dir = tempfile::tempdir().unwrap();
+    let report = Report::new(dir.path()).unwrap();
+    write_momentum_report(&report, check).unwrap();
+    csv::Reader::from_path(dir.path().join("results/summary.csv"))
+        .unwrap()
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap()
+}
+
+fn row<'a>(rows: &'a [SummaryRow], item: &str) -> &'a SummaryRow {
+    rows.iter()
+        .find(|r| r.item.starts_with(item))
+        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
+}
+
+/// Regression: the control's minimum and the conservative forces' maxima dropped NaN
+/// (`fold(INFINITY, f64::min)`, `fold(0.0, f64::max)`), so an all-NaN control showed `inf`
+/// and passed "the control must fail", and a NaN force sum passed as 0.
+#[test]
+fn nan_figures_do_not_pass_the_summary_rows() {
+    let mut check = check();
+    for f in &mut check.figures {
+        if f.form == Some(PressureForm::NonConservative)
+            || f.form == Some(PressureForm::DensityWeighted)
+            || f.force == ForceKind::MullerViscosity
+        {
+            f.rel_force_sum = f64::NAN;
+            f.rel_torque_sum = f64::NAN;
+        }
+    }
+    let rows = summary_of(&check);
+    for item in [
+        "pressure, non-conservative (control): min rel. force sum",
+        "pressure, density-weighted: max rel. force sum",
+        "pressure, density-weighted: max rel. torque sum",
+        "Müller viscosity: max rel. force sum",
+        // Müller's torque is a finding when measured, but a NaN measures nothing.
+        "Müller viscosity: max rel. torque sum",
+    ] {
+        let r = row(&rows, item);
+        assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
+        assert_eq!(r.measured, "NaN", "{r:?}");
+    }
+    let untouched = row(&rows, "pressure, mean-pressure: max rel. force sum");
+    assert_eq!(untouched.verdict, Verdict::Pass, "{untouched:?}");
 }
