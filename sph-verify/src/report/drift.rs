@@ -528,17 +528,12 @@ fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             if runs.is_empty() {
                 continue;
             }
-            let mut measured = Vec::new();
-            for dim in [2, 3] {
-                let of_dim: Vec<String> = runs
-                    .iter()
+            let measured = by_dim(|dim| {
+                runs.iter()
                     .filter(|r| r.dim == dim)
                     .map(|r| format!("{} {}", r.kernel_set, energy_text(r)))
-                    .collect();
-                if !of_dim.is_empty() {
-                    measured.push(format!("{dim}D: {}", of_dim.join(", ")));
-                }
-            }
+                    .collect()
+            });
             let (t_end, _) = end_time(&runs);
             rows.push(SummaryRow::new(
                 CHECK,
@@ -547,7 +542,7 @@ fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                      {t_end:.3} s (final (E - E0) / KE0, at the last step)",
                     integrator.as_str()
                 ),
-                measured.join("; "),
+                measured,
                 energy_criterion(form, integrator),
                 Verdict::Finding,
             ));
@@ -603,9 +598,8 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
         if runs.is_empty() {
             continue;
         }
-        let mut measured = Vec::new();
-        for dim in [2, 3] {
-            let per_set: Vec<String> = KernelSetName::ALL
+        let measured = by_dim(|dim| {
+            KernelSetName::ALL
                 .into_iter()
                 .filter_map(|set| {
                     let finals: Vec<f64> = runs
@@ -617,11 +611,8 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                     let hi = max_nan(finals.iter().copied());
                     (!finals.is_empty()).then(|| format!("{set} {lo:+.2} to {hi:+.2}"))
                 })
-                .collect();
-            if !per_set.is_empty() {
-                measured.push(format!("{dim}D: {}", per_set.join(", ")));
-            }
-        }
+                .collect()
+        });
         let (t_end, _) = end_time(&runs);
         rows.push(SummaryRow::new(
             CHECK,
@@ -630,7 +621,7 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                  final (E - E0) / KE0 after {t_end:.3} s, symmetric forms",
                 integrator.as_str()
             ),
-            measured.join("; "),
+            measured,
             "none; the viscosity only dissipates, so E falls where the pressure force conserves \
              it (poly6-only, cubic, wendland-c2); not with muller (poly6 density, spiky \
              gradient: not variational), whose pressure force adds energy faster than the \
@@ -683,4 +674,16 @@ fn refinement_rows(check: &DriftCheck) -> Vec<SummaryRow> {
         ));
     }
     rows
+}
+
+/// "2D: a, b; 3D: c" from the texts of each dimension (a dimension without any is left out).
+fn by_dim(texts: impl Fn(usize) -> Vec<String>) -> String {
+    [2, 3]
+        .into_iter()
+        .filter_map(|dim| {
+            let texts = texts(dim);
+            (!texts.is_empty()).then(|| format!("{dim}D: {}", texts.join(", ")))
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
 }
