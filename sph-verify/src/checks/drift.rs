@@ -691,7 +691,11 @@ fn simulate<V: Vector>(
     let mut solver = Solver::<V>::new(&params).map_err(|e| e.to_string())?;
 
     let mut meter = Meter::new(&particles);
-    let first = meter.measure(&particles, &params);
+    // The relaxed start's densities lag its last drift: recompute them.
+    let first = meter.measure(&particles, &params, false);
+    // Leapfrog evaluates the densities at the positions it ends a step with; symplectic
+    // Euler's lag one drift behind.
+    let densities_current = params.integrator == Integrator::Leapfrog;
     run.scales = DriftScales {
         momentum: sum_over(&particles, |m, _, v| m * v.length()),
         angular_momentum: sum_over(&particles, |m, x, v| {
@@ -721,7 +725,7 @@ fn simulate<V: Vector>(
             .map_err(|e| e.to_string())?;
         run.steps = report.step;
         let now = sample(
-            &meter.measure(&particles, &params),
+            &meter.measure(&particles, &params, densities_current),
             report.step,
             report.time,
         );
@@ -755,8 +759,8 @@ impl State {
     }
 }
 
-/// Measures states without touching the run: densities are recomputed on a copy, at the
-/// copy's positions, so that the energy pairs x, v and rho of the same instant.
+/// Measures states without touching the run: where the run's densities lag its positions,
+/// they are recomputed on a copy, so that the energy pairs x, v and rho of the same instant.
 struct Meter<V> {
     copy: Particles<V>,
     grid: NeighbourGrid<V>,
@@ -770,9 +774,19 @@ impl<V: Vector> Meter<V> {
         }
     }
 
-    fn measure(&mut self, particles: &Particles<V>, params: &Params) -> State {
+    /// The state of `particles`, with their own densities if `densities_current`, else with
+    /// densities recomputed at their positions.
+    fn measure(
+        &mut self,
+        particles: &Particles<V>,
+        params: &Params,
+        densities_current: bool,
+    ) -> State {
+        if densities_current {
+            return state(particles, params);
+        }
         self.copy.clone_from(particles);
-        self.grid.build(&self.copy.position);
+        self.grid.par_build(&self.copy.position);
         params.kernel_set.visit::<V, _>(
             params.h,
             Densities {
@@ -780,16 +794,20 @@ impl<V: Vector> Meter<V> {
                 particles: &mut self.copy,
             },
         );
-        let p = &self.copy;
-        let mass: f64 = p.mass.iter().sum();
-        let centre = (0..p.len()).fold(DVec3::ZERO, |sum, i| {
-            sum + p.position[i].embed3() * p.mass[i]
-        }) / mass;
-        State {
-            totals: totals(p, params),
-            centre,
-            max_speed: p.velocity.iter().map(|v| v.length()).fold(0.0, f64::max),
-        }
+        state(&self.copy, params)
+    }
+}
+
+/// The totals, centre of mass and top speed of `p`, with its stored densities.
+fn state<V: Vector>(p: &Particles<V>, params: &Params) -> State {
+    let mass: f64 = p.mass.iter().sum();
+    let centre = (0..p.len()).fold(DVec3::ZERO, |sum, i| {
+        sum + p.position[i].embed3() * p.mass[i]
+    }) / mass;
+    State {
+        totals: totals(p, params),
+        centre,
+        max_speed: p.velocity.iter().map(|v| v.length()).fold(0.0, f64::max),
     }
 }
 

@@ -51,7 +51,6 @@
 use crate::checks::kernels::gradient_moment;
 use crate::progress::Progress;
 use rayon::prelude::*;
-use sph_core::diagnostics::totals;
 use sph_core::{
     Eos, Geometry, Integrator, Kind, Mass, MassRule, Params, Particles, PressureForm, Scene,
     Solver, TimeStep, Viscosity, lattice_mass,
@@ -429,7 +428,7 @@ pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticC
     let cost =
         |c: &ColumnCase| c.estimated_steps(&column) * (c.resolution as u64).pow(c.dim as u32);
     let mut order: Vec<usize> = (0..cases.len()).collect();
-    order.sort_by_key(|&i| std::cmp::Reverse(cost(&cases[i])));
+    order.sort_by_cached_key(|&i| std::cmp::Reverse(cost(&cases[i])));
     let mut runs: Vec<(usize, ColumnRun)> = order
         .par_iter()
         .map(|&i| (i, run_case(&cases[i], &column, &column, progress)))
@@ -477,26 +476,26 @@ impl HalfWindow {
         }
     }
 
-    /// The time-averaged profile of `sums`' bins, with the reference pressure at each bin's
-    /// mean height.
-    fn profile(sums: &[BinSums], reference: &Column) -> Vec<ProfileBin> {
-        sums.iter()
-            .filter(|b| b.count > 0)
-            .map(|b| {
-                let n = b.count as f64;
-                ProfileBin {
-                    y: b.y / n,
-                    pressure: b.pressure / n,
-                    density: b.density / n,
-                    reference: reference.pressure(b.y / n),
-                }
-            })
-            .collect()
-    }
-
     fn mean(&self, sum: f64) -> f64 {
         sum / self.samples as f64
     }
+}
+
+/// The time-averaged profile of `sums`' bins, with the reference pressure at each bin's
+/// mean height.
+fn profile(sums: &[BinSums], reference: &Column) -> Vec<ProfileBin> {
+    sums.iter()
+        .filter(|b| b.count > 0)
+        .map(|b| {
+            let n = b.count as f64;
+            ProfileBin {
+                y: b.y / n,
+                pressure: b.pressure / n,
+                density: b.density / n,
+                reference: reference.pressure(b.y / n),
+            }
+        })
+        .collect()
 }
 
 /// The averaging window: its two halves, and the largest speed seen in it.
@@ -694,13 +693,15 @@ impl<V: Vector> Runner<V> {
     fn sample(&mut self, half: &mut HalfWindow) -> f64 {
         let p = &self.particles;
         self.heights.clear();
-        let (mut max_speed, mut height_sum, mut fluid) = (0.0_f64, 0.0, 0usize);
+        let (mut max_speed, mut kinetic, mut height_sum, mut fluid) = (0.0_f64, 0.0, 0.0, 0usize);
         for i in 0..p.len() {
             if p.kind[i] != Kind::Fluid {
                 continue;
             }
             let y = p.position[i].component(1);
-            max_speed = max_speed.max(p.velocity[i].length());
+            let v = p.velocity[i];
+            max_speed = max_speed.max(v.length());
+            kinetic += 0.5 * p.mass[i] * v.length_squared();
             height_sum += y;
             fluid += 1;
             if !self.in_core(i) {
@@ -719,7 +720,7 @@ impl<V: Vector> Runner<V> {
             half.density_ratio += p.density[i] / self.params.rho0;
             half.density_count += 1;
         }
-        half.kinetic += totals(p, &self.params).kinetic;
+        half.kinetic += kinetic;
         half.centre += height_sum / fluid.max(1) as f64;
         let layer = self.layer.min(self.heights.len());
         if layer > 0 {
@@ -739,7 +740,7 @@ impl<V: Vector> Runner<V> {
         simulated: &Column,
         reference: &Column,
     ) -> (ColumnMetrics, Vec<ProfileBin>) {
-        let profile = HalfWindow::profile(&window.bins(), reference);
+        let profile = profile(&window.bins(), reference);
         let samples = window.samples();
         let surface_height = window.sum(|h| h.surface) / samples;
         let h = self.params.h;
