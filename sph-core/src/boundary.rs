@@ -23,8 +23,12 @@ use serde::{Deserialize, Serialize};
 
 /// A box that clamps particles inside and reflects their normal velocity with restitution
 /// (the interactive alternative to wall particles).
+///
+/// In a scene file `min` and `max` have exactly three entries (x, y, z; z is not used in 2D):
+/// read through a spec struct of vectors, since serde's fixed-size arrays ignore entries past
+/// the third (`max = [5.0, 5.0, 5.0, "junk?"]` would load).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, try_from = "ReflectingBoxSpec")]
 pub struct ReflectingBox {
     /// Lower corner (m); only the first D components are used.
     pub min: [f64; 3],
@@ -32,6 +36,35 @@ pub struct ReflectingBox {
     pub max: [f64; 3],
     /// Fraction of the normal speed kept on reflection, in [0, 1].
     pub restitution: f64,
+}
+
+/// The scene-file form of [`ReflectingBox`]: corners of any length, checked to have three.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReflectingBoxSpec {
+    min: Vec<f64>,
+    max: Vec<f64>,
+    restitution: f64,
+}
+
+impl TryFrom<ReflectingBoxSpec> for ReflectingBox {
+    type Error = String;
+    fn try_from(spec: ReflectingBoxSpec) -> Result<Self, String> {
+        let corner = |name: &str, values: Vec<f64>| -> Result<[f64; 3], String> {
+            let count = values.len();
+            values.try_into().map_err(|_| {
+                format!(
+                    "reflecting_box.{name} has {count} entries: give exactly 3 (x, y, z; z is \
+                     not used in 2D)"
+                )
+            })
+        };
+        Ok(Self {
+            min: corner("min", spec.min)?,
+            max: corner("max", spec.max)?,
+            restitution: spec.restitution,
+        })
+    }
 }
 
 impl ReflectingBox {

@@ -21,21 +21,24 @@ pub fn for_each_point_around_origin<V: Vector>(reach: usize, dx: f64, mut f: imp
 }
 
 /// The points `origin + dx (i + 1/2)` of a box of `counts[a]` points along each axis
-/// (cell-centred, so a block of n points spans exactly n dx), x fastest.
-pub fn block_points<V: Vector>(origin: V, counts: &[usize], dx: f64) -> Vec<V> {
+/// (cell-centred, so a block of n points spans exactly n dx), x fastest; lazily, so that a
+/// caller that filters them (the blob) allocates only what it keeps.
+pub fn block_points<V: Vector>(
+    origin: V,
+    counts: &[usize],
+    dx: f64,
+) -> impl Iterator<Item = V> + '_ {
     debug_assert_eq!(counts.len(), V::DIM);
     let total: usize = counts.iter().product();
-    (0..total)
-        .map(|flat| {
-            let mut rest = flat;
-            origin
-                + V::from_fn(|axis| {
-                    let i = rest % counts[axis];
-                    rest /= counts[axis];
-                    (i as f64 + 0.5) * dx
-                })
-        })
-        .collect()
+    (0..total).map(move |flat| {
+        let mut rest = flat;
+        origin
+            + V::from_fn(|axis| {
+                let i = rest % counts[axis];
+                rest /= counts[axis];
+                (i as f64 + 0.5) * dx
+            })
+    })
 }
 
 #[cfg(test)]
@@ -45,7 +48,7 @@ mod tests {
 
     #[test]
     fn a_block_is_cell_centred_and_complete() {
-        let points = block_points(DVec3::ZERO, &[3, 2, 4], 0.5);
+        let points: Vec<_> = block_points(DVec3::ZERO, &[3, 2, 4], 0.5).collect();
         assert_eq!(points.len(), 24);
         assert_eq!(points[0], DVec3::splat(0.25));
         assert_eq!(points[23], DVec3::new(1.25, 0.75, 1.75));

@@ -43,6 +43,7 @@ pub mod boundary;
 pub mod diagnostics;
 mod eos;
 pub mod forces;
+pub mod geometry;
 pub mod io;
 pub mod lattice;
 pub mod neighbours;
@@ -55,11 +56,15 @@ mod viscosity;
 
 pub use boundary::ReflectingBox;
 pub use eos::Eos;
-pub use params::{Integrator, ParamError, Params, StepBounds, TimeStep, lattice_mass};
+pub use geometry::Geometry;
+pub use params::{
+    BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep, lattice_mass,
+    lattice_neighbours,
+};
 pub use particles::{Kind, Particles, PermuteScratch};
 pub use pressure::PressureForm;
-pub use scene::{Geometry, Mass, MassRule, Scene, SceneError};
-pub use solver::{Solver, StepError, StepReport};
+pub use scene::{Limits, Mass, MassRule, Scene, SceneError, SceneEstimate};
+pub use solver::{BlowUpHint, BlowUpQuantity, Solver, StepError, StepReport, bytes_per_particle};
 pub use sph_kernels as kernels;
 pub use sph_kernels::Vector;
 pub use sph_kernels::glam;

@@ -18,12 +18,50 @@ pub enum TimeStep {
         #[serde(default)]
         allow_unstable: bool,
     },
-    /// dt = the smallest bound each step, capped at `max_dt` (s).
+    /// dt = the smallest bound each step, capped at `max_dt` (s). A bound that falls below
+    /// `min_dt` (or is zero, infinite or NaN) stops the run with [`crate::StepError::StepCollapsed`]
+    /// instead of stepping on with a vanishing dt (DualSPHysics' `DtMin` plays the same role).
     Adaptive {
         /// Upper limit on dt (s).
         max_dt: f64,
+        /// Lower limit on dt (s); default [`MIN_DT_FRACTION`] times the CFL bound at rest,
+        /// `lambda h / c` (see [`Params::min_dt`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        min_dt: Option<f64>,
     },
 }
+
+/// The default `min_dt` of an adaptive step, as a fraction of the CFL bound at rest
+/// `lambda h / c`. Healthy runs of the example scenes never go below 0.49 of that bound
+/// (the unclamped dam break, at 42 m/s); a step a thousand times smaller means speeds of
+/// about 1000 c or accelerations a million times the acoustic scale c^2/h: the state is broken.
+pub const MIN_DT_FRACTION: f64 = 1e-3;
+
+/// Standard gravity (m/s^2): the default of [`Params::gravity`], in code and in scene files.
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
+/// The default [`Params::max_density_error`]: a mean `|rho/rho0 - 1|` over the fluid of 50 %.
+/// The example scenes stay below 0.26 (the free blob, whose thin surface layer is short of
+/// neighbours) and weakly compressible runs aim at about 1 %.
+pub const DEFAULT_MAX_DENSITY_ERROR: f64 = 0.5;
+
+/// The smallest support radius in particle spacings, `h >= 1.2 dx`. At 1.2 dx the nearest
+/// lattice neighbours (at dx) carry at most 3 % of a particle's own weight W(0) (poly6: 2.9 %;
+/// cubic 0.9 %, spiky 0.5 %, Wendland C2 0.3 %), so below it a particle's density is little
+/// more than its self contribution.
+pub const MIN_SUPPORT_RATIO: f64 = 1.2;
+
+/// The largest support radius in particle spacings, `h <= 20 dx`. The lattice mass sums the
+/// kernel over `(2 ceil(h/dx) + 1)^D` lattice points and a run has about `(4/3) pi (h/dx)^3`
+/// neighbours per particle (`pi (h/dx)^2` in 2D): at 20 dx that is 68,921 points and 33,500
+/// neighbours in 3D, where SPH practice uses 1.5 to 4 dx. (Scenes also limit the neighbour
+/// count itself, more tightly, with an option to lift it: see `Limits`.)
+pub const MAX_SUPPORT_RATIO: f64 = 20.0;
+
+/// The range of support radii (m) the engine accepts: the kernels' normalisations go as
+/// h^-9 (3D poly6) and their gradients as h^-4, so outside about 1e-12 m to 1e12 m their
+/// products with masses and pressures leave f64's range. Give lengths in metres.
+pub const SUPPORT_RANGE: (f64, f64) = (1e-12, 1e12);
 
 /// The time integrator.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -72,8 +110,9 @@ pub struct Params {
     /// Viscosity model.
     #[serde(default)]
     pub viscosity: Viscosity,
-    /// Gravitational acceleration g (m/s^2), acting along -y.
-    #[serde(default)]
+    /// Gravitational acceleration g (m/s^2), acting along -y; default [`STANDARD_GRAVITY`]
+    /// (9.81) in code and in scene files alike: write `gravity = 0.0` for none.
+    #[serde(default = "default_gravity")]
     pub gravity: f64,
     /// Step-size rule.
     pub time_step: TimeStep,
@@ -84,9 +123,15 @@ pub struct Params {
     /// Time integrator.
     #[serde(default)]
     pub integrator: Integrator,
-    /// A fluid speed above this (m/s) counts as a blow-up; default 10 c.
+    /// A fluid speed above this (m/s) counts as a blow-up; default 10 c, and for a scene
+    /// `max(c, 10 v_s)` with the scene's own speed scale v_s (see `Scene::run_params`).
     #[serde(default)]
     pub max_speed: Option<f64>,
+    /// A mean `|rho/rho0 - 1|` over the fluid above this counts as a blow-up; default
+    /// [`DEFAULT_MAX_DENSITY_ERROR`], and for a scene `max(0.5, 10 (v_s/c)^2)`, ten times the
+    /// density variation its speed scale v_s implies at sound speed c (see `Scene::run_params`).
+    #[serde(default)]
+    pub max_density_error: Option<f64>,
     /// A reflecting box around the fluid (interactive use), in addition to any wall particles.
     #[serde(default)]
     pub reflecting_box: Option<ReflectingBox>,
@@ -103,6 +148,10 @@ fn default_reorder() -> usize {
     20
 }
 
+fn default_gravity() -> f64 {
+    STANDARD_GRAVITY
+}
+
 impl Default for Params {
     /// Water-like defaults: h = 0.04 m (2 dx at dx = 0.02 m), rho0 = 1000 kg/m^3, c = 20 m/s,
     /// the `muller` set, form A, artificial viscosity, g = 9.81 m/s^2, adaptive dt.
@@ -115,11 +164,15 @@ impl Default for Params {
             pressure_form: PressureForm::DensityWeighted,
             kernel_set: KernelSetName::Muller,
             viscosity: Viscosity::default(),
-            gravity: 9.81,
-            time_step: TimeStep::Adaptive { max_dt: 1e-3 },
+            gravity: STANDARD_GRAVITY,
+            time_step: TimeStep::Adaptive {
+                max_dt: 1e-3,
+                min_dt: None,
+            },
             cfl: default_cfl(),
             integrator: Integrator::SymplecticEuler,
             max_speed: None,
+            max_density_error: None,
             reflecting_box: None,
             reorder_interval: default_reorder(),
         }
@@ -178,15 +231,50 @@ pub enum ParamError {
         /// What to change.
         fix: &'static str,
     },
-    /// h is smaller than the particle spacing: particles would have no neighbours.
+    /// h is below [`MIN_SUPPORT_RATIO`] particle spacings: particles see almost no neighbours.
     #[error(
-        "h = {h} is not larger than the particle spacing dx = {dx}: use h >= 1.2 dx (2 dx is usual)"
+        "h = {h} is {ratio:.4} times the particle spacing dx = {dx}: use h >= 1.2 dx (2 dx is \
+         usual); below 1.2 dx a particle's density is little more than its self contribution"
     )]
     SupportBelowSpacing {
         /// Support radius.
         h: f64,
         /// Particle spacing.
         dx: f64,
+        /// h/dx.
+        ratio: f64,
+    },
+    /// h is above [`MAX_SUPPORT_RATIO`] particle spacings.
+    #[error(
+        "h = {h} is {ratio:.3e} times the particle spacing dx = {dx}: use h <= 20 dx (1.5 to 4 dx \
+         is usual); each particle would have about {neighbours:.1e} neighbours"
+    )]
+    SupportAboveSpacing {
+        /// Support radius.
+        h: f64,
+        /// Particle spacing.
+        dx: f64,
+        /// h/dx.
+        ratio: f64,
+        /// Lattice neighbours within h in the scene's dimension.
+        neighbours: f64,
+    },
+    /// h outside [`SUPPORT_RANGE`].
+    #[error(
+        "h = {h} m is outside 1e-12 m to 1e12 m, where the kernels' normalisations (up to \
+         h^-9) stay within f64's range: give lengths in metres"
+    )]
+    SupportOutOfRange {
+        /// Support radius.
+        h: f64,
+    },
+    /// The adaptive step's lower limit is above its upper limit.
+    #[error("time_step.min_dt = {min_dt} s is above time_step.max_dt = {max_dt} s: lower min_dt")]
+    MinDtAboveMaxDt {
+        /// The lower limit.
+        min_dt: f64,
+        /// The upper limit.
+        max_dt: f64,
     },
     /// A fixed dt above the stable bound, not explicitly allowed.
     #[error(
@@ -214,17 +302,49 @@ pub struct StepBounds {
     pub force: f64,
 }
 
+/// Which of the [`StepBounds`] it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BoundKind {
+    /// `lambda h / (c + v_max)`.
+    Cfl,
+    /// `0.125 h^2 / nu`.
+    Viscous,
+    /// `0.25 sqrt(h / a_max)`.
+    Force,
+}
+
+impl BoundKind {
+    /// The bound's formula, for messages.
+    pub const fn formula(self) -> &'static str {
+        match self {
+            BoundKind::Cfl => "CFL lambda h/(c + v_max)",
+            BoundKind::Viscous => "viscous 0.125 h^2/nu",
+            BoundKind::Force => "force 0.25 sqrt(h/a_max)",
+        }
+    }
+}
+
 impl StepBounds {
-    /// The smallest bound and its name.
-    pub fn limit(&self) -> (f64, &'static str) {
+    /// The smallest bound and which it is (a NaN bound counts as the smallest).
+    pub fn smallest(&self) -> (f64, BoundKind) {
         [
-            (self.cfl, "CFL lambda h/(c + v_max)"),
-            (self.viscous, "viscous 0.125 h^2/nu"),
-            (self.force, "force 0.25 sqrt(h/a_max)"),
+            (self.cfl, BoundKind::Cfl),
+            (self.viscous, BoundKind::Viscous),
+            (self.force, BoundKind::Force),
         ]
         .into_iter()
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .unwrap_or((f64::INFINITY, "none"))
+        .min_by(|a, b| match (a.0.is_nan(), b.0.is_nan()) {
+            (true, false) => std::cmp::Ordering::Less,
+            (false, true) => std::cmp::Ordering::Greater,
+            _ => a.0.total_cmp(&b.0),
+        })
+        .unwrap_or((f64::INFINITY, BoundKind::Cfl))
+    }
+
+    /// The smallest bound and its formula.
+    pub fn limit(&self) -> (f64, &'static str) {
+        let (bound, kind) = self.smallest();
+        (bound, kind.formula())
     }
 }
 
@@ -254,17 +374,55 @@ impl Params {
         self.max_speed.unwrap_or(10.0 * self.sound_speed)
     }
 
+    /// The mean `|rho/rho0 - 1|` above which a run is stopped as blown up.
+    pub fn density_error_limit(&self) -> f64 {
+        self.max_density_error.unwrap_or(DEFAULT_MAX_DENSITY_ERROR)
+    }
+
+    /// The CFL bound at rest, `lambda h / c` (s): the acoustic time-step scale.
+    pub fn rest_step(&self) -> f64 {
+        self.cfl * self.h / self.sound_speed
+    }
+
+    /// The smallest step an adaptive run may take (s): `time_step.min_dt`, or
+    /// [`MIN_DT_FRACTION`] of [`Params::rest_step`]; zero for a fixed step.
+    pub fn min_dt(&self) -> f64 {
+        match self.time_step {
+            TimeStep::Fixed { .. } => 0.0,
+            TimeStep::Adaptive { min_dt, .. } => {
+                min_dt.unwrap_or(MIN_DT_FRACTION * self.rest_step())
+            }
+        }
+    }
+
+    /// The step a run starts with (s), before any force is known: the smallest of the bounds
+    /// for speed `v_max` and acceleration `a_max` (gravity, for a scene at rest) and of the
+    /// requested step (a fixed dt, or `max_dt`).
+    pub fn initial_step(&self, dim: usize, v_max: f64, a_max: f64) -> f64 {
+        let (bound, _) = self.step_bounds(dim, v_max, a_max).limit();
+        match self.time_step {
+            TimeStep::Fixed { dt, .. } => dt,
+            TimeStep::Adaptive { max_dt, .. } => bound.min(max_dt),
+        }
+    }
+
     /// Checks every field for a `dim`-dimensional simulation (h, rho0, c, viscosity and step
     /// values positive and finite; gravity finite; a reflecting box with min < max and
     /// restitution in [0, 1]; a fixed dt within the CFL and viscous bounds at rest).
     pub fn validate(&self, dim: usize) -> Result<(), ParamError> {
         positive("h", self.h)?;
+        if !(SUPPORT_RANGE.0..=SUPPORT_RANGE.1).contains(&self.h) {
+            return Err(ParamError::SupportOutOfRange { h: self.h });
+        }
         positive("rho0", self.rho0)?;
         positive("sound_speed", self.sound_speed)?;
         positive("cfl", self.cfl)?;
         finite("gravity", self.gravity)?;
         if let Some(v) = self.max_speed {
             positive("max_speed", v)?;
+        }
+        if let Some(e) = self.max_density_error {
+            positive("max_density_error", e)?;
         }
         match self.eos {
             Eos::Tait { gamma } => positive("eos.gamma", gamma)?,
@@ -291,7 +449,15 @@ impl Params {
                     return Err(ParamError::TimeStepTooLarge { dt, bound, limit });
                 }
             }
-            TimeStep::Adaptive { max_dt } => positive("time_step.max_dt", max_dt)?,
+            TimeStep::Adaptive { max_dt, min_dt } => {
+                positive("time_step.max_dt", max_dt)?;
+                if let Some(min_dt) = min_dt {
+                    positive("time_step.min_dt", min_dt)?;
+                    if min_dt > max_dt {
+                        return Err(ParamError::MinDtAboveMaxDt { min_dt, max_dt });
+                    }
+                }
+            }
         }
         if let Some(b) = &self.reflecting_box {
             b.validate(dim)?;
@@ -316,13 +482,34 @@ impl Params {
         Ok(())
     }
 
-    /// Checks that h exceeds the particle spacing dx.
-    pub fn check_spacing(&self, dx: f64) -> Result<(), ParamError> {
+    /// Checks h against the particle spacing dx in a `dim`-dimensional scene:
+    /// [`MIN_SUPPORT_RATIO`] `<= h/dx <=` [`MAX_SUPPORT_RATIO`].
+    pub fn check_spacing(&self, dx: f64, dim: usize) -> Result<(), ParamError> {
         positive("spacing", dx)?;
-        if self.h <= dx {
-            return Err(ParamError::SupportBelowSpacing { h: self.h, dx });
+        let (h, ratio) = (self.h, self.h / dx);
+        if ratio < MIN_SUPPORT_RATIO {
+            return Err(ParamError::SupportBelowSpacing { h, dx, ratio });
+        }
+        if ratio > MAX_SUPPORT_RATIO {
+            let neighbours = lattice_neighbours(ratio, dim);
+            return Err(ParamError::SupportAboveSpacing {
+                h,
+                dx,
+                ratio,
+                neighbours,
+            });
         }
         Ok(())
+    }
+}
+
+/// About how many lattice neighbours a particle has within h = `ratio` dx: the volume of the
+/// support over a lattice cell, `pi ratio^2` in 2D and `(4/3) pi ratio^3` in 3D.
+pub fn lattice_neighbours(ratio: f64, dim: usize) -> f64 {
+    use std::f64::consts::PI;
+    match dim {
+        2 => PI * ratio * ratio,
+        _ => 4.0 / 3.0 * PI * ratio.powi(3),
     }
 }
 

@@ -48,6 +48,19 @@ impl<V: Vector> Particles<V> {
         }
     }
 
+    /// No particles, with room for `capacity` without reallocating.
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            position: Vec::with_capacity(capacity),
+            velocity: Vec::with_capacity(capacity),
+            mass: Vec::with_capacity(capacity),
+            density: Vec::with_capacity(capacity),
+            pressure: Vec::with_capacity(capacity),
+            acceleration: Vec::with_capacity(capacity),
+            kind: Vec::with_capacity(capacity),
+        }
+    }
+
     /// Adds a particle at rest density `rho0` and zero pressure and acceleration.
     pub fn push(&mut self, kind: Kind, position: V, velocity: V, mass: f64, rho0: f64) {
         self.position.push(position);

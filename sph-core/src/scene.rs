@@ -23,9 +23,11 @@
 //! assert_eq!(particles.fluid_count(), 20 * 30);
 //! ```
 
+use crate::geometry::{Blob, Geometry};
 use crate::lattice::block_points;
-use crate::params::{ParamError, Params};
-use crate::{Kind, Particles, Vector, lattice_mass};
+use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
+use crate::solver::bytes_per_particle;
+use crate::{Kind, Particles, Vector, lattice_mass, lattice_neighbours};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -56,50 +58,6 @@ impl Default for Mass {
     }
 }
 
-/// Where the particles are. Sizes are in metres, one entry per dimension (x, y[, z]); y is up.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Geometry {
-    /// A column filling the tank's width to `height`, in a tank of walls up to `tank_height`.
-    Column {
-        /// Width (and depth in 3D) of the tank and the column: D - 1 entries.
-        width: Vec<f64>,
-        /// Height of the water column.
-        height: f64,
-        /// Height of the tank walls (default: 1.25 times the column).
-        #[serde(default)]
-        tank_height: Option<f64>,
-        /// Wall layers (default: enough to cover one support radius).
-        #[serde(default)]
-        wall_layers: Option<usize>,
-    },
-    /// A block of fluid against the tank's x = 0 wall of a longer tank.
-    DamBreak {
-        /// The fluid block's size.
-        fluid: Vec<f64>,
-        /// The tank's inner size.
-        tank: Vec<f64>,
-        /// Wall layers (default: enough to cover one support radius).
-        #[serde(default)]
-        wall_layers: Option<usize>,
-    },
-    /// A disc (2D) or ball (3D) of fluid with no walls, centred at the origin, with a
-    /// rigid spin about z and seeded random velocities: for conservation checks.
-    Blob {
-        /// Radius of the blob.
-        radius: f64,
-        /// Angular velocity about the z axis (rad/s).
-        #[serde(default)]
-        spin: f64,
-        /// Amplitude of the random velocity components (m/s).
-        #[serde(default)]
-        random_velocity: f64,
-        /// Seed of the random velocities.
-        #[serde(default)]
-        seed: u64,
-    },
-}
-
 /// A complete scene: geometry, resolution, parameters and run length.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -113,17 +71,72 @@ pub struct Scene {
     pub mass: Mass,
     /// Simulated time (s).
     pub end_time: f64,
-    /// Output frames over the run (default 50).
+    /// Output frames over the run, at least 1 (default 50).
     #[serde(default = "default_frames")]
     pub frames: usize,
     /// Where the fluid and walls are.
     pub geometry: Geometry,
     /// Physical and numerical parameters.
     pub params: Params,
+    /// How large a run the scene may ask for (a `[limits]` table; defaults in [`Limits`]).
+    #[serde(default)]
+    pub limits: Limits,
 }
 
 fn default_frames() -> usize {
     50
+}
+
+/// How large a run a scene may ask for; a scene above a limit is refused at load time with
+/// its estimate, and opts in by raising the limit in its `[limits]` table. The defaults keep
+/// a run within this project's 2-core, 24 GiB machine and a working day.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Limits {
+    /// Fluid + wall particles, default 1e7 (about 2.2 GB in 2D, 2.6 GB in 3D; a step of
+    /// 1e7 particles takes seconds on two cores).
+    pub max_particles: f64,
+    /// Neighbours per particle, default 1000 (h up to 17.8 dx in 2D, 6.2 dx in 3D; SPH
+    /// practice is 1.5 to 4 dx, 7 to 50 neighbours in 2D and 14 to 270 in 3D).
+    pub max_neighbours: f64,
+    /// Steps, estimated as `end_time` over the first step's bound, default 1e6 (a 10 s dam
+    /// break at the example's resolution takes about 1.2e5).
+    pub max_steps: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_particles: 1e7,
+            max_neighbours: 1e3,
+            max_steps: 1e6,
+        }
+    }
+}
+
+/// What a scene will cost, estimated from its geometry and parameters before anything is
+/// allocated (see [`Scene::estimate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SceneEstimate {
+    /// Fluid particles (exact for blocks; the ball's volume for a blob).
+    pub fluid_particles: f64,
+    /// Wall particles.
+    pub wall_particles: f64,
+    /// Memory of the particles and the solver's buffers (bytes).
+    pub memory_bytes: f64,
+    /// Lattice neighbours per particle within h.
+    pub neighbours: f64,
+    /// The first step's size (s): see [`Params::initial_step`].
+    pub initial_dt: f64,
+    /// `end_time / initial_dt`, rounded up: the steps of a run whose step stays that size.
+    pub steps: f64,
+}
+
+impl SceneEstimate {
+    /// Fluid + wall particles.
+    pub fn particles(&self) -> f64 {
+        self.fluid_particles + self.wall_particles
+    }
 }
 
 /// A scene that cannot be run: names the field and says what to change.
@@ -142,7 +155,7 @@ pub enum SceneError {
     Parse {
         /// The file.
         path: PathBuf,
-        /// The parser's message, with line and field.
+        /// The parser's message, with line and field (quoted input cut to a readable length).
         message: String,
     },
     /// A parameter is invalid.
@@ -184,7 +197,73 @@ pub enum SceneError {
         /// Layers needed.
         needed: usize,
     },
+    /// More particles than [`Limits::max_particles`].
+    #[error(
+        "this scene needs about {:.3e} particles ({:.3e} fluid + {:.3e} wall, about {}); the \
+         limit is limits.max_particles = {limit:.3e}: coarsen the spacing, shrink the geometry \
+         or the wall layers, or raise limits.max_particles",
+        estimate.particles(), estimate.fluid_particles, estimate.wall_particles,
+        Bytes(estimate.memory_bytes)
+    )]
+    TooManyParticles {
+        /// The scene's estimate.
+        estimate: SceneEstimate,
+        /// The limit.
+        limit: f64,
+    },
+    /// More neighbours per particle than [`Limits::max_neighbours`].
+    #[error(
+        "h = {h} m is {ratio:.3} dx, about {:.3e} neighbours per particle; the limit is \
+         limits.max_neighbours = {limit:.3e}: lower h (1.5 to 4 dx is usual), or raise \
+         limits.max_neighbours",
+        estimate.neighbours
+    )]
+    TooManyNeighbours {
+        /// The scene's estimate.
+        estimate: SceneEstimate,
+        /// Support radius (m).
+        h: f64,
+        /// h/dx.
+        ratio: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// More steps than [`Limits::max_steps`].
+    #[error(
+        "this scene needs about {:.3e} steps (end_time = {end_time:.3e} s over a first step of \
+         {:.3e} s); the limit is limits.max_steps = {limit:.3e}: shorten end_time, check \
+         sound_speed, gravity and time_step, or raise limits.max_steps",
+        estimate.steps, estimate.initial_dt
+    )]
+    TooManySteps {
+        /// The scene's estimate.
+        estimate: SceneEstimate,
+        /// The run length (s).
+        end_time: f64,
+        /// The limit.
+        limit: f64,
+    },
 }
+
+/// A byte count with a binary-free decimal unit, `2.2 GB`.
+struct Bytes(f64);
+
+impl std::fmt::Display for Bytes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
+        let mut value = self.0;
+        let mut unit = 0;
+        while value >= 1000.0 && unit + 1 < units.len() {
+            value /= 1000.0;
+            unit += 1;
+        }
+        write!(f, "{value:.1} {}", units[unit])
+    }
+}
+
+/// The longest line of a parse error that is quoted whole; longer ones (a 1 MB string value)
+/// are cut, saying how much was left out.
+const MESSAGE_LINE_LIMIT: usize = 200;
 
 impl Scene {
     /// Parses and validates a scene from TOML text.
@@ -204,7 +283,7 @@ impl Scene {
     fn parse(text: &str, path: &Path) -> Result<Self, SceneError> {
         let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
             path: path.to_owned(),
-            message: e.to_string(),
+            message: parse_message(&e, text),
         })?;
         scene.validate()?;
         Ok(scene)
@@ -216,26 +295,115 @@ impl Scene {
     }
 
     /// Checks every field: dimension, spacing, sizes, run length, parameters, h against the
-    /// spacing, wall thickness, and the self-contribution bound for the resolved mass.
+    /// spacing, wall thickness, the estimated size against [`Limits`], and the
+    /// self-contribution bound for the resolved mass. Nothing is allocated in proportion to
+    /// the scene's size.
     pub fn validate(&self) -> Result<(), SceneError> {
         if self.dim != 2 && self.dim != 3 {
             return Err(field("dim", self.dim, "use 2 or 3"));
         }
         positive("spacing", self.spacing)?;
         positive("end_time", self.end_time)?;
+        if self.frames == 0 {
+            return Err(field("frames", self.frames, "use at least 1"));
+        }
+        for (name, value) in [
+            ("limits.max_particles", self.limits.max_particles),
+            ("limits.max_neighbours", self.limits.max_neighbours),
+            ("limits.max_steps", self.limits.max_steps),
+        ] {
+            positive(name, value)?;
+        }
         self.params.validate(self.dim)?;
-        self.params.check_spacing(self.spacing)?;
+        self.params.check_spacing(self.spacing, self.dim)?;
         self.validate_geometry()?;
+        self.check_size()?;
         match self.dim {
             2 => self.check_mass::<glam::DVec2>(),
             _ => self.check_mass::<glam::DVec3>(),
         }
     }
 
+    /// What the scene will cost: particles, memory, neighbours and steps, from the geometry
+    /// and parameters alone (valid ones: see [`Scene::validate`]).
+    pub fn estimate(&self) -> SceneEstimate {
+        let (fluid_particles, wall_particles) =
+            self.geometry
+                .particle_estimate(self.dim, self.spacing, self.wall_layers());
+        let speed = self.geometry.initial_speed(self.dim);
+        let initial_dt = self
+            .params
+            .initial_step(self.dim, speed, self.params.gravity.abs());
+        SceneEstimate {
+            fluid_particles,
+            wall_particles,
+            memory_bytes: (fluid_particles + wall_particles) * bytes_per_particle(self.dim) as f64,
+            neighbours: lattice_neighbours(self.params.h / self.spacing, self.dim),
+            initial_dt,
+            steps: (self.end_time / initial_dt).ceil(),
+        }
+    }
+
+    /// The estimate against the limits.
+    fn check_size(&self) -> Result<(), SceneError> {
+        let (estimate, limits) = (self.estimate(), &self.limits);
+        // `!(x <= limit)` also refuses a NaN estimate.
+        if !(estimate.particles() <= limits.max_particles) {
+            return Err(SceneError::TooManyParticles {
+                estimate,
+                limit: limits.max_particles,
+            });
+        }
+        if !(estimate.neighbours <= limits.max_neighbours) {
+            return Err(SceneError::TooManyNeighbours {
+                estimate,
+                h: self.params.h,
+                ratio: self.params.h / self.spacing,
+                limit: limits.max_neighbours,
+            });
+        }
+        if !(estimate.steps <= limits.max_steps) {
+            return Err(SceneError::TooManySteps {
+                estimate,
+                end_time: self.end_time,
+                limit: limits.max_steps,
+            });
+        }
+        Ok(())
+    }
+
+    /// The parameters a run of this scene uses: the scene's, with the blow-up limits that it
+    /// leaves out set from its own speed scale `v_s = sqrt(2 g H) + v0` (H the fluid's
+    /// height, v0 its largest initial speed): `max_speed = max(c, 10 v_s)`, and
+    /// `max_density_error = max(0.5, 10 (v_s/c)^2)`, ten times the density variation
+    /// `(v/c)^2` that a flow at v_s gives at sound speed c. (Without a scene, [`Params`]
+    /// falls back to 10 c and 0.5.)
+    pub fn run_params(&self) -> Params {
+        let c = self.params.sound_speed;
+        let v_s = (2.0 * self.params.gravity.abs() * self.geometry.fluid_height()).sqrt()
+            + self.geometry.initial_speed(self.dim);
+        Params {
+            max_speed: self.params.max_speed.or(Some(c.max(10.0 * v_s))),
+            max_density_error: self.params.max_density_error.or(Some(
+                DEFAULT_MAX_DENSITY_ERROR.max(10.0 * (v_s / c).powi(2)),
+            )),
+            ..self.params
+        }
+    }
+
     /// The resolved mass against the self-contribution bound, in `V`'s dimension.
     fn check_mass<V: Vector>(&self) -> Result<(), SceneError> {
+        let mass = self.mass_value::<V>();
+        if self.mass == Mass::Named(MassRule::Lattice) && !(mass.is_finite() && mass > 0.0) {
+            return Err(field(
+                "mass",
+                "lattice",
+                "the lattice mass of these h, spacing and rho0 is not a positive finite \
+                 number: check their magnitudes (SI units)",
+            ));
+        }
         self.params
-            .check_self_contribution::<V>(self.mass_value::<V>())
+            .check_self_contribution::<V>(mass)
             .map_err(SceneError::Mass)
     }
 
@@ -253,18 +421,13 @@ impl Scene {
                 .enumerate()
                 .try_for_each(|(k, &v)| positive(&format!("geometry.{name}[{k}]"), v))
         };
-        let layers = match &self.geometry {
-            Geometry::Column {
-                width,
-                height,
-                tank_height,
-                wall_layers,
-            } => {
-                sizes("width", width, self.dim - 1)?;
-                positive("geometry.height", *height)?;
-                if let Some(t) = tank_height {
-                    positive("geometry.tank_height", *t)?;
-                    if t < height {
+        match &self.geometry {
+            Geometry::Column(c) => {
+                sizes("width", &c.width, self.dim - 1)?;
+                positive("geometry.height", c.height)?;
+                if let Some(t) = c.tank_height {
+                    positive("geometry.tank_height", t)?;
+                    if t < c.height {
                         return Err(field(
                             "geometry.tank_height",
                             t,
@@ -272,37 +435,25 @@ impl Scene {
                         ));
                     }
                 }
-                *wall_layers
             }
-            Geometry::DamBreak {
-                fluid,
-                tank,
-                wall_layers,
-            } => {
-                sizes("fluid", fluid, self.dim)?;
-                sizes("tank", tank, self.dim)?;
-                if let Some(k) = fluid.iter().zip(tank).position(|(f, t)| f > t) {
+            Geometry::DamBreak(d) => {
+                sizes("fluid", &d.fluid, self.dim)?;
+                sizes("tank", &d.tank, self.dim)?;
+                if let Some(k) = d.fluid.iter().zip(&d.tank).position(|(f, t)| f > t) {
                     return Err(field(
                         &format!("geometry.fluid[{k}]"),
-                        fluid[k],
+                        d.fluid[k],
                         "the fluid must fit inside the tank",
                     ));
                 }
-                *wall_layers
             }
-            Geometry::Blob {
-                radius,
-                spin,
-                random_velocity,
-                ..
-            } => {
-                positive("geometry.radius", *radius)?;
-                finite("geometry.spin", *spin)?;
-                finite("geometry.random_velocity", *random_velocity)?;
-                None
+            Geometry::Blob(b) => {
+                positive("geometry.radius", b.radius)?;
+                finite("geometry.spin", b.spin)?;
+                finite("geometry.random_velocity", b.random_velocity)?;
             }
-        };
-        if let Some(layers) = layers {
+        }
+        if let Some(layers) = self.geometry.wall_layers() {
             let needed = self.min_wall_layers();
             if layers < needed {
                 return Err(SceneError::WallsTooThin {
@@ -313,7 +464,11 @@ impl Scene {
                 });
             }
         }
-        if self.fluid_counts().contains(&0) {
+        if self
+            .geometry
+            .fluid_counts(self.dim, self.spacing)
+            .contains(&0.0)
+        {
             return Err(SceneError::EmptyFluid {
                 spacing: self.spacing,
             });
@@ -326,13 +481,14 @@ impl Scene {
         (self.params.h / self.spacing - 1e-9).ceil() as usize
     }
 
-    /// The geometry's wall layers, or the minimum.
+    /// The geometry's wall layers, or the minimum; none for the blob.
     fn wall_layers(&self) -> usize {
-        match &self.geometry {
-            Geometry::Column { wall_layers, .. } | Geometry::DamBreak { wall_layers, .. } => {
-                wall_layers.unwrap_or_else(|| self.min_wall_layers())
-            }
-            Geometry::Blob { .. } => 0,
+        match self.geometry {
+            Geometry::Blob(_) => 0,
+            _ => self
+                .geometry
+                .wall_layers()
+                .unwrap_or_else(|| self.min_wall_layers()),
         }
     }
 
@@ -350,25 +506,12 @@ impl Scene {
         }
     }
 
-    /// Fluid particle counts along each axis (the blob's bounding block).
-    fn fluid_counts(&self) -> Vec<usize> {
-        let count = |size: f64| (size / self.spacing + 1e-9).floor() as usize;
-        match &self.geometry {
-            Geometry::Column { width, height, .. } => {
-                let mut counts: Vec<usize> = width.iter().map(|&w| count(w)).collect();
-                counts.insert(1, count(*height));
-                counts
-            }
-            Geometry::DamBreak { fluid, .. } => fluid.iter().map(|&f| count(f)).collect(),
-            Geometry::Blob { radius, .. } => vec![count(2.0 * radius); self.dim],
-        }
-    }
-
     /// Builds the particles: fluid on a cell-centred lattice, walls on the same lattice
-    /// continued outwards, everything with the scene's mass and at rest density.
+    /// continued outwards, everything with the scene's mass and at rest density. Validates
+    /// the scene first, so that nothing is allocated for a scene above its [`Limits`].
     ///
     /// # Errors
-    /// If the scene's dimension is not `V::DIM`.
+    /// If the scene is invalid, or its dimension is not `V::DIM`.
     pub fn build<V: Vector>(&self) -> Result<Particles<V>, SceneError> {
         if self.dim != V::DIM {
             return Err(field(
@@ -377,50 +520,27 @@ impl Scene {
                 "the scene's dimension does not match the simulation's",
             ));
         }
+        self.validate()?;
         let (dx, rho0, mass) = (self.spacing, self.params.rho0, self.mass_value::<V>());
-        let counts = self.fluid_counts();
-        let mut particles = Particles::new();
+        // Validation bounded the counts by the particle limit, so they fit a usize.
+        let counts: Vec<usize> = self
+            .geometry
+            .fluid_counts(self.dim, dx)
+            .iter()
+            .map(|&n| n as usize)
+            .collect();
+        let estimate = self.estimate();
+        let mut particles = Particles::with_capacity(estimate.particles().ceil() as usize);
+        if let Some(tank) = self.geometry.tank() {
+            self.add_tank::<V>(&mut particles, &tank, mass);
+        }
         match &self.geometry {
-            Geometry::Column {
-                width,
-                height,
-                tank_height,
-                ..
-            } => {
-                let mut tank: Vec<f64> = width.clone();
-                tank.insert(1, tank_height.unwrap_or(1.25 * height));
-                self.add_tank::<V>(&mut particles, &tank, mass);
+            Geometry::Column(_) | Geometry::DamBreak(_) => {
                 for x in block_points(V::ZERO, &counts, dx) {
                     particles.push(Kind::Fluid, x, V::ZERO, mass, rho0);
                 }
             }
-            Geometry::DamBreak { tank, .. } => {
-                self.add_tank::<V>(&mut particles, tank, mass);
-                for x in block_points(V::ZERO, &counts, dx) {
-                    particles.push(Kind::Fluid, x, V::ZERO, mass, rho0);
-                }
-            }
-            Geometry::Blob {
-                radius,
-                spin,
-                random_velocity,
-                seed,
-            } => {
-                let mut rng = ChaCha8Rng::seed_from_u64(*seed);
-                let corner = V::splat(-(counts[0] as f64) * dx / 2.0);
-                for x in block_points(corner, &counts, dx)
-                    .into_iter()
-                    .filter(|x| x.length() <= *radius)
-                {
-                    let swirl = V::from_fn(|a| match a {
-                        0 => -spin * x.component(1),
-                        1 => spin * x.component(0),
-                        _ => 0.0,
-                    });
-                    let noise = V::from_fn(|_| random_velocity * rng.random_range(-1.0..1.0));
-                    particles.push(Kind::Fluid, x, swirl + noise, mass, rho0);
-                }
-            }
+            Geometry::Blob(blob) => add_blob(&mut particles, blob, &counts, dx, mass, rho0),
         }
         if particles.fluid_count() == 0 {
             return Err(SceneError::EmptyFluid { spacing: dx });
@@ -459,6 +579,60 @@ impl Scene {
             }
         }
     }
+}
+
+/// The blob's particles: the lattice points of its bounding block within its radius, with
+/// the rigid spin about z plus seeded random components.
+fn add_blob<V: Vector>(
+    particles: &mut Particles<V>,
+    blob: &Blob,
+    counts: &[usize],
+    dx: f64,
+    mass: f64,
+    rho0: f64,
+) {
+    let mut rng = ChaCha8Rng::seed_from_u64(blob.seed);
+    let corner = V::splat(-(counts[0] as f64) * dx / 2.0);
+    for x in block_points(corner, counts, dx).filter(|x| x.length() <= blob.radius) {
+        let swirl = V::from_fn(|a| match a {
+            0 => -blob.spin * x.component(1),
+            1 => blob.spin * x.component(0),
+            _ => 0.0,
+        });
+        let noise = V::from_fn(|_| blob.random_velocity * rng.random_range(-1.0..1.0));
+        particles.push(Kind::Fluid, x, swirl + noise, mass, rho0);
+    }
+}
+
+/// toml's message for a scene that does not parse, made readable: a duplicate key is named
+/// (toml says only "duplicate key" and shows the line), and every line is cut to
+/// [`MESSAGE_LINE_LIMIT`] characters.
+fn parse_message(error: &toml::de::Error, text: &str) -> String {
+    let message = error.to_string();
+    let message = match error.span().and_then(|span| text.get(span)) {
+        Some(key) if error.message() == "duplicate key" => message.replacen(
+            "duplicate key",
+            &format!("duplicate key `{}`: give each key once", key.trim()),
+            1,
+        ),
+        _ => message,
+    };
+    message
+        .lines()
+        .map(|line| {
+            let length = line.chars().count();
+            if length <= MESSAGE_LINE_LIMIT {
+                line.to_owned()
+            } else {
+                let kept: String = line.chars().take(MESSAGE_LINE_LIMIT).collect();
+                format!(
+                    "{kept}... ({} more characters)",
+                    length - MESSAGE_LINE_LIMIT
+                )
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 impl From<ParamError> for SceneError {

@@ -8,9 +8,22 @@
 
 use crate::forces::Forces;
 use crate::neighbours::NeighbourGrid;
-use crate::params::{Integrator, ParamError, Params, StepBounds, TimeStep};
+use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
 use crate::{Kind, Particles, PermuteScratch, Vector};
 use rayon::prelude::*;
+
+/// About how many bytes a particle takes in a run of dimension `dim`, for the memory estimate
+/// of a scene: its arrays in [`Particles`] (three vectors of D f64, three f64, a kind), the
+/// permutation scratch (a vector, an f64, two flags), the neighbour grid's per-particle
+/// arrays (key, sorted index, rank, a sorted position) and its cell table (the dense layout
+/// keeps up to 8 cells of 8 bytes per particle), and the wall scratch.
+pub const fn bytes_per_particle(dim: usize) -> usize {
+    let vector = 8 * dim;
+    let particles = 3 * vector + 3 * 8 + 1;
+    let permute = vector + 8 + 2;
+    let grid = 3 * 8 + vector + 8 * 8;
+    particles + permute + grid + 8
+}
 
 /// A step that could not be taken.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -35,8 +48,8 @@ pub enum StepError {
     },
     /// The simulation blew up.
     #[error(
-        "blow-up at step {step} (t = {time:.6} s): particle {particle} at {position:?} has {quantity} = {value} \
-         (lower dt or raise viscosity)"
+        "blow-up at step {step} (t = {time:.4e} s): particle {particle} at {} has {quantity}; {hint}",
+        Sci3(position)
     )]
     BlowUp {
         /// The step number.
@@ -47,14 +60,154 @@ pub enum StepError {
         particle: usize,
         /// Its position, as far as it is known.
         position: [f64; 3],
-        /// The quantity that went bad: "position", "velocity", "density" or "speed".
-        quantity: &'static str,
-        /// Its value (the non-finite component, or the speed).
-        value: f64,
+        /// What went bad, with its value and the bound it crossed.
+        quantity: BlowUpQuantity,
+        /// What to change, from the state the run was in.
+        hint: BlowUpHint,
+    },
+    /// The stable step bound is zero, infinite, NaN or below the adaptive step's `min_dt`:
+    /// time would stop advancing.
+    #[error(
+        "step {step}: the stable time step {bound:.3e} s ({limit}) is {}; {cause}",
+        if bound.is_finite() && *bound > 0.0 { format!("below time_step.min_dt = {min_dt:.3e} s") }
+        else { "not a positive finite number".to_owned() }
+    )]
+    StepCollapsed {
+        /// The step that could not be taken.
+        step: u64,
+        /// The smallest bound (s).
+        bound: f64,
+        /// Which bound it is.
+        limit: &'static str,
+        /// The smallest step allowed (s).
+        min_dt: f64,
+        /// What made the bound collapse and what to change.
+        cause: String,
     },
     /// There is no fluid to simulate.
     #[error("the scene has no fluid particles: add a fluid block")]
     NoFluid,
+}
+
+/// The quantity that marked a blow-up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BlowUpQuantity {
+    /// A position component is NaN or infinite.
+    NonFinitePosition(f64),
+    /// A velocity component is NaN or infinite.
+    NonFiniteVelocity(f64),
+    /// The density is NaN or infinite.
+    NonFiniteDensity(f64),
+    /// The speed (m/s) is above the limit (m/s), `max_speed`.
+    Speed {
+        /// The particle's speed (m/s).
+        speed: f64,
+        /// The limit (m/s).
+        limit: f64,
+    },
+    /// The mean `|rho/rho0 - 1|` over the fluid is above `max_density_error`; the particle
+    /// named is the one with the largest error.
+    MeanDensityError {
+        /// The particle's `rho/rho0`.
+        ratio: f64,
+        /// The mean error over the fluid.
+        mean: f64,
+        /// The limit.
+        limit: f64,
+    },
+}
+
+impl std::fmt::Display for BlowUpQuantity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::NonFinitePosition(c) => write!(f, "a position component of {c}"),
+            Self::NonFiniteVelocity(c) => write!(f, "a velocity component of {c}"),
+            Self::NonFiniteDensity(rho) => write!(f, "density {rho}"),
+            Self::Speed { speed, limit } => write!(
+                f,
+                "speed {speed:.3e} m/s, above max_speed = {limit:.3e} m/s"
+            ),
+            Self::MeanDensityError { ratio, mean, limit } => write!(
+                f,
+                "rho/rho0 = {ratio:.3e}, the largest error, and the mean |rho/rho0 - 1| over the \
+                 fluid is {mean:.3e}, above max_density_error = {limit:.3e}"
+            ),
+        }
+    }
+}
+
+/// What to change after a blow-up, chosen from the state the run was in; the first that
+/// applies, in the order of the variants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BlowUpHint {
+    /// A wall particle's density is zero or not finite: the Tait inverse clamps it to 0 when
+    /// the extrapolated wall pressure is below `-rho0 c^2 / gamma`, i.e. the fluid beside it is
+    /// far below rho0, which a mass far below the lattice mass gives from the start.
+    WallDensityClamped {
+        /// The wall particle.
+        particle: usize,
+        /// Mean `rho/rho0` of the fluid.
+        fluid_density_ratio: f64,
+    },
+    /// A fixed dt above the stable bound (run with `allow_unstable = true`).
+    TimeStepAboveBound {
+        /// The fixed step (s).
+        dt: f64,
+        /// The bound at the last healthy step (s).
+        bound: f64,
+        /// Which bound.
+        limit: &'static str,
+    },
+    /// The fluid moved faster than the sound speed at the last healthy step: the weakly
+    /// compressible model needs c of about 10 times the flow speed.
+    SoundSpeedBelowFlow {
+        /// The largest fluid speed at the last healthy step (m/s).
+        speed: f64,
+        /// The sound speed (m/s).
+        sound_speed: f64,
+    },
+    /// None of the above: the step or the damping is too small for the flow.
+    General,
+}
+
+impl std::fmt::Display for BlowUpHint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::WallDensityClamped {
+                particle,
+                fluid_density_ratio,
+            } => write!(
+                f,
+                "wall particle {particle} has density 0: the Tait inverse clamps it when the \
+                 fluid beside the wall is far below rho0 (the fluid's mean rho/rho0 is \
+                 {fluid_density_ratio:.3}); use mass = \"lattice\" or a mass closer to it, or the \
+                 linear EOS"
+            ),
+            Self::TimeStepAboveBound { dt, bound, limit } => write!(
+                f,
+                "the fixed dt = {dt:.3e} s is {:.3} times the stable bound {bound:.3e} s ({limit}): \
+                 lower dt or use an adaptive step",
+                dt / bound
+            ),
+            Self::SoundSpeedBelowFlow { speed, sound_speed } => write!(
+                f,
+                "the fluid moved at {speed:.3e} m/s, faster than sound_speed = {sound_speed:.3e} m/s: \
+                 raise sound_speed to about 10 times the flow speed ({:.3e} m/s)",
+                10.0 * speed
+            ),
+            Self::General => write!(f, "lower dt (or cfl) or raise viscosity"),
+        }
+    }
+}
+
+/// Three numbers in scientific notation, `(x, y, z)`.
+struct Sci3<'a>(&'a [f64; 3]);
+
+impl std::fmt::Display for Sci3<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [x, y, z] = self.0;
+        write!(f, "({x:.4e}, {y:.4e}, {z:.4e})")
+    }
 }
 
 /// What a step did.
@@ -148,8 +301,12 @@ impl<V: Vector> Solver<V> {
         if !self.forces_current || params.integrator == Integrator::SymplecticEuler {
             self.compute_forces(particles, params);
         }
-        let bounds = self.bounds(particles, params);
-        let dt = self.choose_dt(params, &bounds)?;
+        let extremes = Extremes::of(particles);
+        let bounds = params.step_bounds(V::DIM, extremes.speed, extremes.acceleration);
+        let dt = self.choose_dt(params, &bounds, &extremes)?;
+        // The state at the start of the step passed the checks: the hint of a blow-up in this
+        // step is read from it.
+        let hint = |particles: &Particles<V>| blow_up_hint(particles, params, &bounds, &extremes);
         match params.integrator {
             Integrator::SymplecticEuler => {
                 kick(particles, dt);
@@ -160,14 +317,14 @@ impl<V: Vector> Solver<V> {
                 kick(particles, 0.5 * dt);
                 drift(particles, params, dt);
                 // Check before the forces are evaluated on a state that may be broken.
-                check_blow_up(particles, params, self.step + 1, self.time + dt)?;
+                check_blow_up(particles, params, self.step + 1, self.time + dt, hint)?;
                 self.compute_forces(particles, params);
                 kick(particles, 0.5 * dt);
             }
         }
         self.step += 1;
         self.time += dt;
-        check_blow_up(particles, params, self.step, self.time)?;
+        check_blow_up(particles, params, self.step, self.time, hint)?;
         Ok(StepReport {
             step: self.step,
             dt,
@@ -176,22 +333,12 @@ impl<V: Vector> Solver<V> {
         })
     }
 
-    fn bounds(&self, particles: &Particles<V>, params: &Params) -> StepBounds {
-        let fluid = |i: &usize| particles.kind[*i] == Kind::Fluid;
-        let (v_max, a_max) = (0..particles.len())
-            .into_par_iter()
-            .filter(fluid)
-            .map(|i| {
-                (
-                    particles.velocity[i].length(),
-                    particles.acceleration[i].length(),
-                )
-            })
-            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
-        params.step_bounds(V::DIM, v_max, a_max)
-    }
-
-    fn choose_dt(&self, params: &Params, bounds: &StepBounds) -> Result<f64, StepError> {
+    fn choose_dt(
+        &self,
+        params: &Params,
+        bounds: &StepBounds,
+        extremes: &Extremes,
+    ) -> Result<f64, StepError> {
         let (bound, limit) = bounds.limit();
         match params.time_step {
             TimeStep::Fixed { dt, allow_unstable } => {
@@ -205,50 +352,192 @@ impl<V: Vector> Solver<V> {
                 }
                 Ok(dt)
             }
-            TimeStep::Adaptive { max_dt } => Ok(bound.min(max_dt)),
+            TimeStep::Adaptive { max_dt, .. } => {
+                let min_dt = params.min_dt();
+                // `!(bound >= min_dt)` also catches NaN.
+                if !(bound.is_finite() && bound > 0.0 && bound >= min_dt) {
+                    return Err(StepError::StepCollapsed {
+                        step: self.step + 1,
+                        bound,
+                        limit,
+                        min_dt,
+                        cause: collapse_cause(bounds, extremes, params),
+                    });
+                }
+                Ok(bound.min(max_dt))
+            }
         }
     }
 }
 
+/// The largest fluid speed and acceleration, and which particles have them (the first in
+/// index order among equals, so the same for any thread count). NaN values are skipped, as
+/// by `f64::max`: a NaN velocity is caught by the blow-up check after the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Extremes {
+    speed: f64,
+    fastest: usize,
+    acceleration: f64,
+    strongest: usize,
+}
+
+impl Extremes {
+    fn of<V: Vector>(particles: &Particles<V>) -> Self {
+        let larger = |a: (f64, usize), b: (f64, usize)| {
+            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) || a.0.is_nan() {
+                b
+            } else {
+                a
+            }
+        };
+        let ((speed, fastest), (acceleration, strongest)) = (0..particles.len())
+            .into_par_iter()
+            .filter(|&i| particles.kind[i] == Kind::Fluid)
+            .map(|i| {
+                (
+                    (particles.velocity[i].length(), i),
+                    (particles.acceleration[i].length(), i),
+                )
+            })
+            .reduce(
+                || ((0.0, 0), (0.0, 0)),
+                |a, b| (larger(a.0, b.0), larger(a.1, b.1)),
+            );
+        Self {
+            speed,
+            fastest,
+            acceleration,
+            strongest,
+        }
+    }
+}
+
+/// Why the step bound collapsed, and what to change.
+fn collapse_cause(bounds: &StepBounds, extremes: &Extremes, params: &Params) -> String {
+    match bounds.smallest().1 {
+        BoundKind::Force => format!(
+            "the largest acceleration is {:.3e} m/s^2, at particle {} (gravity = {:.3e} m/s^2): \
+             the forces are out of range; check gravity, the mass and the sound speed",
+            extremes.acceleration, extremes.strongest, params.gravity
+        ),
+        BoundKind::Cfl => format!(
+            "the largest speed is {:.3e} m/s, at particle {} (sound_speed = {:.3e} m/s): the flow \
+             is out of range; lower dt or raise viscosity",
+            extremes.speed, extremes.fastest, params.sound_speed
+        ),
+        BoundKind::Viscous => "the viscosity is too large for the support radius: lower it".into(),
+    }
+}
+
+/// What to change after a blow-up in a step that started from a healthy state with these
+/// bounds and extremes (see [`BlowUpHint`] for the order).
+fn blow_up_hint<V: Vector>(
+    particles: &Particles<V>,
+    params: &Params,
+    bounds: &StepBounds,
+    extremes: &Extremes,
+) -> BlowUpHint {
+    let clamped_wall = (0..particles.len()).find(|&i| {
+        let rho = particles.density[i];
+        particles.kind[i] == Kind::Wall && !(rho > 0.0 && rho.is_finite())
+    });
+    if let Some(particle) = clamped_wall {
+        let (sum, count) = (0..particles.len())
+            .filter(|&i| particles.kind[i] == Kind::Fluid)
+            .fold((0.0, 0usize), |(s, n), i| (s + particles.density[i], n + 1));
+        return BlowUpHint::WallDensityClamped {
+            particle,
+            fluid_density_ratio: sum / (count.max(1) as f64 * params.rho0),
+        };
+    }
+    let (bound, limit) = bounds.limit();
+    if let TimeStep::Fixed { dt, .. } = params.time_step
+        && dt > bound
+    {
+        return BlowUpHint::TimeStepAboveBound { dt, bound, limit };
+    }
+    if extremes.speed > params.sound_speed {
+        return BlowUpHint::SoundSpeedBelowFlow {
+            speed: extremes.speed,
+            sound_speed: params.sound_speed,
+        };
+    }
+    BlowUpHint::General
+}
+
 /// The first fluid particle (in index order, whatever the thread count) with a non-finite
-/// position, velocity or density, or a speed above the limit.
+/// position, velocity or density, or a speed above the limit; then the mean density error
+/// against its limit (summed in index order, so the same for any thread count), naming the
+/// particle with the largest error.
 fn check_blow_up<V: Vector>(
     particles: &Particles<V>,
     params: &Params,
     step: u64,
     time: f64,
+    hint: impl Fn(&Particles<V>) -> BlowUpHint,
 ) -> Result<(), StepError> {
+    let blow_up = |particle: usize, quantity| StepError::BlowUp {
+        step,
+        time,
+        particle,
+        position: particles.position[particle].embed3().to_array(),
+        quantity,
+        hint: hint(particles),
+    };
+    if let Some((particle, quantity)) = first_bad_particle(particles, params) {
+        return Err(blow_up(particle, quantity));
+    }
+    let limit = params.density_error_limit();
+    let (mut sum, mut count, mut worst) = (0.0, 0usize, (0.0, 0usize));
+    for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
+        let error = (particles.density[i] / params.rho0 - 1.0).abs();
+        sum += error;
+        count += 1;
+        if error > worst.0 {
+            worst = (error, i);
+        }
+    }
+    let mean = sum / count.max(1) as f64;
+    if mean > limit {
+        let particle = worst.1;
+        let ratio = particles.density[particle] / params.rho0;
+        return Err(blow_up(
+            particle,
+            BlowUpQuantity::MeanDensityError { ratio, mean, limit },
+        ));
+    }
+    Ok(())
+}
+
+/// The first fluid particle with a non-finite position, velocity or density, or a speed
+/// above the limit.
+fn first_bad_particle<V: Vector>(
+    particles: &Particles<V>,
+    params: &Params,
+) -> Option<(usize, BlowUpQuantity)> {
     let limit = params.speed_limit();
-    let bad = (0..particles.len()).into_par_iter().find_map_first(|i| {
+    (0..particles.len()).into_par_iter().find_map_first(|i| {
         if particles.kind[i] != Kind::Fluid {
             return None;
         }
         let (x, v) = (particles.position[i], particles.velocity[i]);
         let first_non_finite = |u: V| (0..V::DIM).map(|a| u.component(a)).find(|c| !c.is_finite());
         let found = if let Some(c) = first_non_finite(x) {
-            Some(("position", c))
+            Some(BlowUpQuantity::NonFinitePosition(c))
         } else if let Some(c) = first_non_finite(v) {
-            Some(("velocity", c))
+            Some(BlowUpQuantity::NonFiniteVelocity(c))
         } else if !particles.density[i].is_finite() {
-            Some(("density", particles.density[i]))
+            Some(BlowUpQuantity::NonFiniteDensity(particles.density[i]))
         } else if v.length() > limit {
-            Some(("speed", v.length()))
+            Some(BlowUpQuantity::Speed {
+                speed: v.length(),
+                limit,
+            })
         } else {
             None
         };
-        found.map(|(quantity, value)| (i, quantity, value))
-    });
-    match bad {
-        None => Ok(()),
-        Some((particle, quantity, value)) => Err(StepError::BlowUp {
-            step,
-            time,
-            particle,
-            position: particles.position[particle].embed3().to_array(),
-            quantity,
-            value,
-        }),
-    }
+        found.map(|quantity| (i, quantity))
+    })
 }
 
 /// `v += dt a` for fluid particles.

@@ -75,6 +75,9 @@ fn steps_after_the_first_do_not_allocate() {
             .num_threads(2)
             .build()
             .unwrap();
+        // Every worker must have started (and registered with rayon's queues, which
+        // allocates) before counting: a thread starting inside the window was counted.
+        pool.broadcast(|_| ());
         pool.install(|| solver.step(&mut particles, &scene.params).unwrap());
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         pool.install(|| {

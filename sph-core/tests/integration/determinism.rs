@@ -4,7 +4,8 @@
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::{
-    Integrator, Kind, ParamError, Particles, Scene, SceneError, Solver, StepError, TimeStep, Vector,
+    BlowUpHint, BlowUpQuantity, Integrator, Kind, ParamError, Particles, Scene, SceneError, Solver,
+    StepError, TimeStep, Vector,
 };
 
 /// A small 2D dam break with walls: 15 x 15 fluid particles in a 30 x 20 tank, h = 2 dx.
@@ -235,7 +236,7 @@ fn a_step_far_above_the_bound_is_reported_as_a_blow_up() {
         particle,
         position,
         quantity,
-        value,
+        hint,
     } = error
     else {
         panic!("expected StepError::BlowUp, got {error:?}");
@@ -260,29 +261,42 @@ fn a_step_far_above_the_bound_is_reported_as_a_blow_up() {
     let (x, v) = (particles.position[particle], particles.velocity[particle]);
     let limit = scene.params.speed_limit();
     match quantity {
-        "position" => assert!(!x.is_finite(), "{x:?}, value {value}"),
-        "velocity" => assert!(!v.is_finite(), "{v:?}, value {value}"),
-        "density" => assert!(!particles.density[particle].is_finite()),
-        "speed" => {
-            assert_eq!(value, v.length(), "reported speed vs the particle's");
-            assert!(value > limit, "speed {value} not above the limit {limit}");
+        BlowUpQuantity::NonFinitePosition(c) => assert!(!x.is_finite(), "{x:?}, value {c}"),
+        BlowUpQuantity::NonFiniteVelocity(c) => assert!(!v.is_finite(), "{v:?}, value {c}"),
+        BlowUpQuantity::NonFiniteDensity(_) => {
+            assert!(!particles.density[particle].is_finite())
         }
-        other => panic!("unknown quantity {other:?}"),
+        BlowUpQuantity::Speed { speed, limit: l } => {
+            assert_eq!(speed, v.length(), "reported speed vs the particle's");
+            assert_eq!(l, limit, "reported limit");
+            assert!(speed > limit, "speed {speed} not above the limit {limit}");
+        }
+        BlowUpQuantity::MeanDensityError { ratio, mean, limit } => {
+            assert_eq!(ratio, particles.density[particle] / scene.params.rho0);
+            assert!(mean > limit, "mean density error {mean} not above {limit}");
+        }
     }
     let known = x.embed3().to_array();
     assert!(
-        quantity == "position" || position == known,
+        matches!(quantity, BlowUpQuantity::NonFinitePosition(_)) || position == known,
         "reported position {position:?}, particle at {known:?}"
+    );
+    // 50 x the bound: the advice is about dt.
+    assert!(
+        matches!(hint, BlowUpHint::TimeStepAboveBound { dt, .. } if dt == 50.0 * CFL_BOUND_2D),
+        "hint {hint:?}"
     );
     assert!(
         message.contains(&format!("step {step}"))
             && message.contains(&format!("particle {particle}")),
         "the message must name step {step} and particle {particle}: {message:?}"
     );
-    assert!(
-        message.contains(quantity),
-        "the message must name {quantity}: {message:?}"
-    );
+    for part in [quantity.to_string(), hint.to_string()] {
+        assert!(
+            message.contains(&part),
+            "the message must hold {part:?}: {message:?}"
+        );
+    }
 }
 
 #[test]

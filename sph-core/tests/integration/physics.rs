@@ -270,7 +270,10 @@ fn drop_params(set: KernelSetName) -> Params {
             alpha: 0.1,
             beta: 0.0,
         },
-        time_step: TimeStep::Adaptive { max_dt: 1e-3 },
+        time_step: TimeStep::Adaptive {
+            max_dt: 1e-3,
+            min_dt: None,
+        },
         ..Params::default()
     }
 }
@@ -297,7 +300,10 @@ fn a_block_dropped_in_a_reflecting_box_stays_inside_and_loses_energy() {
         }
         drop_block(p, &params, 0.6, 0.1)
     };
-    let damped = block(TimeStep::Adaptive { max_dt: 1e-3 });
+    let damped = block(TimeStep::Adaptive {
+        max_dt: 1e-3,
+        min_dt: None,
+    });
     assert!(
         damped.lowest_y >= 0.0 && damped.x_range.0 >= 0.0 && damped.x_range.1 <= 0.3,
         "left the box"

@@ -2,6 +2,7 @@
 //! message checked to name the field and say what to change; each bound with a control just
 //! on the valid side; round trips through `to_toml_string`; the example scenes.
 
+use sph_core::geometry::Column;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::{Geometry, Kind, ParamError, Particles, Scene, SceneError, Vector};
 use std::f64::consts::PI;
@@ -339,13 +340,15 @@ fn non_positive_or_nan_geometry_sizes_name_the_entry() {
     );
 }
 
+/// The rule is the one the message states, h >= 1.2 dx: `h = 1.0000001 dx` used to pass
+/// although the text said 1.2.
 #[test]
-fn h_not_above_the_spacing_is_rejected() {
-    for h in [0.02, 0.019, 0.01] {
+fn h_below_1_2_spacings_is_rejected() {
+    for h in [0.02, 0.019, 0.01, 0.020000002, 0.0239] {
         let (error, message) = rejected(&edit(DAM_2D, "h = 0.04", &format!("h = {h:?}")));
         match error {
-            SceneError::Param(ParamError::SupportBelowSpacing { h: got, dx }) => {
-                assert_eq!((got, dx), (h, 0.02), "{message}");
+            SceneError::Param(ParamError::SupportBelowSpacing { h: got, dx, ratio }) => {
+                assert_eq!((got, dx, ratio), (h, 0.02, h / 0.02), "{message}");
             }
             other => panic!("h = {h}: expected SupportBelowSpacing, got {other:?}"),
         }
@@ -354,8 +357,8 @@ fn h_not_above_the_spacing_is_rejected() {
             &[&format!("h = {h}"), "dx = 0.02", "use h >= 1.2 dx"],
         );
     }
-    // control: just above the spacing is valid
-    accepted(&edit(DAM_2D, "h = 0.04", "h = 0.0201"));
+    // control: 1.2 dx itself is valid
+    accepted(&edit(DAM_2D, "h = 0.04", "h = 0.024"));
 }
 
 /// poly6's W(0): 4/(pi h^2) in 2D, 315/(64 pi h^3) in 3D (the density kernel of `muller`).
@@ -831,7 +834,7 @@ reorder_interval = 7
 reflecting_box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.4, 0.0], restitution = 0.5 }
 "#;
     let scene = accepted(full);
-    let Geometry::Column { wall_layers, .. } = scene.geometry else {
+    let Geometry::Column(Column { wall_layers, .. }) = scene.geometry else {
         panic!("{:?}", scene.geometry)
     };
     assert_eq!(wall_layers, Some(3), "parsed geometry");
@@ -883,7 +886,7 @@ fn the_example_scenes_load_validate_and_build() {
             }
         };
         assert!(fluid > 0, "{}: no fluid", file.display());
-        let has_walls = !matches!(scene.geometry, Geometry::Blob { .. });
+        let has_walls = !matches!(scene.geometry, Geometry::Blob(_));
         assert_eq!(walls > 0, has_walls, "{}: {walls} walls", file.display());
         let back = Scene::from_toml_str(&scene.to_toml_string()).unwrap();
         assert_eq!(back, scene, "{} round trip", file.display());

@@ -64,6 +64,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::diagnostics::{Totals, totals};
 use sph_core::forces::density_pass;
+use sph_core::geometry::Blob;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::{
@@ -538,7 +539,10 @@ fn params(case: &Case) -> Params {
         kernel_set: case.kernel_set,
         viscosity: case.viscosity.viscosity(),
         gravity: 0.0,
-        time_step: TimeStep::Adaptive { max_dt: 1e-3 },
+        time_step: TimeStep::Adaptive {
+            max_dt: 1e-3,
+            min_dt: None,
+        },
         integrator: case.integrator,
         reflecting_box: None,
         // Particle i stays particle i, so that the relaxed blob gets back its own velocity.
@@ -612,13 +616,14 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
         mass: Mass::default(),
         end_time: 1.0,
         frames: 1,
-        geometry: Geometry::Blob {
+        geometry: Geometry::Blob(Blob {
             radius: case.radius,
             spin: SPIN,
             random_velocity: RANDOM_VELOCITY,
             seed: config.seed,
-        },
+        }),
         params: params(case),
+        limits: Default::default(),
     };
     scene.validate().map_err(|e| e.to_string())?;
     let mut particles = scene.build::<V>().map_err(|e| e.to_string())?;

@@ -51,6 +51,7 @@
 use crate::checks::kernels::gradient_moment;
 use crate::progress::Progress;
 use rayon::prelude::*;
+use sph_core::geometry;
 use sph_core::{
     Eos, Geometry, Integrator, Kind, Mass, MassRule, Params, Particles, PressureForm, Scene,
     Solver, TimeStep, Viscosity, lattice_mass,
@@ -187,12 +188,12 @@ impl ColumnCase {
             mass: Mass::Named(MassRule::Lattice),
             end_time: (DAMPING_CROSSINGS + FREE_CROSSINGS) * crossing,
             frames: 1,
-            geometry: Geometry::Column {
+            geometry: Geometry::Column(geometry::Column {
                 width: vec![self.width(column.height); self.dim - 1],
                 height: column.height,
                 tank_height: Some(column.height + h),
                 wall_layers: None,
-            },
+            }),
             params: Params {
                 h,
                 rho0: column.rho0,
@@ -206,10 +207,14 @@ impl ColumnCase {
                 },
                 gravity: column.gravity,
                 // dt = the smallest bound each step (the CFL bound, at these speeds).
-                time_step: TimeStep::Adaptive { max_dt: crossing },
+                time_step: TimeStep::Adaptive {
+                    max_dt: crossing,
+                    min_dt: None,
+                },
                 integrator: Integrator::SymplecticEuler,
                 ..Params::default()
             },
+            limits: Default::default(),
         }
     }
 
