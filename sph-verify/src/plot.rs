@@ -1,10 +1,12 @@
 //! Line plots as PNG and SVG, with a font bundled in the repository (DejaVu Sans, see
 //! `assets/DejaVuSans-LICENSE.txt`), so no system font library is needed.
 
+use image::codecs::png::PngEncoder;
+use image::{ColorType, ImageEncoder};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
-use sph_core::io::{OutputError, temporary_path, write_atomically};
+use sph_core::io::{OutputError, write_atomically};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -95,31 +97,28 @@ impl Figure {
         )
     }
 
+    /// Draws into an RGB buffer in memory and encodes it as PNG through
+    /// [`write_atomically`], so that the temporary is named like every other (`NAME.png.tmp`):
+    /// plotters' own file target picks the encoder from the extension and so needs a
+    /// temporary that ends in `.png`, which readers would take for a plot. The encoder is the
+    /// one plotters uses (`image`'s PNG encoder with its default settings), so the files are
+    /// the same byte for byte.
     fn save_png(&self, path: &Path) -> Result<(), PlotError> {
-        // The bitmap encoder picks the format from the extension, which the temporary keeps.
-        let temporary = temporary_path(path);
-        let drawn = draw(
-            BitMapBackend::new(&temporary, self.size()).into_drawing_area(),
+        let (width, height) = self.size();
+        let mut pixels = vec![0; 3 * width as usize * height as usize];
+        draw(
+            BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area(),
             self,
-        );
-        let result = drawn
-            .map_err(|message| PlotError::Draw {
-                path: path.to_owned(),
-                message,
-            })
-            .and_then(|()| {
-                std::fs::rename(&temporary, path).map_err(|source| {
-                    OutputError::Write {
-                        path: path.to_owned(),
-                        source,
-                    }
-                    .into()
-                })
-            });
-        if result.is_err() {
-            let _ = std::fs::remove_file(&temporary);
-        }
-        result
+        )
+        .map_err(|message| PlotError::Draw {
+            path: path.to_owned(),
+            message,
+        })?;
+        Ok(write_atomically(path, |w| {
+            PngEncoder::new(w)
+                .write_image(&pixels, width, height, ColorType::Rgb8)
+                .map_err(std::io::Error::other)
+        })?)
     }
 
     fn save_svg(&self, path: &Path) -> Result<(), PlotError> {

@@ -80,18 +80,28 @@ pub fn write_atomically(
     })
 }
 
-/// The temporary name used while `path` is written: hidden, in the same folder (so the
-/// rename stays on one file system), keeping the extension for writers that look at it.
+/// What [`temporary_path`] appends to a file's name.
+pub(super) const TEMPORARY_SUFFIX: &str = ".tmp";
+
+/// The temporary name used while `path` is written: `path` with `.tmp` appended
+/// (`frame_00017.vtk.tmp`), in the same folder so that the rename stays on one file system.
+///
+/// The name ends in `.tmp`, not in the real extension, so that no reader or `find -name
+/// '*.vtk'` takes a half-written file for a result. It is fixed (no process id), so that a
+/// temporary left by a killed run is recognisable as this file's and can be removed by the
+/// next run, and a rewrite of the same file simply truncates it. The price: two processes
+/// writing the same file at once share the temporary; they would overwrite each other's
+/// result anyway, so writing one output folder from two runs at once is not supported.
+///
+/// ```
+/// use std::path::Path;
+/// let temporary = sph_core::io::temporary_path(Path::new("run/frames/frame_00017.vtk"));
+/// assert_eq!(temporary, Path::new("run/frames/frame_00017.vtk.tmp"));
+/// ```
 pub fn temporary_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy())
-        .unwrap_or_default();
-    let extension = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp{extension}", std::process::id()))
+    let mut name = path.as_os_str().to_owned();
+    name.push(TEMPORARY_SUFFIX);
+    PathBuf::from(name)
 }
 
 fn write_then_rename(

@@ -5,7 +5,7 @@
 //! Rust's shortest round-trip decimal form, so no tolerance is needed.
 
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::io::{FrameSeries, OutputError, write_csv, write_vtk};
+use sph_core::io::{FrameSeries, OutputError, write_atomically, write_csv, write_vtk};
 use sph_core::{Kind, Particles, Vector};
 use std::fs;
 use std::path::Path;
@@ -249,6 +249,49 @@ fn frame_series_lists_every_frame_with_its_time_after_each_write() {
     }
     assert_eq!(series.pvd_path(), folder.join("frame.pvd"));
     assert_eq!(series.len(), times.len());
+    let mut expected: Vec<String> = (0..times.len())
+        .map(|k| format!("frame_{k:05}.vtk"))
+        .collect();
+    expected.push("frame.pvd".to_owned());
+    expected.sort();
+    assert_eq!(
+        names(&folder),
+        expected,
+        "the frames and the .pvd, no temporary"
+    );
+}
+
+/// The sorted file names in `folder`.
+fn names(folder: &Path) -> Vec<String> {
+    let mut names: Vec<String> = fs::read_dir(folder)
+        .unwrap()
+        .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// Readers, and `find -name '*.vtk'`, take any file that ends in `.vtk`: a file being written
+/// must not (it was `.frame_00017.vtk.PID.tmp.vtk`, and a reader picked up an empty one). A
+/// stale temporary of a killed run is reused, not left beside the result.
+#[test]
+fn a_file_being_written_shows_only_as_a_tmp_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("frame_00017.vtk");
+    fs::write(dir.path().join("frame_00017.vtk.tmp"), "").unwrap();
+    let mut during = Vec::new();
+    write_atomically(&path, |w| {
+        during = names(dir.path());
+        w.write_all(b"frame")
+    })
+    .unwrap();
+    assert_eq!(during, ["frame_00017.vtk.tmp"], "folder during the write");
+    assert_eq!(
+        names(dir.path()),
+        ["frame_00017.vtk"],
+        "folder after the write (control: the real name appears)"
+    );
+    assert_eq!(fs::read_to_string(&path).unwrap(), "frame");
 }
 
 #[test]
