@@ -1,5 +1,6 @@
 //! Numbered VTK frames plus a ParaView `.pvd` collection that gives each its simulation time.
 
+use super::atomic::TEMPORARY_SUFFIX;
 use super::{OutputError, ensure_folder, write_atomically, write_vtk};
 use crate::{Particles, Vector};
 use std::io::{self, Write};
@@ -11,7 +12,9 @@ use std::path::{Path, PathBuf};
 ///
 /// The .pvd is rewritten atomically after every frame, so an interrupted run leaves a valid
 /// series of the frames written so far. A new series in a folder that holds an old one
-/// overwrites its files frame by frame.
+/// overwrites its files frame by frame and leaves any later frames of the old one; a program
+/// that reuses a folder removes the old series first, recognising its files with
+/// [`FrameSeries::is_series_file`].
 ///
 /// ```
 /// use sph_core::{Kind, Particles, glam::DVec2, io::FrameSeries};
@@ -65,7 +68,7 @@ impl FrameSeries {
                 previous,
             });
         }
-        let name = format!("{}_{:05}.vtk", self.stem, self.frames.len());
+        let name = frame_name(&self.stem, self.frames.len());
         let path = self.folder.join(&name);
         write_vtk(&path, particles)?;
         self.frames.push((time, name));
@@ -92,6 +95,35 @@ impl FrameSeries {
     pub fn is_empty(&self) -> bool {
         self.frames.is_empty()
     }
+
+    /// Whether a file named `name` is one that a series named `stem` writes: its `STEM.pvd`,
+    /// a frame `STEM_NNNNN.vtk` (five or more digits), or the temporary of either
+    /// ([`temporary_path`](super::temporary_path)). Judged by the name alone, so that a
+    /// program can delete its own series from a folder and leave everything else.
+    ///
+    /// ```
+    /// use sph_core::io::FrameSeries;
+    /// assert!(FrameSeries::is_series_file("frame", "frame_00017.vtk"));
+    /// assert!(FrameSeries::is_series_file("frame", "frame.pvd.tmp"));
+    /// assert!(!FrameSeries::is_series_file("frame", "notes.txt"));
+    /// ```
+    pub fn is_series_file(stem: &str, name: &str) -> bool {
+        let name = name.strip_suffix(TEMPORARY_SUFFIX).unwrap_or(name);
+        let is_pvd = name.strip_suffix(".pvd") == Some(stem);
+        let number = name
+            .strip_prefix(stem)
+            .and_then(|rest| rest.strip_prefix('_'))
+            .and_then(|rest| rest.strip_suffix(".vtk"));
+        let is_frame =
+            number.is_some_and(|n| n.len() >= 5 && n.bytes().all(|b| b.is_ascii_digit()));
+        is_pvd || is_frame
+    }
+}
+
+/// The file name of frame `index` of the series `stem`; [`FrameSeries::is_series_file`]
+/// recognises every name this gives.
+fn frame_name(stem: &str, index: usize) -> String {
+    format!("{stem}_{index:05}.vtk")
 }
 
 fn write_pvd(w: &mut dyn Write, frames: &[(f64, String)]) -> io::Result<()> {
@@ -123,6 +155,46 @@ fn escape_attribute(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::io::temporary_path;
+
+    #[test]
+    fn a_series_recognises_its_own_files_by_name() {
+        let own = [
+            frame_name("frame", 0),
+            frame_name("frame", 17),
+            frame_name("frame", 100_000),
+            "frame.pvd".to_owned(),
+        ];
+        for name in own {
+            let temporary = temporary_path(Path::new(&name));
+            let temporary = temporary.to_string_lossy();
+            assert!(FrameSeries::is_series_file("frame", &name), "{name}");
+            assert!(
+                FrameSeries::is_series_file("frame", &temporary),
+                "{temporary}"
+            );
+        }
+    }
+
+    /// The control: names that resemble the series' but that it never writes.
+    #[test]
+    fn a_series_claims_no_other_file() {
+        for name in [
+            "notes.txt",
+            "frame_0017.vtk",
+            "frame_0001a.vtk",
+            "frame_00017.vtk.bak",
+            "frame_00017.vtu",
+            "other_00017.vtk",
+            "frame.pvd.bak",
+            "frames.pvd",
+            "frame_.vtk",
+            ".frame_00017.vtk.22063.tmp.vtk",
+            "frame_00017.vtk.tmp.tmp",
+        ] {
+            assert!(!FrameSeries::is_series_file("frame", name), "{name}");
+        }
+    }
 
     #[test]
     fn file_names_are_escaped_in_the_pvd() {
