@@ -9,4 +9,5 @@ pub mod plot;
 pub mod progress;
 pub mod quadrature;
 pub mod report;
+pub mod run_folder;
 pub mod simulate;

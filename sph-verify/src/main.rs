@@ -47,13 +47,19 @@ enum Command {
     /// 2D at three resolutions and 3D at one.
     Hydrostatic,
     /// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), final.csv and
-    /// summary.csv in the output folder.
+    /// summary.csv in the output folder, replacing those of a previous run there. A folder
+    /// that holds anything else is refused (see --overwrite).
     Simulate {
         /// The scene file (TOML; examples in data/scenes/).
         scene: PathBuf,
         /// Output frames over the run (default: the scene's `frames`).
         #[arg(long)]
         frames: Option<usize>,
+        /// Write into an output folder that holds files simulate did not write: they are kept,
+        /// and only simulate's own files (frames/frame_NNNNN.vtk, frames/frame.pvd, final.csv,
+        /// summary.csv) are replaced.
+        #[arg(long)]
+        overwrite: bool,
     },
 }
 
@@ -67,8 +73,20 @@ fn default_out() -> PathBuf {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let command = cli.command.unwrap_or(Command::All);
-    if let Command::Simulate { scene, frames } = &command {
-        return simulate(scene, cli.out, *frames);
+    if let Command::Simulate {
+        scene,
+        frames,
+        overwrite,
+    } = &command
+    {
+        let output = RunOutput {
+            folder: cli
+                .out
+                .unwrap_or_else(|| default_out().join("runs").join(scene_name(scene))),
+            frames: *frames,
+            overwrite: *overwrite,
+        };
+        return simulate(scene, &output);
     }
     let out = cli.out.unwrap_or_else(default_out);
     let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
@@ -110,22 +128,22 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-fn simulate(scene_path: &Path, out: Option<PathBuf>, frames: Option<usize>) -> anyhow::Result<()> {
+/// The scene file's name without its extension, which names its default output folder.
+fn scene_name(scene_path: &Path) -> String {
+    scene_path
+        .file_stem()
+        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
+}
+
+fn simulate(scene_path: &Path, output: &RunOutput) -> anyhow::Result<()> {
     let scene = Scene::from_file(scene_path).map_err(|error| match error {
         // These already name the file.
         SceneError::Read { .. } | SceneError::Parse { .. } => anyhow::Error::new(error),
         other => anyhow::Error::new(other).context(format!("scene file {}", scene_path.display())),
     })?;
-    let name = scene_path
-        .file_stem()
-        .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
-    let folder = out.unwrap_or_else(|| default_out().join("runs").join(&name));
+    let name = scene_name(scene_path);
     let progress = Progress::bar(&name);
-    let output = RunOutput {
-        folder: folder.clone(),
-        frames,
-    };
-    let s = run_scene(&scene, &output, &progress)?;
+    let s = run_scene(&scene, output, &progress)?;
     println!(
         "{name}: {}D, {} fluid + {} wall particles, {} steps to t = {:.3} s, \
          mean |rho/rho0 - 1| = {:.2e}, max {:.2e}, max speed {:.3} m/s, {:.1} s wall ({:.2} ms/step)",
@@ -142,7 +160,7 @@ fn simulate(scene_path: &Path, out: Option<PathBuf>, frames: Option<usize>) -> a
     );
     println!(
         "output: {} (open frames/frame.pvd in ParaView)",
-        folder.display()
+        output.folder.display()
     );
     Ok(())
 }

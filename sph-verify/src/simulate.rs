@@ -1,10 +1,12 @@
 //! `sph-verify simulate SCENE.toml`: runs a user's scene, writing VTK frames with a ParaView
-//! series file, the final state as CSV, and a run summary.
+//! series file, the final state as CSV, and a run summary into a [`RunFolder`], which first
+//! removes the previous run's files there (and only those).
 
 use crate::progress::Progress;
+use crate::run_folder::{RunFolder, RunFolderError};
 use serde::Serialize;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::io::{FrameSeries, OutputError, ensure_folder, write_atomically, write_csv};
+use sph_core::io::{OutputError, write_atomically, write_csv};
 use sph_core::{Kind, Particles, Scene, SceneError, Solver, StepError, Vector};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -18,6 +20,9 @@ pub enum SimulateError {
     /// A step failed (blow-up, time step above the bound).
     #[error(transparent)]
     Step(#[from] StepError),
+    /// The output folder holds something else, or the previous run cannot be removed.
+    #[error(transparent)]
+    Folder(#[from] RunFolderError),
     /// Output could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -57,6 +62,9 @@ pub struct RunOutput {
     pub folder: PathBuf,
     /// Number of frames over the run (plus the initial one); `None`: the scene's.
     pub frames: Option<usize>,
+    /// Write into a folder that holds entries this command does not write (they are left as
+    /// they are); without it such a folder is refused ([`RunFolderError::Foreign`]).
+    pub overwrite: bool,
 }
 
 /// Runs `scene` to its end time and writes its output.
@@ -104,9 +112,8 @@ fn run<V: Vector>(
     let params = &scene.params;
     let mut particles = scene.build::<V>()?;
     let mut solver = Solver::<V>::new(params)?;
-    ensure_folder(&output.folder)?;
-    clear_previous_run(&output.folder)?;
-    let mut series = FrameSeries::new(output.folder.join("frames"), "frame")?;
+    let folder = RunFolder::prepare(&output.folder, output.overwrite)?;
+    let mut series = folder.frame_series()?;
     let frames = output.frames.unwrap_or(scene.frames).max(1);
     let frame_interval = scene.end_time / frames as f64;
 
@@ -127,7 +134,7 @@ fn run<V: Vector>(
             .set_position((report.time / scene.end_time * ticks as f64).min(ticks as f64) as u64);
     }
     progress.finish();
-    write_csv(&output.folder.join("final.csv"), &particles)?;
+    write_csv(&folder.final_csv(), &particles)?;
     let wall_time = start.elapsed().as_secs_f64();
     let summary = RunSummary {
         dim: V::DIM,
@@ -142,25 +149,8 @@ fn run<V: Vector>(
         wall_time,
         ms_per_step: 1e3 * wall_time / solver.steps().max(1) as f64,
     };
-    write_summary(&output.folder.join("summary.csv"), &summary)?;
+    write_summary(&folder.summary_csv(), &summary)?;
     Ok(summary)
-}
-
-/// Removes the files a previous run of this command left in `folder` (frames/, final.csv,
-/// summary.csv), so that a run that fails leaves nothing that looks like its result.
-fn clear_previous_run(folder: &Path) -> Result<(), OutputError> {
-    let removal_error = |path: PathBuf| move |source| OutputError::Write { path, source };
-    let frames = folder.join("frames");
-    if frames.is_dir() {
-        std::fs::remove_dir_all(&frames).map_err(removal_error(frames.clone()))?;
-    }
-    for name in ["final.csv", "summary.csv"] {
-        let path = folder.join(name);
-        if path.exists() {
-            std::fs::remove_file(&path).map_err(removal_error(path.clone()))?;
-        }
-    }
-    Ok(())
 }
 
 fn write_summary(path: &Path, summary: &RunSummary) -> Result<(), OutputError> {

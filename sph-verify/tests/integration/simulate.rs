@@ -3,6 +3,7 @@
 
 use sph_core::{Scene, StepError, TimeStep};
 use sph_verify::progress::Progress;
+use sph_verify::run_folder::RunFolderError;
 use sph_verify::simulate::{RunOutput, SimulateError, run_scene};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -37,6 +38,38 @@ fn sph_verify(args: &[&std::ffi::OsStr]) -> Output {
 
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// `sph-verify simulate SCENE --out OUT ARGS...`.
+fn simulate(scene: &Path, out: &Path, args: &[&str]) -> Output {
+    let mut all = vec![
+        "simulate".as_ref(),
+        scene.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ];
+    all.extend(args.iter().map(std::ffi::OsStr::new));
+    sph_verify(&all)
+}
+
+fn assert_success(output: &Output) {
+    assert!(
+        output.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        output.status,
+        text(&output.stdout),
+        text(&output.stderr)
+    );
+}
+
+/// The sorted entry names of `folder`.
+fn names(folder: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(folder)
+        .unwrap_or_else(|e| panic!("{}: {e}", folder.display()))
+        .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
 }
 
 fn write_scene(dir: &Path, name: &str, contents: &str) -> PathBuf {
@@ -240,6 +273,7 @@ fn run_scene_returns_the_summary_it_writes() {
     let output = RunOutput {
         folder: dir.path().join("run"),
         frames: None,
+        overwrite: false,
     };
     let s = run_scene(&scene, &output, &Progress::hidden()).unwrap();
     assert_eq!((s.dim, s.fluid_particles), (2, 100), "{s:?}");
@@ -286,6 +320,7 @@ fn a_blow_up_is_an_error_and_writes_no_final_state() {
     let output = RunOutput {
         folder: dir.path().join("run"),
         frames: Some(2),
+        overwrite: false,
     };
     let error = run_scene(&scene, &output, &Progress::hidden()).unwrap_err();
     assert!(
@@ -314,6 +349,7 @@ fn a_failed_run_leaves_no_stale_results_of_an_earlier_run() {
     let output = RunOutput {
         folder: dir.path().join("run"),
         frames: Some(2),
+        overwrite: false,
     };
     let mut scene = Scene::from_toml_str(COLUMN).unwrap();
     run_scene(&scene, &output, &Progress::hidden()).unwrap();
@@ -334,4 +370,200 @@ fn a_failed_run_leaves_no_stale_results_of_an_earlier_run() {
             "{file} of the earlier run is still there after the failed run"
         );
     }
+}
+
+/// `--out DIR` deleted `DIR/frames/` recursively: a user's `frames/notes.txt` was lost.
+#[test]
+fn a_users_file_in_frames_makes_a_rerun_refuse_and_survives_overwrite() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "column.toml", COLUMN);
+    let out = dir.path().join("run");
+    assert_success(&simulate(&scene, &out, &["--frames", "2"]));
+    let notes = out.join("frames/notes.txt");
+    std::fs::write(&notes, "my notes").unwrap();
+
+    let refused = simulate(&scene, &out, &["--frames", "2"]);
+    let stderr = text(&refused.stderr);
+    assert!(!refused.status.success(), "exit {:?}", refused.status);
+    assert!(
+        stderr.contains(&out.join("frames").display().to_string())
+            && stderr.contains("notes.txt")
+            && stderr.contains("pass --overwrite to write into it anyway"),
+        "stderr should name the folder, the entry and --overwrite: {stderr:?}"
+    );
+    assert!(
+        out.join("summary.csv").is_file(),
+        "a refused run removes nothing of the previous one"
+    );
+
+    assert_success(&simulate(&scene, &out, &["--frames", "1", "--overwrite"]));
+    assert_eq!(
+        std::fs::read_to_string(&notes).unwrap(),
+        "my notes",
+        "--overwrite keeps the user's file"
+    );
+    assert_eq!(
+        names(&out.join("frames")),
+        [
+            "frame.pvd",
+            "frame_00000.vtk",
+            "frame_00001.vtk",
+            "notes.txt"
+        ],
+        "the old run's frame_00002.vtk is replaced, the user's file kept"
+    );
+}
+
+/// `--out /` wrote `/frames`, `/final.csv` and `/summary.csv`: a folder that holds anything
+/// else is refused before anything is written into it. (Tested on a folder of its own, not
+/// on `/`.)
+#[test]
+fn an_output_folder_with_foreign_files_is_refused_and_left_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "column.toml", COLUMN);
+    let out = dir.path().join("home");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("thesis.tex"), "text").unwrap();
+    std::fs::write(out.join("final.csv"), "not mine to keep").unwrap();
+    let output = simulate(&scene, &out, &[]);
+    let stderr = text(&output.stderr);
+    assert!(!output.status.success(), "exit {:?}", output.status);
+    assert!(
+        stderr.contains(&format!("output folder {}", out.display()))
+            && stderr.contains("thesis.tex")
+            && stderr.contains("pass --overwrite to write into it anyway"),
+        "stderr should name the folder, the entry and --overwrite: {stderr:?}"
+    );
+    assert_eq!(
+        names(&out),
+        ["final.csv", "thesis.tex"],
+        "nothing written or removed"
+    );
+}
+
+/// The control of the two above: the command's own previous output is not foreign, and a
+/// rerun with fewer frames leaves none of the old ones.
+#[test]
+fn a_rerun_into_its_own_output_needs_no_overwrite_and_leaves_no_old_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "column.toml", COLUMN);
+    let out = dir.path().join("run");
+    assert_success(&simulate(&scene, &out, &["--frames", "3"]));
+    assert_eq!(
+        names(&out.join("frames")).len(),
+        5,
+        "control: 4 frames + .pvd"
+    );
+    assert_success(&simulate(&scene, &out, &["--frames", "1"]));
+    assert_eq!(names(&out), ["final.csv", "frames", "summary.csv"]);
+    assert_eq!(
+        names(&out.join("frames")),
+        ["frame.pvd", "frame_00000.vtk", "frame_00001.vtk"]
+    );
+    assert_eq!(pvd_entries(&out.join("frames/frame.pvd")).len(), 2);
+}
+
+/// Runs the column into a folder, makes `blocked` (a path in it) impossible to remove by
+/// replacing it with a non-empty folder of that name (tests run as root, so permissions stop
+/// nothing), reruns, and checks that the clean-up stopped there with an error naming it,
+/// after removing `gone` and before touching `kept`.
+fn clean_up_blocked_at(blocked: &str, gone: &[&str], kept: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Scene::from_toml_str(COLUMN).unwrap();
+    let output = RunOutput {
+        folder: dir.path().join("run"),
+        frames: Some(3),
+        overwrite: false,
+    };
+    run_scene(&scene, &output, &Progress::hidden()).unwrap();
+    for name in gone.iter().chain(kept) {
+        let path = output.folder.join(name);
+        assert!(path.is_file(), "control: the first run wrote {path:?}");
+    }
+    let blocker = output.folder.join(blocked);
+    std::fs::remove_file(&blocker).unwrap();
+    std::fs::create_dir(&blocker).unwrap();
+    std::fs::write(blocker.join("keep.txt"), "x").unwrap();
+
+    let error = run_scene(&scene, &output, &Progress::hidden()).unwrap_err();
+    assert!(
+        matches!(&error, SimulateError::Folder(RunFolderError::Remove { path, .. }) if path == &blocker),
+        "{error:?}"
+    );
+    assert!(
+        error.to_string().contains(&blocker.display().to_string()),
+        "the error names the path: {error}"
+    );
+    for name in gone {
+        let path = output.folder.join(name);
+        assert!(
+            !path.exists(),
+            "{path:?} of the old run survived the clean-up"
+        );
+    }
+    for name in kept {
+        let path = output.folder.join(name);
+        assert!(path.is_file(), "{path:?} removed before {blocked}");
+    }
+    assert!(
+        blocker.join("keep.txt").is_file(),
+        "a folder is never removed"
+    );
+}
+
+/// A kill during a rerun's clean-up left a frame.pvd that listed deleted frames, and the
+/// previous run's final.csv and summary.csv: every listing goes before the first frame.
+#[test]
+fn a_clean_up_stopped_at_a_frame_leaves_no_listing_of_the_old_run() {
+    clean_up_blocked_at(
+        "frames/frame_00001.vtk",
+        &[
+            "summary.csv",
+            "final.csv",
+            "frames/frame.pvd",
+            "frames/frame_00000.vtk",
+        ],
+        &["frames/frame_00002.vtk", "frames/frame_00003.vtk"],
+    );
+}
+
+/// summary.csv, which says a run completed, goes before final.csv (name order would put it
+/// after), and the frames stay listed until final.csv is gone.
+#[test]
+fn a_clean_up_stopped_at_the_final_state_leaves_no_summary() {
+    clean_up_blocked_at(
+        "final.csv",
+        &["summary.csv"],
+        &["frames/frame.pvd", "frames/frame_00000.vtk"],
+    );
+}
+
+/// Temporaries were named `.frame_00017.vtk.22063.tmp.vtk`, which readers take for frames;
+/// now `NAME.tmp`, and a killed run's are removed by the next run (they are not foreign).
+#[test]
+fn stale_temporaries_are_removed_and_a_run_leaves_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "column.toml", COLUMN);
+    let out = dir.path().join("run");
+    std::fs::create_dir_all(out.join("frames")).unwrap();
+    let stale = [
+        "frames/frame_00007.vtk.tmp",
+        "frames/frame.pvd.tmp",
+        "final.csv.tmp",
+        "summary.csv.tmp",
+    ];
+    for name in stale {
+        std::fs::write(out.join(name), "").unwrap();
+    }
+    assert_success(&simulate(&scene, &out, &["--frames", "2"]));
+    assert_eq!(names(&out), ["final.csv", "frames", "summary.csv"]);
+    assert_eq!(
+        names(&out.join("frames")),
+        [
+            "frame.pvd",
+            "frame_00000.vtk",
+            "frame_00001.vtk",
+            "frame_00002.vtk"
+        ]
+    );
 }
