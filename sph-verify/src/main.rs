@@ -52,8 +52,9 @@ enum Command {
     Simulate {
         /// The scene file (TOML; examples in data/scenes/).
         scene: PathBuf,
-        /// Output frames over the run (default: the scene's `frames`).
-        #[arg(long)]
+        /// Frames to write over the run after the initial one, at least 1 (default: the
+        /// scene's `frames`).
+        #[arg(long, value_parser = frame_count())]
         frames: Option<usize>,
         /// Write into an output folder that holds files simulate did not write: they are kept,
         /// and only simulate's own files (frames/frame_NNNNN.vtk, frames/frame.pvd, final.csv,
@@ -61,6 +62,15 @@ enum Command {
         #[arg(long)]
         overwrite: bool,
     },
+}
+
+/// `--frames`: a whole number, at least 1 (0 used to become 1 silently).
+fn frame_count() -> impl clap::builder::TypedValueParser<Value = usize> {
+    use clap::builder::TypedValueParser;
+    clap::builder::RangedU64ValueParser::<usize>::new().try_map(|frames| match frames {
+        0 => Err("at least 1 frame is needed after the initial one (use --frames 1 for the initial and final states only)"),
+        frames => Ok(frames),
+    })
 }
 
 /// The workspace's `data/` folder.

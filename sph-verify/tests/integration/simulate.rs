@@ -567,3 +567,22 @@ fn stale_temporaries_are_removed_and_a_run_leaves_none() {
         ]
     );
 }
+
+/// `--frames 0` silently became 1.
+#[test]
+fn frames_zero_exits_non_zero_and_says_what_to_use() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path(), "column.toml", COLUMN);
+    let out = dir.path().join("run");
+    let output = simulate(&scene, &out, &["--frames", "0"]);
+    let stderr = text(&output.stderr);
+    assert!(!output.status.success(), "exit {:?}", output.status);
+    assert!(
+        stderr.contains("--frames") && stderr.contains("at least 1"),
+        "stderr should name --frames and what to use: {stderr:?}"
+    );
+    assert!(!out.exists(), "nothing written");
+    // The control: 1 is the smallest count and is accepted.
+    assert_success(&simulate(&scene, &out, &["--frames", "1"]));
+    assert_eq!(pvd_entries(&out.join("frames/frame.pvd")).len(), 2);
+}
