@@ -2,7 +2,7 @@
 //! folder that holds anything else, and the removal of a previous run's files before a rerun.
 //!
 //! The default folder (`data/runs/SCENE-NAME/`) is the same for every run of a scene, so a
-//! rerun must clear the previous run; but `--out` may name any folder, so the clear-up deletes
+//! rerun must clear the previous run; but `--out` may name any folder, so the clean-up deletes
 //! only files this command writes, recognised by name, and refuses a folder that holds
 //! anything else unless asked to write into it anyway.
 
@@ -69,15 +69,16 @@ impl RunFolder {
     /// Files are judged by name: `frames/frame_NNNNN.vtk`, `frames/frame.pvd`, `final.csv`,
     /// `summary.csv`, and each name with `.tmp` appended. They are removed with
     /// `remove_file`, which never removes a folder, so a folder of such a name stops the
-    /// clear-up with an error naming it instead of losing what it holds.
+    /// clean-up with an error naming it instead of losing what it holds.
     ///
     /// The order makes a rerun never leave a mixed folder, even if killed at any point:
     /// `summary.csv` first, then `final.csv`, then `frame.pvd`, and only then the frames and
     /// temporaries. That is the reverse of the order a run writes them (frames with the .pvd
-    /// rewritten after each, then `final.csv`, then `summary.csv`), so at every moment the
-    /// folder holds what one interrupted run could have left: a listing file (`summary.csv`,
-    /// `frame.pvd`) never survives the frames it describes, and nothing of the old run is
-    /// left once the new one writes its first frame. (Building the run in a fresh folder and
+    /// rewritten after each, then `final.csv`, then `summary.csv`), so at no moment does a
+    /// listing file (`summary.csv`, `frame.pvd`) describe frames that are gone or a run that is
+    /// not the current one. A kill leaves at worst some unlisted old frames, which the next run
+    /// removes, and nothing of the old run is left once the new one writes its first frame.
+    /// (Building the run in a fresh folder and
     /// renaming it into place would also do, but a rename cannot replace a non-empty folder
     /// atomically, and `--overwrite` must keep the user's files where they are.)
     pub fn prepare(root: impl Into<PathBuf>, overwrite: bool) -> Result<Self, RunFolderError> {
