@@ -24,15 +24,15 @@ pub enum TimeStep {
     Adaptive {
         /// Upper limit on dt (s).
         max_dt: f64,
-        /// Lower limit on dt (s); default [`MIN_DT_FRACTION`] times the CFL bound at rest,
-        /// `lambda h / c` (see [`Params::min_dt`]).
+        /// Lower limit on dt (s); default [`MIN_DT_FRACTION`] times the smallest bound at
+        /// rest (see [`Params::min_dt`]).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         min_dt: Option<f64>,
     },
 }
 
-/// The default `min_dt` of an adaptive step, as a fraction of the CFL bound at rest
-/// `lambda h / c`. Healthy runs of the example scenes never go below 0.49 of that bound
+/// The default `min_dt` of an adaptive step, as a fraction of the smallest step bound at rest
+/// under gravity (see [`Params::min_dt`]). Healthy runs of the example scenes never go below 0.49 of that bound
 /// (the unclamped dam break, at 42 m/s); a step a thousand times smaller means speeds of
 /// about 1000 c or accelerations a million times the acoustic scale c^2/h: the state is broken.
 pub const MIN_DT_FRACTION: f64 = 1e-3;
@@ -183,7 +183,7 @@ impl Default for Params {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamError {
     /// A value that must be positive and finite is not.
-    #[error("{field} = {value} must be positive and finite")]
+    #[error("{field} = {value:?} must be positive and finite")]
     NotPositive {
         /// The field.
         field: &'static str,
@@ -191,7 +191,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A value that must be zero or positive is negative, NaN or infinite.
-    #[error("{field} = {value} must be zero or positive and finite")]
+    #[error("{field} = {value:?} must be zero or positive and finite")]
     Negative {
         /// The field.
         field: &'static str,
@@ -199,7 +199,7 @@ pub enum ParamError {
         value: f64,
     },
     /// A value that must be finite is NaN or infinite.
-    #[error("{field} = {value} must be a finite number")]
+    #[error("{field} = {value:?} must be a finite number")]
     NotFinite {
         /// The field.
         field: &'static str,
@@ -208,7 +208,7 @@ pub enum ParamError {
     },
     /// The self contribution m W(0) exceeds rho0 (the notes' bound).
     #[error(
-        "mass m = {mass} gives a self contribution m W(0) = {self_density:.4} above rho0 = {rho0} \
+        "mass m = {mass:?} gives a self contribution m W(0) = {self_density:.4e} above rho0 = {rho0:?} \
          (ratio {ratio:.3}): lower the mass or raise h (h/dx)"
     )]
     SelfContribution {
@@ -222,7 +222,7 @@ pub enum ParamError {
         ratio: f64,
     },
     /// The reflecting box is empty or its restitution is outside [0, 1].
-    #[error("reflecting_box.{field} = {value}: {fix}")]
+    #[error("reflecting_box.{field} = {value:?}: {fix}")]
     ReflectingBox {
         /// The field.
         field: String,
@@ -233,7 +233,7 @@ pub enum ParamError {
     },
     /// h is below [`MIN_SUPPORT_RATIO`] particle spacings: particles see almost no neighbours.
     #[error(
-        "h = {h} is {ratio:.4} times the particle spacing dx = {dx}: use h >= 1.2 dx (2 dx is \
+        "h = {h:?} is {ratio:.4} times the particle spacing dx = {dx:?}: use h >= 1.2 dx (2 dx is \
          usual); below 1.2 dx a particle's density is little more than its self contribution"
     )]
     SupportBelowSpacing {
@@ -246,7 +246,7 @@ pub enum ParamError {
     },
     /// h is above [`MAX_SUPPORT_RATIO`] particle spacings.
     #[error(
-        "h = {h} is {ratio:.3e} times the particle spacing dx = {dx}: use h <= 20 dx (1.5 to 4 dx \
+        "h = {h:?} is {ratio:.3e} times the particle spacing dx = {dx:?}: use h <= 20 dx (1.5 to 4 dx \
          is usual); each particle would have about {neighbours:.1e} neighbours"
     )]
     SupportAboveSpacing {
@@ -261,7 +261,7 @@ pub enum ParamError {
     },
     /// h outside [`SUPPORT_RANGE`].
     #[error(
-        "h = {h} m is outside 1e-12 m to 1e12 m, where the kernels' normalisations (up to \
+        "h = {h:?} m is outside 1e-12 m to 1e12 m, where the kernels' normalisations (up to \
          h^-9) stay within f64's range: give lengths in metres"
     )]
     SupportOutOfRange {
@@ -269,7 +269,9 @@ pub enum ParamError {
         h: f64,
     },
     /// The adaptive step's lower limit is above its upper limit.
-    #[error("time_step.min_dt = {min_dt} s is above time_step.max_dt = {max_dt} s: lower min_dt")]
+    #[error(
+        "time_step.min_dt = {min_dt:?} s is above time_step.max_dt = {max_dt:?} s: lower min_dt"
+    )]
     MinDtAboveMaxDt {
         /// The lower limit.
         min_dt: f64,
@@ -278,7 +280,7 @@ pub enum ParamError {
     },
     /// A fixed dt above the stable bound, not explicitly allowed.
     #[error(
-        "time_step.dt = {dt} s exceeds the stable bound {bound:.3e} s ({limit}): lower dt, or set \
+        "time_step.dt = {dt:?} s exceeds the stable bound {bound:.3e} s ({limit}): lower dt, or set \
          time_step.allow_unstable = true to run past it"
     )]
     TimeStepTooLarge {
@@ -384,14 +386,17 @@ impl Params {
         self.cfl * self.h / self.sound_speed
     }
 
-    /// The smallest step an adaptive run may take (s): `time_step.min_dt`, or
-    /// [`MIN_DT_FRACTION`] of [`Params::rest_step`]; zero for a fixed step.
-    pub fn min_dt(&self) -> f64 {
+    /// The smallest step an adaptive run may take (s) in `dim` dimensions: `time_step.min_dt`,
+    /// or [`MIN_DT_FRACTION`] of the smallest bound at rest under gravity (the CFL bound at
+    /// rest `lambda h / c`, the viscous bound, the force bound `0.25 sqrt(h/g)`); zero for a
+    /// fixed step.
+    pub fn min_dt(&self, dim: usize) -> f64 {
         match self.time_step {
             TimeStep::Fixed { .. } => 0.0,
-            TimeStep::Adaptive { min_dt, .. } => {
-                min_dt.unwrap_or(MIN_DT_FRACTION * self.rest_step())
-            }
+            TimeStep::Adaptive { min_dt, .. } => min_dt.unwrap_or_else(|| {
+                let (at_rest, _) = self.step_bounds(dim, 0.0, self.gravity.abs()).limit();
+                MIN_DT_FRACTION * at_rest
+            }),
         }
     }
 

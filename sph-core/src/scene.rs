@@ -245,19 +245,20 @@ pub enum SceneError {
     },
 }
 
-/// A byte count with a binary-free decimal unit, `2.2 GB`.
+/// A byte count in decimal units, `2.2 GB` (scientific notation past exabytes).
 struct Bytes(f64);
 
 impl std::fmt::Display for Bytes {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
         let mut value = self.0;
-        let mut unit = 0;
-        while value >= 1000.0 && unit + 1 < units.len() {
+        for unit in units {
+            if value < 1000.0 {
+                return write!(f, "{value:.1} {unit}");
+            }
             value /= 1000.0;
-            unit += 1;
         }
-        write!(f, "{value:.1} {}", units[unit])
+        write!(f, "{:.1e} B", self.0)
     }
 }
 
@@ -376,17 +377,22 @@ impl Scene {
     /// leaves out set from its own speed scale `v_s = sqrt(2 g H) + v0` (H the fluid's
     /// height, v0 its largest initial speed): `max_speed = max(c, 10 v_s)`, and
     /// `max_density_error = max(0.5, 10 (v_s/c)^2)`, ten times the density variation
-    /// `(v/c)^2` that a flow at v_s gives at sound speed c. (Without a scene, [`Params`]
+    /// `(v/c)^2` that a flow at v_s gives at sound speed c. A limit that overflows (a sound
+    /// speed of 1e-300 m/s) is the largest f64, i.e. no limit. (Without a scene, [`Params`]
     /// falls back to 10 c and 0.5.)
     pub fn run_params(&self) -> Params {
         let c = self.params.sound_speed;
         let v_s = (2.0 * self.params.gravity.abs() * self.geometry.fluid_height()).sqrt()
             + self.geometry.initial_speed(self.dim);
+        let representable = |limit: f64| Some(limit.min(f64::MAX));
+        let speed = c.max(10.0 * v_s);
+        let density_error = DEFAULT_MAX_DENSITY_ERROR.max(10.0 * (v_s / c).powi(2));
         Params {
-            max_speed: self.params.max_speed.or(Some(c.max(10.0 * v_s))),
-            max_density_error: self.params.max_density_error.or(Some(
-                DEFAULT_MAX_DENSITY_ERROR.max(10.0 * (v_s / c).powi(2)),
-            )),
+            max_speed: self.params.max_speed.or(representable(speed)),
+            max_density_error: self
+                .params
+                .max_density_error
+                .or(representable(density_error)),
             ..self.params
         }
     }

@@ -9,7 +9,7 @@
 use crate::forces::Forces;
 use crate::neighbours::NeighbourGrid;
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
-use crate::{Kind, Particles, PermuteScratch, Vector};
+use crate::{Eos, Kind, Particles, PermuteScratch, Vector};
 use rayon::prelude::*;
 
 /// About how many bytes a particle takes in a run of dimension `dim`, for the memory estimate
@@ -303,7 +303,7 @@ impl<V: Vector> Solver<V> {
         }
         let extremes = Extremes::of(particles);
         let bounds = params.step_bounds(V::DIM, extremes.speed, extremes.acceleration);
-        let dt = self.choose_dt(params, &bounds, &extremes)?;
+        let dt = self.choose_dt(particles, params, &bounds, &extremes)?;
         // The state at the start of the step passed the checks: the hint of a blow-up in this
         // step is read from it.
         let hint = |particles: &Particles<V>| blow_up_hint(particles, params, &bounds, &extremes);
@@ -335,6 +335,7 @@ impl<V: Vector> Solver<V> {
 
     fn choose_dt(
         &self,
+        particles: &Particles<V>,
         params: &Params,
         bounds: &StepBounds,
         extremes: &Extremes,
@@ -353,7 +354,7 @@ impl<V: Vector> Solver<V> {
                 Ok(dt)
             }
             TimeStep::Adaptive { max_dt, .. } => {
-                let min_dt = params.min_dt();
+                let min_dt = params.min_dt(V::DIM);
                 // `!(bound >= min_dt)` also catches NaN.
                 if !(bound.is_finite() && bound > 0.0 && bound >= min_dt) {
                     return Err(StepError::StepCollapsed {
@@ -361,7 +362,7 @@ impl<V: Vector> Solver<V> {
                         bound,
                         limit,
                         min_dt,
-                        cause: collapse_cause(bounds, extremes, params),
+                        cause: collapse_cause(particles, params, bounds, extremes),
                     });
                 }
                 Ok(bound.min(max_dt))
@@ -412,8 +413,17 @@ impl Extremes {
     }
 }
 
-/// Why the step bound collapsed, and what to change.
-fn collapse_cause(bounds: &StepBounds, extremes: &Extremes, params: &Params) -> String {
+/// Why the step bound collapsed, and what to change: a clamped wall density first (its
+/// division by zero is what makes the force infinite), then by the bound that collapsed.
+fn collapse_cause<V: Vector>(
+    particles: &Particles<V>,
+    params: &Params,
+    bounds: &StepBounds,
+    extremes: &Extremes,
+) -> String {
+    if let Some(hint) = clamped_wall_hint(particles, params) {
+        return hint.to_string();
+    }
     match bounds.smallest().1 {
         BoundKind::Force => format!(
             "the largest acceleration is {:.3e} m/s^2, at particle {} (gravity = {:.3e} m/s^2): \
@@ -429,6 +439,25 @@ fn collapse_cause(bounds: &StepBounds, extremes: &Extremes, params: &Params) -> 
     }
 }
 
+/// [`BlowUpHint::WallDensityClamped`] if the EOS is Tait and a wall particle's density is
+/// zero or not finite.
+fn clamped_wall_hint<V: Vector>(particles: &Particles<V>, params: &Params) -> Option<BlowUpHint> {
+    if !matches!(params.eos, Eos::Tait { .. }) {
+        return None;
+    }
+    let particle = (0..particles.len()).find(|&i| {
+        let rho = particles.density[i];
+        particles.kind[i] == Kind::Wall && !(rho > 0.0 && rho.is_finite())
+    })?;
+    let (sum, count) = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid)
+        .fold((0.0, 0usize), |(s, n), i| (s + particles.density[i], n + 1));
+    Some(BlowUpHint::WallDensityClamped {
+        particle,
+        fluid_density_ratio: sum / (count.max(1) as f64 * params.rho0),
+    })
+}
+
 /// What to change after a blow-up in a step that started from a healthy state with these
 /// bounds and extremes (see [`BlowUpHint`] for the order).
 fn blow_up_hint<V: Vector>(
@@ -437,18 +466,8 @@ fn blow_up_hint<V: Vector>(
     bounds: &StepBounds,
     extremes: &Extremes,
 ) -> BlowUpHint {
-    let clamped_wall = (0..particles.len()).find(|&i| {
-        let rho = particles.density[i];
-        particles.kind[i] == Kind::Wall && !(rho > 0.0 && rho.is_finite())
-    });
-    if let Some(particle) = clamped_wall {
-        let (sum, count) = (0..particles.len())
-            .filter(|&i| particles.kind[i] == Kind::Fluid)
-            .fold((0.0, 0usize), |(s, n), i| (s + particles.density[i], n + 1));
-        return BlowUpHint::WallDensityClamped {
-            particle,
-            fluid_density_ratio: sum / (count.max(1) as f64 * params.rho0),
-        };
+    if let Some(hint) = clamped_wall_hint(particles, params) {
+        return hint;
     }
     let (bound, limit) = bounds.limit();
     if let TimeStep::Fixed { dt, .. } = params.time_step

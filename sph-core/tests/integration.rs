@@ -1,8 +1,10 @@
 //! Integration tests of sph-core, one binary with a module per concept.
 
 mod integration {
+    mod blow_up;
     mod determinism;
     mod io;
+    mod limits;
     mod neighbours;
     mod physics;
     mod scene;

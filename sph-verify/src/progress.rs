@@ -11,9 +11,9 @@ pub struct Progress(Option<ProgressBar>);
 impl Progress {
     /// A progress bar labelled with the check's name.
     pub fn bar(label: &str) -> Self {
-        let bar = ProgressBar::new(0).with_message(label.to_owned());
+        let bar = ProgressBar::new(0).with_prefix(label.to_owned());
         let style = ProgressStyle::with_template(
-            "{msg:>14} [{bar:30}] {pos}/{len} {elapsed_precise} (eta {eta})",
+            "{prefix:>14} [{bar:30}] {pos}/{len} {elapsed_precise} (eta {eta}) {msg}",
         )
         .expect("the template is valid")
         .progress_chars("=> ");
@@ -25,6 +25,13 @@ impl Progress {
     /// No output at all.
     pub fn hidden() -> Self {
         Self(None)
+    }
+
+    /// Shows `message` after the bar (e.g. the run's estimated size).
+    pub fn set_message(&self, message: &str) {
+        if let Some(bar) = &self.0 {
+            bar.set_message(message.to_owned());
+        }
     }
 
     /// Sets the number of steps to come.

@@ -23,6 +23,9 @@ pub enum SimulateError {
     /// The output folder holds something else, or the previous run cannot be removed.
     #[error(transparent)]
     Folder(#[from] RunFolderError),
+    /// No frames were asked for (`frames` must be at least 1).
+    #[error("frames = 0: ask for at least 1 frame after the initial one")]
+    NoFrames,
     /// Output could not be written.
     #[error(transparent)]
     Output(#[from] OutputError),
@@ -109,13 +112,22 @@ fn run<V: Vector>(
     progress: &Progress,
 ) -> Result<RunSummary, SimulateError> {
     let start = Instant::now();
-    let params = &scene.params;
+    let frames = output.frames.unwrap_or(scene.frames);
+    if frames == 0 {
+        return Err(SimulateError::NoFrames);
+    }
+    let params = &scene.run_params();
     let mut particles = scene.build::<V>()?;
     let mut solver = Solver::<V>::new(params)?;
     let folder = RunFolder::prepare(&output.folder, output.overwrite)?;
     let mut series = folder.frame_series()?;
-    let frames = output.frames.unwrap_or(scene.frames).max(1);
     let frame_interval = scene.end_time / frames as f64;
+    let estimate = scene.estimate();
+    progress.set_message(&format!(
+        "{:.0} particles, ~{:.0} steps",
+        estimate.particles(),
+        estimate.steps
+    ));
 
     solver.compute_forces(&mut particles, params);
     series.write_frame(&particles, 0.0)?;

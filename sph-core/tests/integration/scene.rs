@@ -72,7 +72,7 @@ const CFL: f64 = 0.2;
 
 /// `base` with the line `old` (which must occur exactly once, as a whole line) replaced by
 /// `new` (which may hold several lines).
-fn edit(base: &str, old: &str, new: &str) -> String {
+pub(super) fn edit(base: &str, old: &str, new: &str) -> String {
     let hits = base.lines().filter(|line| *line == old).count();
     assert_eq!(
         hits, 1,
@@ -104,13 +104,13 @@ fn with_geometry(base: &str, extra: &str) -> String {
 }
 
 /// The scene, which must load and validate.
-fn accepted(text: &str) -> Scene {
+pub(super) fn accepted(text: &str) -> Scene {
     Scene::from_toml_str(text)
         .unwrap_or_else(|e| panic!("the scene should load, got: {e}\n--- scene:{text}"))
 }
 
 /// The error of a scene that must be rejected, and its message.
-fn rejected(text: &str) -> (SceneError, String) {
+pub(super) fn rejected(text: &str) -> (SceneError, String) {
     match Scene::from_toml_str(text) {
         Ok(scene) => {
             panic!("the scene should be rejected, it loaded as {scene:?}\n--- scene:{text}")
@@ -122,7 +122,7 @@ fn rejected(text: &str) -> (SceneError, String) {
     }
 }
 
-fn assert_mentions(message: &str, parts: &[&str]) {
+pub(super) fn assert_mentions(message: &str, parts: &[&str]) {
     for part in parts {
         assert!(
             message.contains(part),
@@ -848,7 +848,7 @@ reflecting_box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.4, 0.0], restitution = 0
     }
 }
 
-fn example_scenes() -> Vec<PathBuf> {
+pub(super) fn example_scenes() -> Vec<PathBuf> {
     let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
         .unwrap_or_else(|e| panic!("{}: {e}", folder.display()))
@@ -943,5 +943,210 @@ fn errors_from_a_file_name_the_field_or_the_file() {
     assert_mentions(
         &error.to_string(),
         &["cannot read scene file", &missing.display().to_string()],
+    );
+}
+
+/// A wrong type inside `[geometry]` named only the table (`invalid type: map, expected f64`
+/// at the `[geometry]` line) in 25 of 102 cases: now every field of every kind is named.
+#[test]
+fn a_wrong_type_in_the_geometry_names_the_field() {
+    let kinds: [(&str, &str, &[&str]); 3] = [
+        (
+            DAM_2D,
+            "kind = \"dam-break\"",
+            &["fluid", "tank", "wall_layers"],
+        ),
+        (
+            COLUMN_2D,
+            "kind = \"column\"",
+            &["width", "height", "tank_height", "wall_layers"],
+        ),
+        (
+            BLOB_3D,
+            "kind = \"blob\"",
+            &["radius", "spin", "random_velocity", "seed"],
+        ),
+    ];
+    for (base, kind_line, fields) in kinds {
+        for field in fields {
+            // Replace the field if the base has it, else add it after the kind.
+            let without: String = base
+                .lines()
+                .filter(|line| !line.starts_with(&format!("{field} =")))
+                .collect::<Vec<_>>()
+                .join("\n");
+            for bad in ["{ a = 1 }", "\"text\"", "[[1.0]]"] {
+                let text = edit(
+                    &without,
+                    kind_line,
+                    &format!("{kind_line}\n{field} = {bad}"),
+                );
+                let (error, message) = rejected(&text);
+                assert!(matches!(error, SceneError::Parse { .. }), "{error:?}");
+                assert_mentions(&message, &[&format!("geometry.{field}: invalid type")]);
+            }
+        }
+        accepted(base);
+    }
+    // an unknown or missing kind lists the kinds
+    let (_, message) = rejected(&edit(DAM_2D, "kind = \"dam-break\"", "kind = \"dam\""));
+    assert_mentions(
+        &message,
+        &[
+            "geometry.kind = \"dam\"",
+            "\"column\", \"dam-break\" or \"blob\"",
+        ],
+    );
+    let (_, message) = rejected(&edit(DAM_2D, "kind = \"dam-break\"", ""));
+    assert_mentions(&message, &["geometry needs a kind"]);
+    let (_, message) = rejected(&with_geometry(DAM_2D, "radius = 0.1"));
+    assert_mentions(&message, &["unknown field `radius`"]);
+}
+
+/// toml says only "duplicate key" and shows the line.
+#[test]
+fn a_duplicated_key_is_named() {
+    let (_, message) = rejected(&edit(DAM_2D, "h = 0.04", "h = 0.04\nh = 0.05"));
+    assert_mentions(&message, &["duplicate key `h`", "give each key once"]);
+    let (_, message) = rejected(&with_geometry(DAM_2D, "fluid = [0.1, 0.1]"));
+    assert_mentions(&message, &["duplicate key `fluid`"]);
+}
+
+/// `h = 1e300` was reported as `invalid mass: mass = NaN`, a value derived from it.
+#[test]
+fn an_out_of_range_h_is_reported_as_h() {
+    for h in ["1e300", "1e-300", "2e12"] {
+        let (error, message) = rejected(&edit(DAM_2D, "h = 0.04", &format!("h = {h}")));
+        assert!(
+            matches!(
+                error,
+                SceneError::Param(ParamError::SupportOutOfRange { .. })
+            ),
+            "h = {h}: {error:?}"
+        );
+        assert_mentions(&message, &["h = ", "1e-12 m to 1e12 m"]);
+        assert!(!message.contains("mass"), "{message}");
+    }
+    // control: small and large scenes within the range, at their own spacing
+    let scaled = |h: f64| {
+        let text = edit(DAM_2D, "h = 0.04", &format!("h = {h:?}"));
+        let text = edit(&text, "spacing = 0.02", &format!("spacing = {:?}", h / 2.0));
+        let text = edit(
+            &text,
+            "fluid = [0.2, 0.2]",
+            &format!("fluid = [{0:?}, {0:?}]", 5.0 * h),
+        );
+        let text = edit(
+            &text,
+            "tank = [0.4, 0.3]",
+            &format!("tank = [{:?}, {:?}]", 10.0 * h, 7.5 * h),
+        );
+        // ten CFL steps at rest, 0.2 h / c each; no gravity (at 1e9 m it would outrun c)
+        let text = edit(
+            &text,
+            "end_time = 0.05",
+            &format!("end_time = {:?}", 0.1 * h),
+        );
+        let text = edit(&text, "gravity = 9.81", "gravity = 0.0");
+        edit(
+            &text,
+            "time_step = { kind = \"adaptive\", max_dt = 1e-3 }",
+            &format!("time_step = {{ kind = \"adaptive\", max_dt = {h:?} }}"),
+        )
+    };
+    // ... and they run: the ends of the range stay finite through ten steps
+    for h in [1e-9, 1e9] {
+        let scene = accepted(&scaled(h));
+        let mut particles = scene.build::<DVec2>().unwrap();
+        let mut solver = sph_core::Solver::<DVec2>::new(&scene.params).unwrap();
+        for _ in 0..10 {
+            solver
+                .step(&mut particles, &scene.params)
+                .unwrap_or_else(|e| panic!("h = {h}: {e}"));
+        }
+    }
+}
+
+/// A 1 MB string value gave a 3 MB error message.
+#[test]
+fn a_huge_quoted_value_is_cut_in_the_message() {
+    let long = "x".repeat(1_000_000);
+    let text = edit(
+        DAM_2D,
+        "kernel_set = \"muller\"",
+        &format!("kernel_set = \"{long}\""),
+    );
+    let (_, message) = rejected(&text);
+    assert!(message.len() < 2000, "{} bytes", message.len());
+    assert_mentions(&message, &["kernel_set", "more characters)"]);
+    // control: a short wrong value is quoted whole
+    let (_, message) = rejected(&edit(
+        DAM_2D,
+        "kernel_set = \"muller\"",
+        "kernel_set = \"mul\"",
+    ));
+    assert_mentions(&message, &["`mul`"]);
+    assert!(!message.contains("more characters"), "{message}");
+}
+
+/// `reflecting_box.max = [5.0, 5.0, 5.0, "junk?"]` and a 100-entry `min` loaded (serde's
+/// arrays ignore entries past the third).
+#[test]
+fn reflecting_box_corners_have_exactly_three_entries() {
+    let with_box = |min: &str, max: &str| {
+        with_param(
+            DAM_2D,
+            &format!("reflecting_box = {{ min = {min}, max = {max}, restitution = 0.5 }}"),
+        )
+    };
+    let three = "[0.0, 0.0, 0.0]";
+    let hundred = format!("[{}]", vec!["0.0"; 100].join(", "));
+    for (min, max, part) in [
+        (three, "[5.0, 5.0, 5.0, \"junk?\"]", "invalid type"),
+        (
+            three,
+            "[5.0, 5.0, 5.0, 6.0]",
+            "reflecting_box.max has 4 entries",
+        ),
+        (
+            hundred.as_str(),
+            "[5.0, 5.0, 5.0]",
+            "reflecting_box.min has 100 entries",
+        ),
+        (three, "[5.0, 5.0]", "reflecting_box.max has 2 entries"),
+    ] {
+        let (_, message) = rejected(&with_box(min, max));
+        assert_mentions(&message, &[part]);
+    }
+    let scene = accepted(&with_box(three, "[5.0, 5.0, 5.0]"));
+    assert_eq!(scene.params.reflecting_box.unwrap().max, [5.0; 3]);
+}
+
+/// `frames = 0` silently became 1.
+#[test]
+fn zero_frames_are_rejected() {
+    assert_field_error(&with_top(DAM_2D, "frames = 0"), "frames", "use at least 1");
+    assert_eq!(accepted(&with_top(DAM_2D, "frames = 1")).frames, 1);
+}
+
+/// A missing `gravity` meant 0 in a scene file while `Params::default()` used 9.81: both are
+/// now 9.81, and `gravity = 0.0` turns it off.
+#[test]
+fn a_missing_gravity_is_standard_gravity_as_in_code() {
+    let without: String = DAM_2D
+        .lines()
+        .filter(|line| !line.starts_with("gravity"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_ne!(without, DAM_2D, "test bug: the base sets gravity");
+    let scene = accepted(&without);
+    assert_eq!(scene.params.gravity, sph_core::params::STANDARD_GRAVITY);
+    assert_eq!(scene.params.gravity, sph_core::Params::default().gravity);
+    assert_eq!(scene.params.gravity, 9.81);
+    assert_eq!(
+        accepted(&with_param(&without, "gravity = 0.0"))
+            .params
+            .gravity,
+        0.0
     );
 }

@@ -1,0 +1,362 @@
+//! A scene-file fuzz test: mutated example scenes (values replaced by hostile ones, scaled,
+//! lines deleted, duplicated, swapped, garbage inserted, files truncated), each of which must
+//! give a scene or a typed error, never a panic, within a time and memory budget; a scene
+//! that loads and is small enough is built and stepped, and each step must succeed or give a
+//! typed error. Its own test binary, so that its allocator can measure the peak memory.
+//!
+//! The input count and the outcome counts are printed (`cargo test --test fuzz_scenes --
+//! --nocapture`).
+#![allow(unsafe_code)]
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use sph_core::glam::{DVec2, DVec3};
+use sph_core::{Scene, SceneError, Solver, StepError, Vector};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::collections::BTreeMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Tracks the bytes allocated now and the peak since the last reset.
+struct PeakTracking;
+
+static CURRENT: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+fn grew(size: usize) {
+    let now = CURRENT.fetch_add(size, Ordering::Relaxed) + size;
+    PEAK.fetch_max(now, Ordering::Relaxed);
+}
+
+// SAFETY: forwards to the system allocator unchanged; only counts bytes.
+unsafe impl GlobalAlloc for PeakTracking {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        grew(layout.size());
+        // SAFETY: the caller's contract is passed on unchanged.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        CURRENT.fetch_sub(layout.size(), Ordering::Relaxed);
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if new_size > layout.size() {
+            grew(new_size - layout.size());
+        } else {
+            CURRENT.fetch_sub(layout.size() - new_size, Ordering::Relaxed);
+        }
+        // SAFETY: as above.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: PeakTracking = PeakTracking;
+
+/// Inputs per run: about 15 s in the optimised test profile on two cores.
+const INPUTS: usize = 20_000;
+/// Per input (parse, validate, build and the steps): far above the slowest healthy input
+/// (under 0.5 s), far below a hang.
+const TIME_BUDGET: Duration = Duration::from_secs(10);
+/// Peak memory of one input above what was allocated before it: a scene at the fuzz run's
+/// particle cap takes about 20 MB; an allocation sized by an unchecked count would be
+/// gigabytes to petabytes.
+const MEMORY_BUDGET: usize = 512 << 20;
+/// Accepted scenes up to this many particles are built and stepped (bigger ones are valid
+/// under their limits but too slow for a test).
+const RUN_PARTICLES: f64 = 30_000.0;
+/// Steps per accepted scene.
+const RUN_STEPS: u64 = 3;
+
+/// The example scenes and the reliability report's base scene.
+fn seeds() -> Vec<String> {
+    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
+    let mut texts: Vec<String> = std::fs::read_dir(&folder)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .map(|p| std::fs::read_to_string(p).unwrap())
+        .collect();
+    texts.sort();
+    texts.push(
+        "dim = 2\nspacing = 0.04\nend_time = 0.004\n[geometry]\nkind = \"dam-break\"\n\
+         fluid = [0.4, 0.8]\ntank = [1.6, 1.0]\n[params]\nh = 0.08\nrho0 = 1000.0\n\
+         sound_speed = 40.0\nkernel_set = \"muller\"\n\
+         time_step = { kind = \"adaptive\", max_dt = 1e-3 }\n"
+            .to_owned(),
+    );
+    texts
+}
+
+/// Values that have broken parsers and validators before, of every TOML type.
+const HOSTILE: &[&str] = &[
+    "nan",
+    "inf",
+    "-inf",
+    "0",
+    "0.0",
+    "-0.0",
+    "-1",
+    "1",
+    "2",
+    "3",
+    "7",
+    "1e300",
+    "-1e300",
+    "1e-300",
+    "5e-324",
+    "1.7976931348623157e308",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "1e6",
+    "1e9",
+    "1e-9",
+    "1.0000001",
+    "\"x\"",
+    "\"\"",
+    "\"lattice\"",
+    "\"tait\"",
+    "\"cubic\"",
+    "\"leapfrog\"",
+    "true",
+    "[]",
+    "[1.0]",
+    "[0.1, 0.1]",
+    "[0.1, 0.1, 0.1]",
+    "[1.0, 2.0, 3.0, 4.0]",
+    "[1.0, \"junk\"]",
+    "[[1.0]]",
+    "{}",
+    "{ a = 1 }",
+    "{ kind = \"tait\" }",
+    "{ kind = \"tait\", gamma = 7.0 }",
+    "{ kind = \"tait\", gamma = 0.0 }",
+    "{ kind = \"linear\", gamma = 7.0 }",
+    "{ kind = \"fixed\", dt = 1e-9 }",
+    "{ kind = \"fixed\", dt = 1.0, allow_unstable = true }",
+    "{ kind = \"adaptive\", max_dt = 1e-300 }",
+    "{ kind = \"adaptive\", max_dt = 1e-3, min_dt = 1.0 }",
+    "{ kind = \"muller\", mu = 1e9 }",
+    "{ kind = \"artificial\", alpha = 1e9, beta = 0.0 }",
+    "{ kind = \"none\" }",
+    "1979-05-27T07:32:00Z",
+];
+
+/// Lines that may be inserted: garbage, tables, opt-ins to huge limits, odd options.
+const INSERTS: &[&str] = &[
+    "= =",
+    "[[x]]",
+    "[params]",
+    "[geometry]",
+    "\u{0}\u{1}\u{fffd}",
+    "key = ",
+    "\"unterminated",
+    "[limits]\nmax_particles = 1e12\nmax_steps = 1e300\nmax_neighbours = 1e9",
+    "[limits]\nmax_steps = 1e12",
+    "wall_layers = 3",
+    "mass = 0.1",
+    "mass = 1e-9",
+    "max_speed = 1e-3",
+    "max_density_error = 1e-6",
+    "reorder_interval = 0",
+    "reflecting_box = { min = [0.0, 0.0, 0.0], max = [0.1, 0.1, 0.1], restitution = 0.5 }",
+    "gravity = 1e160",
+    "cfl = 100.0",
+    "frames = 0",
+    "frames = 1000000",
+];
+
+/// Numeric scale factors.
+const SCALES: &[f64] = &[1e-6, 1e-3, 0.1, 0.5, 0.999, 2.0, 10.0, 1e3, 1e6, -1.0];
+
+/// One mutation of `text`.
+fn mutate(text: &str, rng: &mut ChaCha8Rng) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_owned).collect();
+    if lines.is_empty() {
+        return INSERTS[rng.random_range(0..INSERTS.len())].to_owned();
+    }
+    let at = rng.random_range(0..lines.len());
+    match rng.random_range(0..10) {
+        0 | 1 => {
+            if let Some((key, _)) = lines[at].split_once('=') {
+                let value = HOSTILE[rng.random_range(0..HOSTILE.len())];
+                lines[at] = format!("{key}= {value}");
+            }
+        }
+        2..=4 => {
+            let factor = SCALES[rng.random_range(0..SCALES.len())];
+            if let Some(scaled) = scale_a_number(&lines[at], factor, rng) {
+                lines[at] = scaled;
+            }
+        }
+        5 => {
+            lines.remove(at);
+        }
+        6 => {
+            let line = lines[at].clone();
+            lines.insert(at, line);
+        }
+        7 => {
+            let other = rng.random_range(0..lines.len());
+            lines.swap(at, other);
+        }
+        8 => lines.insert(at, INSERTS[rng.random_range(0..INSERTS.len())].to_owned()),
+        _ => {
+            let joined = lines.join("\n");
+            let mut cut = rng.random_range(0..=joined.len());
+            while !joined.is_char_boundary(cut) {
+                cut -= 1;
+            }
+            return joined[..cut].to_owned();
+        }
+    }
+    lines.join("\n")
+}
+
+/// `line` with one of its numbers (a value, or an entry of an array or inline table)
+/// multiplied by `factor`; `None` if it holds no number after its `=`.
+fn scale_a_number(line: &str, factor: f64, rng: &mut ChaCha8Rng) -> Option<String> {
+    let (key, value) = line.split_once('=')?;
+    let value = value.split('#').next().unwrap_or("");
+    let is_number_char = |c: char| c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+');
+    // Maximal runs of number characters that parse as numbers.
+    let mut numbers = Vec::new();
+    let mut start = None;
+    for (i, c) in value.char_indices().chain([(value.len(), ' ')]) {
+        match (start, is_number_char(c)) {
+            (None, true) => start = Some(i),
+            (Some(s), false) => {
+                if value[s..i].parse::<f64>().is_ok() {
+                    numbers.push(s..i);
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    if numbers.is_empty() {
+        return None;
+    }
+    let range = numbers.swap_remove(rng.random_range(0..numbers.len()));
+    let scaled = value[range.clone()].parse::<f64>().ok()? * factor;
+    Some(format!(
+        "{key}={}{scaled:?}{}",
+        &value[..range.start],
+        &value[range.end..]
+    ))
+}
+
+/// What an input did.
+fn outcome(text: &str) -> String {
+    let scene = match Scene::from_toml_str(text) {
+        Ok(scene) => scene,
+        Err(error) => return format!("rejected: {}", variant(&error)),
+    };
+    let estimate = scene.estimate();
+    if estimate.particles() > RUN_PARTICLES {
+        return "accepted, too large to run here".to_owned();
+    }
+    let result = match scene.dim {
+        2 => run::<DVec2>(&scene),
+        _ => run::<DVec3>(&scene),
+    };
+    match result {
+        Ok(()) => "accepted, ran".to_owned(),
+        Err(error) => format!("accepted, step error: {}", step_variant(&error)),
+    }
+}
+
+fn run<V: Vector>(scene: &Scene) -> Result<(), StepError> {
+    let params = scene.run_params();
+    let mut particles = scene
+        .build::<V>()
+        .unwrap_or_else(|e| panic!("a validated scene must build: {e}"));
+    let mut solver = Solver::<V>::new(&params)?;
+    for _ in 0..RUN_STEPS {
+        solver.step(&mut particles, &params)?;
+    }
+    Ok(())
+}
+
+fn variant(error: &SceneError) -> &'static str {
+    match error {
+        SceneError::Read { .. } => "read",
+        SceneError::Parse { .. } => "parse",
+        SceneError::Param(_) => "param",
+        SceneError::Mass(_) => "mass",
+        SceneError::Field { .. } => "field",
+        SceneError::EmptyFluid { .. } => "empty fluid",
+        SceneError::WallsTooThin { .. } => "walls too thin",
+        SceneError::TooManyParticles { .. } => "too many particles",
+        SceneError::TooManyNeighbours { .. } => "too many neighbours",
+        SceneError::TooManySteps { .. } => "too many steps",
+    }
+}
+
+fn step_variant(error: &StepError) -> &'static str {
+    match error {
+        StepError::Params(_) => "params",
+        StepError::TimeStepTooLarge { .. } => "time step too large",
+        StepError::BlowUp { .. } => "blow-up",
+        StepError::StepCollapsed { .. } => "step collapsed",
+        StepError::NoFluid => "no fluid",
+    }
+}
+
+#[test]
+fn mutated_scene_files_give_a_scene_or_a_typed_error_within_budget() {
+    let seeds = seeds();
+    let mut rng = ChaCha8Rng::seed_from_u64(2026_12_15);
+    let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+    let mut slowest = (Duration::ZERO, String::new());
+    let mut largest = 0usize;
+    for _ in 0..INPUTS {
+        let mut text = seeds[rng.random_range(0..seeds.len())].clone();
+        for _ in 0..rng.random_range(1..=3) {
+            text = mutate(&text, &mut rng);
+        }
+        let before = CURRENT.load(Ordering::Relaxed);
+        PEAK.store(before, Ordering::Relaxed);
+        let start = Instant::now();
+        let result = catch_unwind(AssertUnwindSafe(|| outcome(&text)));
+        let took = start.elapsed();
+        let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
+        let shown: String = text.chars().take(2000).collect();
+        let outcome = result.unwrap_or_else(|_| panic!("a panic on the input:\n{shown}"));
+        assert!(
+            took < TIME_BUDGET,
+            "{took:?} (budget {TIME_BUDGET:?}) on the input:\n{shown}"
+        );
+        assert!(
+            peak < MEMORY_BUDGET,
+            "{peak} bytes (budget {MEMORY_BUDGET}) on the input:\n{shown}"
+        );
+        if took > slowest.0 {
+            slowest = (took, outcome.clone());
+        }
+        largest = largest.max(peak);
+        *counts.entry(outcome).or_default() += 1;
+    }
+    eprintln!("scene fuzz: {INPUTS} inputs");
+    for (outcome, count) in &counts {
+        eprintln!("  {count:5}  {outcome}");
+    }
+    eprintln!(
+        "  slowest {:?} ({}), largest peak {:.1} MB",
+        slowest.0,
+        slowest.1,
+        largest as f64 / 1e6
+    );
+    assert_eq!(counts.values().sum::<usize>(), INPUTS);
+    // The mutations must reach both sides: some inputs load and run, many are refused.
+    let ran = counts.get("accepted, ran").copied().unwrap_or(0);
+    let parse = counts.get("rejected: parse").copied().unwrap_or(0);
+    assert!(ran >= INPUTS / 20, "only {ran} inputs ran: {counts:?}");
+    assert!(
+        parse >= INPUTS / 20,
+        "only {parse} parse errors: {counts:?}"
+    );
+}
