@@ -32,9 +32,10 @@ pub enum TimeStep {
 }
 
 /// The default `min_dt` of an adaptive step, as a fraction of the smallest step bound at rest
-/// under gravity (see [`Params::min_dt`]). Healthy runs of the example scenes never go below 0.49 of that bound
-/// (the unclamped dam break, at 42 m/s); a step a thousand times smaller means speeds of
-/// about 1000 c or accelerations a million times the acoustic scale c^2/h: the state is broken.
+/// under gravity (see [`Params::min_dt`]). The example scenes' steps never fall below 0.72 of
+/// that bound (the dam break's impact), nor below 0.49 in the violent unclamped dam break; a
+/// step a thousand times smaller means speeds of about 1000 c or accelerations a million
+/// times the acoustic scale c^2/h: the state is broken.
 pub const MIN_DT_FRACTION: f64 = 1e-3;
 
 /// Standard gravity (m/s^2): the default of [`Params::gravity`], in code and in scene files.

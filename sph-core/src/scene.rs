@@ -93,8 +93,8 @@ fn default_frames() -> usize {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Limits {
-    /// Fluid + wall particles, default 1e7 (about 2.2 GB in 2D, 2.6 GB in 3D; a step of
-    /// 1e7 particles takes seconds on two cores).
+    /// Fluid + wall particles, default 1e7 (about 2.1 GB in 2D, 2.5 GB in 3D by
+    /// [`bytes_per_particle`]; a step of 1e7 particles takes seconds on two cores).
     pub max_particles: f64,
     /// Neighbours per particle, default 1000 (h up to 17.8 dx in 2D, 6.2 dx in 3D; SPH
     /// practice is 1.5 to 4 dx, 7 to 50 neighbours in 2D and 14 to 270 in 3D).
@@ -348,14 +348,15 @@ impl Scene {
     /// The estimate against the limits.
     fn check_size(&self) -> Result<(), SceneError> {
         let (estimate, limits) = (self.estimate(), &self.limits);
-        // `!(x <= limit)` also refuses a NaN estimate.
-        if !(estimate.particles() <= limits.max_particles) {
+        // A NaN estimate is above every limit.
+        let above = |value: f64, limit: f64| value.is_nan() || value > limit;
+        if above(estimate.particles(), limits.max_particles) {
             return Err(SceneError::TooManyParticles {
                 estimate,
                 limit: limits.max_particles,
             });
         }
-        if !(estimate.neighbours <= limits.max_neighbours) {
+        if above(estimate.neighbours, limits.max_neighbours) {
             return Err(SceneError::TooManyNeighbours {
                 estimate,
                 h: self.params.h,
@@ -363,7 +364,7 @@ impl Scene {
                 limit: limits.max_neighbours,
             });
         }
-        if !(estimate.steps <= limits.max_steps) {
+        if above(estimate.steps, limits.max_steps) {
             return Err(SceneError::TooManySteps {
                 estimate,
                 end_time: self.end_time,

@@ -309,7 +309,7 @@ fn step_variant(error: &StepError) -> &'static str {
 #[test]
 fn mutated_scene_files_give_a_scene_or_a_typed_error_within_budget() {
     let seeds = seeds();
-    let mut rng = ChaCha8Rng::seed_from_u64(2026_12_15);
+    let mut rng = ChaCha8Rng::seed_from_u64(20261215);
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut slowest = (Duration::ZERO, String::new());
     let mut largest = 0usize;

@@ -6,7 +6,7 @@
 //! only files this command writes, recognised by name, and refuses a folder that holds
 //! anything else unless asked to write into it anyway.
 
-use sph_core::io::{FrameSeries, OutputError, temporary_path};
+use sph_core::io::{FrameSeries, OutputError, WRITE_PROBE, temporary_path};
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -124,6 +124,7 @@ impl RunFolder {
         let in_root: Vec<PathBuf> = [self.final_csv(), self.summary_csv()]
             .into_iter()
             .flat_map(|path| [temporary_path(&path), path])
+            .chain([self.root.join(WRITE_PROBE)])
             .collect();
         let mut own = Vec::new();
         for path in entries(&self.root)? {
@@ -136,7 +137,9 @@ impl RunFolder {
         if frames.is_dir() {
             for path in entries(&frames)? {
                 let name = path.file_name().and_then(|name| name.to_str());
-                if name.is_some_and(|name| FrameSeries::is_series_file(STEM, name)) {
+                if name.is_some_and(|name| {
+                    FrameSeries::is_series_file(STEM, name) || name == WRITE_PROBE
+                }) {
                     own.push(path);
                 } else {
                     foreign(&frames, path, overwrite)?;

@@ -42,6 +42,11 @@ pub enum OutputError {
     },
 }
 
+/// The file [`ensure_folder`] creates and removes at once to check that a folder is writable:
+/// a fixed name ending in `.tmp`, so that one left by a kill in that instant is known as the
+/// program's own.
+pub const WRITE_PROBE: &str = ".write-probe.tmp";
+
 /// Creates `folder` (and its parents) if needed, and checks that files can be created in it.
 pub fn ensure_folder(folder: &Path) -> Result<(), OutputError> {
     let create_error = |source| OutputError::CreateFolder {
@@ -49,7 +54,7 @@ pub fn ensure_folder(folder: &Path) -> Result<(), OutputError> {
         source,
     };
     fs::create_dir_all(folder).map_err(create_error)?;
-    let probe = folder.join(format!(".write-probe-{}", std::process::id()));
+    let probe = folder.join(WRITE_PROBE);
     File::create(&probe).map_err(create_error)?;
     fs::remove_file(&probe).map_err(create_error)
 }

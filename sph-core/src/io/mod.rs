@@ -7,6 +7,6 @@ mod series;
 mod vtk;
 
 pub use self::csv::write_csv;
-pub use atomic::{OutputError, ensure_folder, temporary_path, write_atomically};
+pub use atomic::{OutputError, WRITE_PROBE, ensure_folder, temporary_path, write_atomically};
 pub use series::FrameSeries;
 pub use vtk::write_vtk;

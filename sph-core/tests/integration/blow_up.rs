@@ -11,25 +11,11 @@ use sph_core::{
 };
 use std::time::{Duration, Instant};
 
-/// The reliability report's base scene (a 10 x 20 dam break at dx = 0.04 m, h = 2 dx), with
-/// room for the huge step estimates of the collapse cases (validation would refuse them).
-const BASE: &str = r#"
-dim = 2
-spacing = 0.04
-end_time = 0.004
-[geometry]
-kind = "dam-break"
-fluid = [0.4, 0.8]
-tank = [1.6, 1.0]
-[params]
-h = 0.08
-rho0 = 1000.0
-sound_speed = 40.0
-kernel_set = "muller"
-time_step = { kind = "adaptive", max_dt = 1e-3 }
-[limits]
-max_steps = 1e300
-"#;
+/// The reliability report's base scene, with room for the huge step estimates of the collapse
+/// cases (validation would refuse them).
+fn base() -> String {
+    format!("{}[limits]\nmax_steps = 1e300\n", super::limits::BASE)
+}
 
 /// Runs `scene` with its run parameters to its end time but at most `steps` steps, within
 /// `budget`; the steps taken, or the error.
@@ -71,7 +57,7 @@ fn assert_compact_numbers(message: &str) {
 fn a_collapsing_step_bound_stops_the_run_naming_its_cause() {
     for gravity in ["1e160", "1.4e154"] {
         let text = edit(
-            BASE,
+            &base(),
             "kernel_set = \"muller\"",
             &format!("kernel_set = \"muller\"\ngravity = {gravity}"),
         );
@@ -82,7 +68,7 @@ fn a_collapsing_step_bound_stops_the_run_naming_its_cause() {
                 step, bound, limit, ..
             } => {
                 assert_eq!(step, 1, "{message}");
-                assert!(!(bound > 1e-9), "bound {bound}");
+                assert!(bound.is_nan() || bound <= 1e-9, "bound {bound}");
                 assert!(limit.starts_with("force"), "{message}");
             }
             other => panic!("gravity = {gravity}: expected StepCollapsed, got {other:?}"),
@@ -97,7 +83,7 @@ fn a_collapsing_step_bound_stops_the_run_naming_its_cause() {
         }
         assert_compact_numbers(&message);
     }
-    assert_eq!(run_2d(BASE, 10), Ok(10), "control: g = 9.81");
+    assert_eq!(run_2d(&base(), 10), Ok(10), "control: g = 9.81");
 }
 
 /// `min_dt` above the step the bounds allow stops the run at once; below it, the run goes
@@ -108,7 +94,7 @@ fn a_step_below_min_dt_stops_the_run() {
     // The CFL bound at rest is 0.2 h / c = 4e-4 s.
     let with_min = |min_dt: &str| {
         edit(
-            BASE,
+            &base(),
             adaptive,
             &format!("time_step = {{ kind = \"adaptive\", max_dt = 1e-3, min_dt = {min_dt} }}"),
         )
@@ -127,7 +113,7 @@ fn a_step_below_min_dt_stops_the_run() {
     assert_eq!(run_2d(&with_min("1e-5"), 10), Ok(10), "control");
     // The default: 1e-3 of the rest bound (here the CFL bound; gravity's 0.25 sqrt(h/g) =
     // 0.023 s is larger).
-    let params = accepted(BASE).params;
+    let params = accepted(&base()).params;
     assert_eq!(params.min_dt(2), 1e-3 * params.rest_step());
     assert!((params.rest_step() - 0.2 * 0.08 / 40.0).abs() < 1e-18);
     let text = with_min("2e-3");
@@ -201,7 +187,7 @@ fn an_unstable_blob_is_stopped_by_speed_and_by_density() {
 #[test]
 fn blow_up_limits_follow_the_scenes_own_scale() {
     let v_s = (2.0f64 * 9.81 * 0.8).sqrt();
-    let slow = edit(BASE, "sound_speed = 40.0", "sound_speed = 1.0");
+    let slow = edit(&base(), "sound_speed = 40.0", "sound_speed = 1.0");
     let params = accepted(&slow).run_params();
     assert_eq!(params.max_speed, Some(10.0 * v_s), "c = 1 m/s: 10 v_s");
     assert_eq!(
@@ -209,11 +195,11 @@ fn blow_up_limits_follow_the_scenes_own_scale() {
         Some(10.0 * v_s * v_s),
         "10 (v_s/c)^2"
     );
-    let params = accepted(BASE).run_params();
+    let params = accepted(&base()).run_params();
     assert_eq!(params.max_speed, Some(40.0), "c = 40 m/s is above 10 v_s");
     assert_eq!(params.max_density_error, Some(0.5));
     let set = edit(
-        BASE,
+        &base(),
         "kernel_set = \"muller\"",
         "kernel_set = \"muller\"\nmax_speed = 7.0\nmax_density_error = 0.2",
     );
@@ -230,7 +216,7 @@ fn blow_up_limits_follow_the_scenes_own_scale() {
             "kernel_set = \"muller\"\ngravity = 1.7e308",
         ),
     ] {
-        let params = accepted(&edit(BASE, old, new)).run_params();
+        let params = accepted(&edit(&base(), old, new)).run_params();
         assert!(Solver::<DVec2>::new(&params).is_ok(), "{new}: {params:?}");
         let limits = [params.max_speed, params.max_density_error];
         assert!(limits.contains(&Some(f64::MAX)), "{new}: {limits:?}");
@@ -277,7 +263,7 @@ fn healthy_example_runs_stay_below_the_limits() {
 #[test]
 fn a_clamped_wall_density_is_named_as_the_cause() {
     let tait = edit(
-        BASE,
+        &base(),
         "kernel_set = \"muller\"",
         "kernel_set = \"muller\"\neos = { kind = \"tait\", gamma = 7.0 }",
     );

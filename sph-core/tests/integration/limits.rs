@@ -8,8 +8,8 @@ use sph_core::glam::{DVec2, DVec3};
 use sph_core::{ParamError, Scene, SceneError, bytes_per_particle};
 use std::time::{Duration, Instant};
 
-/// The report's base scene: a 10 x 20 dam break at dx = 0.04 m, h = 2 dx.
-const BASE: &str = r#"
+/// The reliability report's base scene: a 10 x 20 dam break at dx = 0.04 m, h = 2 dx.
+pub(super) const BASE: &str = r#"
 dim = 2
 spacing = 0.04
 end_time = 0.004

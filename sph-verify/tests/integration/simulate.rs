@@ -551,6 +551,9 @@ fn stale_temporaries_are_removed_and_a_run_leaves_none() {
         "frames/frame.pvd.tmp",
         "final.csv.tmp",
         "summary.csv.tmp",
+        // the writability probe, left by a kill in the instant between its create and remove
+        ".write-probe.tmp",
+        "frames/.write-probe.tmp",
     ];
     for name in stale {
         std::fs::write(out.join(name), "").unwrap();
