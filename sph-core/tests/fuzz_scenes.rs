@@ -274,7 +274,10 @@ fn run<V: Vector>(scene: &Scene) -> Result<(), StepError> {
     let mut particles = scene
         .build::<V>()
         .unwrap_or_else(|e| panic!("a validated scene must build: {e}"));
-    let mut solver = Solver::<V>::new(&params)?;
+    // A validated scene's run parameters are valid (a limit derived from an extreme scene
+    // overflowed to infinity before; the fuzz test found it).
+    let mut solver = Solver::<V>::new(&params)
+        .unwrap_or_else(|e| panic!("a validated scene's run parameters must be valid: {e}"));
     for _ in 0..RUN_STEPS {
         solver.step(&mut particles, &params)?;
     }
