@@ -1,31 +1,40 @@
-//! Once its buffers have grown, a step allocates nothing: counted with a global allocator
-//! (its own test binary, so no other test allocates meanwhile). The only unsafe code of the
-//! workspace: a global allocator cannot be written without it.
+//! Once its buffers have grown, a step allocates nothing, and the memory a run holds is what
+//! a scene's estimate says: counted with a global allocator (its own test binary, its tests
+//! one at a time, so no other test allocates meanwhile). With the scene fuzz test's, the only
+//! unsafe code of the workspace: a global allocator cannot be written without it.
 #![allow(unsafe_code)]
 
-use sph_core::glam::DVec2;
-use sph_core::{Scene, Solver};
+use sph_core::glam::{DVec2, DVec3};
+use sph_core::{Scene, Solver, Vector, bytes_per_particle};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-/// Counts every allocation and reallocation.
+/// Counts every allocation and reallocation, and the bytes held.
 struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+static HELD: AtomicUsize = AtomicUsize::new(0);
+/// The tests of this binary run one at a time.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 // SAFETY: forwards to the system allocator unchanged; only counts calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        HELD.fetch_add(layout.size(), Ordering::Relaxed);
         // SAFETY: the caller's contract is passed on unchanged.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
         // SAFETY: as above.
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        HELD.fetch_add(new_size, Ordering::Relaxed);
+        HELD.fetch_sub(layout.size(), Ordering::Relaxed);
         // SAFETY: as above.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -39,6 +48,7 @@ static GLOBAL: Counting = Counting;
 /// solver inside the loop must be counted, proving the counter sees the solver's allocations.
 #[test]
 fn steps_after_the_first_do_not_allocate() {
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     for integrator in ["symplectic-euler", "leapfrog"] {
         let scene = Scene::from_toml_str(&format!(
             r#"
@@ -94,6 +104,57 @@ fn steps_after_the_first_do_not_allocate() {
         assert!(
             ALLOCATIONS.load(Ordering::Relaxed) > before,
             "control: a first step must allocate"
+        );
+    }
+}
+
+/// The bytes a built scene and its solver hold after a few steps, over the scene's
+/// `estimate().memory_bytes`.
+fn held_over_estimate<V: Vector>(scene: &Scene) -> f64 {
+    let before = HELD.load(Ordering::Relaxed);
+    let mut particles = scene.build::<V>().unwrap();
+    let mut solver = Solver::<V>::new(&scene.params).unwrap();
+    for _ in 0..3 {
+        solver.step(&mut particles, &scene.params).unwrap();
+    }
+    let held = HELD.load(Ordering::Relaxed) - before;
+    drop((particles, solver));
+    held as f64 / scene.estimate().memory_bytes
+}
+
+/// A scene's memory estimate (the particle limit's "about 6.8 GB") is what a run holds: a
+/// 2D and a 3D dam break of some 50,000 particles after three steps (the grid and the
+/// permutation scratch built) hold between 0.5 and 1.1 times the estimate. The estimate
+/// counts the dense grid's full cell budget of 8 cells per particle, which a compact tank
+/// does not use, hence the low side; above 1.1 would mean a buffer the estimate misses.
+/// Control: an estimate of the particle arrays alone (3 vectors, 3 f64 and a kind per
+/// particle), missing the solver's grid and scratch, is exceeded by far.
+#[test]
+fn the_memory_estimate_is_what_a_run_holds() {
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let scene = |dim: usize, fluid: &str, tank: &str| {
+        Scene::from_toml_str(&format!(
+            "dim = {dim}\nspacing = 0.01\nend_time = 1.0\n[geometry]\nkind = \"dam-break\"\n\
+             fluid = {fluid}\ntank = {tank}\n[params]\nh = 0.02\nrho0 = 1000.0\n\
+             sound_speed = 20.0\nkernel_set = \"cubic\"\n\
+             time_step = {{ kind = \"adaptive\", max_dt = 1e-3 }}\n"
+        ))
+        .unwrap()
+    };
+    let ratios = [
+        held_over_estimate::<DVec2>(&scene(2, "[1.6, 2.4]", "[4.0, 2.8]")),
+        held_over_estimate::<DVec3>(&scene(3, "[0.3, 0.4, 0.3]", "[0.8, 0.5, 0.3]")),
+    ];
+    for (dim, ratio) in [2, 3].into_iter().zip(ratios) {
+        assert!(
+            (0.5..=1.1).contains(&ratio),
+            "{dim}D: held {ratio:.3} times the estimate"
+        );
+        let arrays_only = (3 * 8 * dim + 3 * 8 + 1) as f64;
+        let over_arrays = ratio * bytes_per_particle(dim) as f64 / arrays_only;
+        assert!(
+            over_arrays > 1.1,
+            "control: {dim}D held {over_arrays:.3} times the particle arrays alone"
         );
     }
 }
