@@ -62,6 +62,19 @@ fn assert_success(output: &Output) {
     );
 }
 
+/// A run refused for the foreign `entry` in `folder`: non-zero exit, and a message that names
+/// both and says how to go on.
+fn assert_refused(output: &Output, folder: &Path, entry: &str) {
+    let stderr = text(&output.stderr);
+    assert!(!output.status.success(), "exit {:?}", output.status);
+    assert!(
+        stderr.contains(&format!("output folder {}", folder.display()))
+            && stderr.contains(entry)
+            && stderr.contains("pass --overwrite to write into it anyway"),
+        "stderr should name the folder, the entry and --overwrite: {stderr:?}"
+    );
+}
+
 /// The sorted entry names of `folder`.
 fn names(folder: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(folder)
@@ -383,14 +396,7 @@ fn a_users_file_in_frames_makes_a_rerun_refuse_and_survives_overwrite() {
     std::fs::write(&notes, "my notes").unwrap();
 
     let refused = simulate(&scene, &out, &["--frames", "2"]);
-    let stderr = text(&refused.stderr);
-    assert!(!refused.status.success(), "exit {:?}", refused.status);
-    assert!(
-        stderr.contains(&out.join("frames").display().to_string())
-            && stderr.contains("notes.txt")
-            && stderr.contains("pass --overwrite to write into it anyway"),
-        "stderr should name the folder, the entry and --overwrite: {stderr:?}"
-    );
+    assert_refused(&refused, &out.join("frames"), "notes.txt");
     assert!(
         out.join("summary.csv").is_file(),
         "a refused run removes nothing of the previous one"
@@ -426,14 +432,7 @@ fn an_output_folder_with_foreign_files_is_refused_and_left_untouched() {
     std::fs::write(out.join("thesis.tex"), "text").unwrap();
     std::fs::write(out.join("final.csv"), "not mine to keep").unwrap();
     let output = simulate(&scene, &out, &[]);
-    let stderr = text(&output.stderr);
-    assert!(!output.status.success(), "exit {:?}", output.status);
-    assert!(
-        stderr.contains(&format!("output folder {}", out.display()))
-            && stderr.contains("thesis.tex")
-            && stderr.contains("pass --overwrite to write into it anyway"),
-        "stderr should name the folder, the entry and --overwrite: {stderr:?}"
-    );
+    assert_refused(&output, &out, "thesis.tex");
     assert_eq!(
         names(&out),
         ["final.csv", "thesis.tex"],
