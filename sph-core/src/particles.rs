@@ -37,15 +37,7 @@ pub struct Particles<V> {
 impl<V: Vector> Particles<V> {
     /// No particles.
     pub fn new() -> Self {
-        Self {
-            position: Vec::new(),
-            velocity: Vec::new(),
-            mass: Vec::new(),
-            density: Vec::new(),
-            pressure: Vec::new(),
-            acceleration: Vec::new(),
-            kind: Vec::new(),
-        }
+        Self::with_capacity(0)
     }
 
     /// No particles, with room for `capacity` without reallocating.

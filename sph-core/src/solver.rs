@@ -385,7 +385,7 @@ struct Extremes {
 impl Extremes {
     fn of<V: Vector>(particles: &Particles<V>) -> Self {
         let larger = |a: (f64, usize), b: (f64, usize)| {
-            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) || a.0.is_nan() {
+            if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
                 b
             } else {
                 a
