@@ -49,6 +49,7 @@ pub mod lattice;
 pub mod neighbours;
 pub mod params;
 mod particles;
+pub mod periodic;
 mod pressure;
 mod scene;
 mod solver;

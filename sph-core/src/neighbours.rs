@@ -46,6 +46,16 @@
 //! only particles beyond 2^50 h from the origin (where the spacing of f64 values is already
 //! h/4) share edge cells, and are then searched more slowly.
 //!
+//! # Periodic domains
+//!
+//! [`NeighbourGrid::with_periodic_box`] makes chosen axes wrap around (see
+//! [`periodic`](crate::periodic)). A build then sorts each particle by its position wrapped
+//! into the box, and a query reports every particle whose **minimum image** lies within h,
+//! once, with `r_ij` the minimum-image displacement. The query visits the cells around x as
+//! above and, where that range crosses a periodic face, the cells around the image
+//! x + s of x, with s a combination of +-L_a on the axes whose face is within h; there it
+//! reports `r = (x - x_j) + s`. Particles on open axes are treated as without a box.
+//!
 //! # Non-finite positions
 //!
 //! A particle whose position has a NaN or infinite component is kept in the sort order (in
@@ -81,6 +91,7 @@
 //! ```
 
 use crate::Vector;
+use crate::periodic::{PeriodicBox, PeriodicBoxError};
 use rayon::prelude::*;
 use std::ops::Range;
 
@@ -114,6 +125,9 @@ pub enum GridError {
         /// The first particle (lowest index) with a non-finite position.
         index: usize,
     },
+    /// The periodic box does not suit the support radius.
+    #[error(transparent)]
+    Periodic(#[from] PeriodicBoxError),
 }
 
 /// A uniform grid of cell size h over the particles of the last build, sorted by cell.
@@ -151,6 +165,8 @@ pub struct NeighbourGrid<V> {
     sorted_pos: Vec<V>,
     /// Hash table of the hashed layout: occupied cell -> bucket.
     table: Vec<Slot>,
+    /// The periodic box, if any axis wraps.
+    periodic: Option<PeriodicBox<V>>,
 }
 
 /// Inclusive integer cell bounds; axes beyond `V::DIM` are 0..=0.
@@ -223,6 +239,7 @@ impl<V: Vector> NeighbourGrid<V> {
             rank: Vec::new(),
             sorted_pos: Vec::new(),
             table: Vec::new(),
+            periodic: None,
         })
     }
 
@@ -232,6 +249,35 @@ impl<V: Vector> NeighbourGrid<V> {
     pub fn with_max_cells_per_particle(mut self, ratio: usize) -> Self {
         self.max_cells_per_particle = ratio;
         self
+    }
+
+    /// Makes the axes of `domain` that are periodic wrap around: builds sort the particles by
+    /// their wrapped positions and queries report minimum-image neighbours (see the [module
+    /// documentation](self)). [`GridError::Periodic`] if a periodic axis is shorter than 2 h.
+    ///
+    /// ```
+    /// use sph_core::{glam::DVec2, neighbours::NeighbourGrid, periodic::PeriodicBox};
+    /// let unit = PeriodicBox::new(DVec2::ZERO, DVec2::ONE)?;
+    /// let mut grid = NeighbourGrid::new(0.25).with_periodic_box(unit)?;
+    /// let positions = [DVec2::new(0.05, 0.5), DVec2::new(0.95, 0.5)];
+    /// grid.build(&positions);
+    /// let mut found = Vec::new();
+    /// grid.for_each_neighbour(0, |j, r, _| found.push((j, r)));
+    /// // Particle 1 is 0.1 away through the face x = 0 = 1: r_01 = x_0 - (x_1 - 1).
+    /// assert_eq!(found.len(), 2);
+    /// assert!((found[1].1 - DVec2::new(0.1, 0.0)).length() < 1e-15);
+    /// assert!(NeighbourGrid::<DVec2>::new(0.6).with_periodic_box(unit).is_err());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn with_periodic_box(mut self, domain: PeriodicBox<V>) -> Result<Self, GridError> {
+        domain.check_support(self.h)?;
+        self.periodic = Some(domain);
+        Ok(self)
+    }
+
+    /// The periodic box, if the grid has one.
+    pub fn periodic_box(&self) -> Option<&PeriodicBox<V>> {
+        self.periodic.as_ref()
     }
 
     /// The support radius h (m), also the cell size.
@@ -306,33 +352,81 @@ impl<V: Vector> NeighbourGrid<V> {
     /// # Panics
     /// If `i >= self.len()`.
     #[inline]
-    pub fn for_each_neighbour(&self, i: usize, f: impl FnMut(usize, V, f64)) {
-        self.for_each_neighbour_of_point(self.sorted_pos[self.rank[i]], f);
+    pub fn for_each_neighbour(&self, i: usize, mut f: impl FnMut(usize, V, f64)) {
+        let x = self.sorted_pos[self.rank[i]];
+        self.visit_point(x, &mut f);
+        if let Some(domain) = self.periodic {
+            self.visit_images(&domain, x, &mut f);
+        }
     }
 
     /// Calls `f(j, r, r2)` for every particle j of the last build with r = x - x_j and
     /// r2 = |r|^2 < h^2. `x` may lie anywhere (also outside the particles' bounding box); a
     /// non-finite `x` has no neighbours.
+    ///
+    /// With a periodic box, r is the minimum-image displacement from x wrapped into the box.
     #[inline]
     pub fn for_each_neighbour_of_point(&self, x: V, mut f: impl FnMut(usize, V, f64)) {
-        let Some(cells) = self.query_box(x) else {
-            return;
-        };
-        match self.layout {
-            Layout::Dense { strides } => self.visit_dense(&cells, strides, x, &mut f),
-            Layout::Hashed { mask } => self.visit_hashed(&cells, mask, x, &mut f),
+        match self.periodic {
+            None => self.visit_point(x, &mut f),
+            Some(domain) => {
+                let x = domain.wrap(x);
+                self.visit_point(x, &mut f);
+                self.visit_images(&domain, x, &mut f);
+            }
+        }
+    }
+
+    /// The neighbours of x itself (no periodic image).
+    #[inline]
+    fn visit_point(&self, x: V, f: &mut impl FnMut(usize, V, f64)) {
+        if let Some(cells) = self.query_box(x) {
+            self.visit_cells(&cells, |range| self.scan(range, x, f));
+        }
+    }
+
+    /// The neighbours through the periodic faces within h of x (inside the box): for every
+    /// combination s != 0 of shifts +-L_a on those axes, the particles within h of x + s,
+    /// reported with `r = (x - x_j) + s`.
+    fn visit_images(&self, domain: &PeriodicBox<V>, x: V, f: &mut impl FnMut(usize, V, f64)) {
+        // Per axis: the shifts 0, and +L (-L) if the lower (upper) face is within h.
+        let mut shifts = [[0.0; 3]; 3];
+        let mut counts = [1; 3];
+        for axis in domain.axes() {
+            let (c, length) = (x.component(axis), domain.length(axis));
+            if c - self.h <= domain.min().component(axis) {
+                shifts[axis][counts[axis]] = length;
+                counts[axis] += 1;
+            }
+            if c + self.h >= domain.max().component(axis) {
+                shifts[axis][counts[axis]] = -length;
+                counts[axis] += 1;
+            }
+        }
+        for combination in 1..counts.iter().product() {
+            let mut rest = combination;
+            let shift = V::from_fn(|axis| {
+                let k = rest % counts[axis];
+                rest /= counts[axis];
+                shifts[axis][k]
+            });
+            if let Some(cells) = self.query_box(x + shift) {
+                self.visit_cells(&cells, |range| self.scan_image(range, x, shift, f));
+            }
         }
     }
 
     fn build_with(&mut self, positions: &[V], parallel: bool) {
+        let periodic = self.periodic;
         let bbox = if parallel {
             positions
                 .par_iter()
                 .with_min_len(PAR_MIN_LEN)
-                .fold(Aabb::empty, |b, &x| b.include(x))
+                .fold(Aabb::empty, |b, &x| b.include(place(&periodic, x)))
                 .reduce(Aabb::empty, Aabb::merge)
         } else {
-            positions.iter().fold(Aabb::empty(), |b, &x| b.include(x))
+            let include = |b: Aabb, &x: &V| b.include(place(&periodic, x));
+            positions.iter().fold(Aabb::empty(), include)
         };
         self.bounds = bbox.cells(self.inv_h, V::DIM);
         let budget = self
@@ -352,8 +446,9 @@ impl<V: Vector> NeighbourGrid<V> {
 
     /// Dense layout: key = 1 + linear cell index (0 for non-finite positions).
     fn dense_keys(&mut self, positions: &[V], strides: [usize; 3], parallel: bool) {
-        let (inv_h, lo) = (self.inv_h, self.bounds.lo);
+        let (inv_h, lo, periodic) = (self.inv_h, self.bounds.lo, self.periodic);
         let key = move |x: V| {
+            let x = place(&periodic, x);
             if !x.is_finite() {
                 return NON_FINITE_BUCKET;
             }
@@ -386,6 +481,7 @@ impl<V: Vector> NeighbourGrid<V> {
         self.keys.resize(positions.len(), 0);
         let mut buckets = NON_FINITE_BUCKET + 1;
         for (k, &x) in self.keys.iter_mut().zip(positions) {
+            let x = place(&self.periodic, x);
             *k = if x.is_finite() {
                 insert(&mut self.table, mask, cell_of(x, self.inv_h), &mut buckets)
             } else {
@@ -397,16 +493,17 @@ impl<V: Vector> NeighbourGrid<V> {
 
     /// Copies the positions into bucket order and records each particle's place.
     fn gather(&mut self, positions: &[V], parallel: bool) {
+        let periodic = self.periodic;
         self.sorted_pos.resize(positions.len(), V::ZERO);
         if parallel {
             self.sorted_pos
                 .par_iter_mut()
                 .zip(self.sorted.par_iter())
                 .with_min_len(PAR_MIN_LEN)
-                .for_each(|(p, &i)| *p = positions[i]);
+                .for_each(|(p, &i)| *p = place(&periodic, positions[i]));
         } else {
             for (p, &i) in self.sorted_pos.iter_mut().zip(&self.sorted) {
-                *p = positions[i];
+                *p = place(&periodic, positions[i]);
             }
         }
         self.rank.resize(positions.len(), 0);
@@ -439,33 +536,40 @@ impl<V: Vector> NeighbourGrid<V> {
         Some(cells)
     }
 
+    /// Calls `scan` with the ranges of `sorted` that hold the particles of `cells`.
+    #[inline]
+    fn visit_cells(&self, cells: &CellBox, scan: impl FnMut(Range<usize>)) {
+        match self.layout {
+            Layout::Dense { strides } => self.visit_dense(cells, strides, scan),
+            Layout::Hashed { mask } => self.visit_hashed(cells, mask, scan),
+        }
+    }
+
     /// Dense layout: one contiguous range per row of cells along x.
     #[inline]
     fn visit_dense(
         &self,
         cells: &CellBox,
         strides: [usize; 3],
-        x: V,
-        f: &mut impl FnMut(usize, V, f64),
+        mut scan: impl FnMut(Range<usize>),
     ) {
         let local = |k: i64, axis: usize| (k - self.bounds.lo[axis]) as usize;
         let (x_lo, x_hi) = (local(cells.lo[0], 0), local(cells.hi[0], 0));
         for z in local(cells.lo[2], 2)..=local(cells.hi[2], 2) {
             for y in local(cells.lo[1], 1)..=local(cells.hi[1], 1) {
                 let row = 1 + y * strides[1] + z * strides[2];
-                let range = self.cell_start[row + x_lo]..self.cell_start[row + x_hi + 1];
-                self.scan(range, x, f);
+                scan(self.cell_start[row + x_lo]..self.cell_start[row + x_hi + 1]);
             }
         }
     }
 
     /// Hashed layout: look up each cell of the box.
-    fn visit_hashed(&self, cells: &CellBox, mask: usize, x: V, f: &mut impl FnMut(usize, V, f64)) {
+    fn visit_hashed(&self, cells: &CellBox, mask: usize, mut scan: impl FnMut(Range<usize>)) {
         for z in cells.lo[2]..=cells.hi[2] {
             for y in cells.lo[1]..=cells.hi[1] {
                 for k in cells.lo[0]..=cells.hi[0] {
                     if let Some(bucket) = find(&self.table, mask, [k, y, z]) {
-                        self.scan(self.bucket_range(bucket), x, f);
+                        scan(self.bucket_range(bucket));
                     }
                 }
             }
@@ -479,6 +583,20 @@ impl<V: Vector> NeighbourGrid<V> {
         let positions = &self.sorted_pos[range];
         for (&j, &xj) in indices.iter().zip(positions) {
             let r = x - xj;
+            let r2 = r.length_squared();
+            if r2 < self.h2 {
+                f(j, r, r2);
+            }
+        }
+    }
+
+    /// [`scan`](Self::scan) of a periodic image: the particles of `sorted[range]` with
+    /// `r = (x - x_j) + shift` strictly shorter than h.
+    fn scan_image(&self, range: Range<usize>, x: V, shift: V, f: &mut impl FnMut(usize, V, f64)) {
+        let indices = &self.sorted[range.clone()];
+        let positions = &self.sorted_pos[range];
+        for (&j, &xj) in indices.iter().zip(positions) {
+            let r = (x - xj) + shift;
             let r2 = r.length_squared();
             if r2 < self.h2 {
                 f(j, r, r2);
@@ -501,6 +619,25 @@ pub fn brute_force_neighbours<V: Vector>(positions: &[V], h: f64, i: usize) -> V
     brute_force_neighbours_of_point(positions, h, positions[i])
 }
 
+/// Every j whose minimum image (see [`PeriodicBox::minimum_image`]) lies strictly within h
+/// of particle i, i itself included, in increasing order: the reference for a grid with a
+/// periodic box.
+///
+/// # Panics
+/// If `i >= positions.len()`.
+pub fn brute_force_periodic_neighbours<V: Vector>(
+    positions: &[V],
+    h: f64,
+    domain: &PeriodicBox<V>,
+    i: usize,
+) -> Vec<usize> {
+    let h2 = h * h;
+    let x = positions[i];
+    (0..positions.len())
+        .filter(|&j| domain.minimum_image(x - positions[j]).length_squared() < h2)
+        .collect()
+}
+
 /// Every j with |x - x_j|^2 < h^2, in increasing order: the reference for
 /// [`NeighbourGrid::for_each_neighbour_of_point`].
 pub fn brute_force_neighbours_of_point<V: Vector>(positions: &[V], h: f64, x: V) -> Vec<usize> {
@@ -508,6 +645,15 @@ pub fn brute_force_neighbours_of_point<V: Vector>(positions: &[V], h: f64, x: V)
     (0..positions.len())
         .filter(|&j| (x - positions[j]).length_squared() < h2)
         .collect()
+}
+
+/// Where the grid keeps a particle at `x`: x itself, or x wrapped into the periodic box.
+#[inline]
+fn place<V: Vector>(periodic: &Option<PeriodicBox<V>>, x: V) -> V {
+    match periodic {
+        None => x,
+        Some(domain) => domain.wrap(x),
+    }
 }
 
 /// Cell coordinate floor(c / h), clamped to +-`MAX_CELL_COORD` (monotone in c; 0 for NaN).

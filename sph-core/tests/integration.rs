@@ -6,6 +6,7 @@ mod integration {
     mod io;
     mod limits;
     mod neighbours;
+    mod periodic;
     mod physics;
     mod scene;
 }
