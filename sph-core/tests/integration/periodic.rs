@@ -69,12 +69,11 @@ fn assert_matches_brute_force<V: Vector>(
     }
     grid.build(positions);
     let wrapped: Vec<V> = positions.iter().map(|&x| domain.wrap(x)).collect();
-    for i in 0..positions.len() {
+    for (i, x) in positions.iter().enumerate() {
         assert_eq!(
             grid_neighbours(&grid, &domain, &wrapped, i),
             brute_force_periodic_neighbours(&wrapped, h, &domain, i),
-            "neighbours of particle {i} at {:?} (h = {h}, hashed = {hashed})",
-            positions[i]
+            "neighbours of particle {i} at {x:?} (h = {h}, hashed = {hashed})",
         );
     }
 }
@@ -147,7 +146,7 @@ macro_rules! periodic_tests {
                     let (mut count, mut sum) = (0, <$V>::ZERO);
                     periodic.for_each_neighbour(i, |j, r, _| {
                         count += 1;
-                        sum = sum + r;
+                        sum += r;
                         seam_pairs += usize::from(r != positions[i] - positions[j]);
                     });
                     assert_eq!(count, full, "particle {i}");
