@@ -1,4 +1,5 @@
-//! Line plots as PNG and SVG, with a font bundled in the repository (DejaVu Sans, see
+//! Line plots ([`Figure`]) and colour maps of scattered points ([`MapFigure`]) as PNG and
+//! SVG, with a font bundled in the repository (DejaVu Sans, see
 //! `assets/DejaVuSans-LICENSE.txt`), so no system font library is needed.
 
 use image::codecs::png::PngEncoder;
@@ -77,62 +78,104 @@ pub enum PlotError {
 const PANEL_SIZE: (u32, u32) = (560, 400);
 const TITLE_HEIGHT: u32 = 44;
 
-impl Figure {
+/// Something drawn as a grid of panels under a title: a [`Figure`] or a [`MapFigure`].
+pub trait Drawing {
+    /// The title over all panels.
+    fn title(&self) -> &str;
+    /// The number of panels and of panel columns.
+    fn grid(&self) -> (usize, usize);
+    /// Draws panel `index` into `area`.
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        index: usize,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+
     /// Writes `stem.png` and `stem.svg` atomically and returns their paths.
-    pub fn save(&self, stem: &Path) -> Result<[PathBuf; 2], PlotError> {
+    fn save(&self, stem: &Path) -> Result<[PathBuf; 2], PlotError>
+    where
+        Self: Sized,
+    {
         register_bundled_font();
         let png = stem.with_extension("png");
         let svg = stem.with_extension("svg");
-        self.save_png(&png)?;
-        self.save_svg(&svg)?;
+        save_png(self, &png)?;
+        save_svg(self, &svg)?;
         Ok([png, svg])
     }
+}
 
-    fn size(&self) -> (u32, u32) {
-        let columns = self.columns.max(1);
-        let rows = self.panels.len().div_ceil(columns).max(1);
-        (
-            PANEL_SIZE.0 * columns as u32,
-            PANEL_SIZE.1 * rows as u32 + TITLE_HEIGHT,
-        )
+impl Drawing for Figure {
+    fn title(&self) -> &str {
+        &self.title
     }
 
-    /// Draws into an RGB buffer in memory and encodes it as PNG through
-    /// [`write_atomically`], so that the temporary is named like every other (`NAME.png.tmp`):
-    /// plotters' own file target picks the encoder from the extension and so needs a
-    /// temporary that ends in `.png`, which readers would take for a plot. The encoder is the
-    /// one plotters uses (`image`'s PNG encoder with its default settings), so the files are
-    /// the same byte for byte.
-    fn save_png(&self, path: &Path) -> Result<(), PlotError> {
-        let (width, height) = self.size();
-        let mut pixels = vec![0; 3 * width as usize * height as usize];
-        draw(
-            BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area(),
-            self,
-        )
-        .map_err(|message| PlotError::Draw {
-            path: path.to_owned(),
-            message,
-        })?;
-        Ok(write_atomically(path, |w| {
-            PngEncoder::new(w)
-                .write_image(&pixels, width, height, ColorType::Rgb8)
-                .map_err(std::io::Error::other)
-        })?)
+    fn grid(&self) -> (usize, usize) {
+        (self.panels.len(), self.columns)
     }
 
-    fn save_svg(&self, path: &Path) -> Result<(), PlotError> {
-        let mut svg = String::new();
-        draw(
-            SVGBackend::with_string(&mut svg, self.size()).into_drawing_area(),
-            self,
-        )
-        .map_err(|message| PlotError::Draw {
-            path: path.to_owned(),
-            message,
-        })?;
-        Ok(write_atomically(path, |w| w.write_all(svg.as_bytes()))?)
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        index: usize,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        draw_panel(area, &self.panels[index])
     }
+}
+
+impl Figure {
+    /// Writes `stem.png` and `stem.svg` atomically and returns their paths.
+    pub fn save(&self, stem: &Path) -> Result<[PathBuf; 2], PlotError> {
+        Drawing::save(self, stem)
+    }
+}
+
+/// The size in pixels of a drawing.
+fn size(drawing: &impl Drawing) -> (u32, u32) {
+    let (panels, columns) = drawing.grid();
+    let columns = columns.max(1);
+    let rows = panels.div_ceil(columns).max(1);
+    (
+        PANEL_SIZE.0 * columns as u32,
+        PANEL_SIZE.1 * rows as u32 + TITLE_HEIGHT,
+    )
+}
+
+/// Draws into an RGB buffer in memory and encodes it as PNG through
+/// [`write_atomically`], so that the temporary is named like every other (`NAME.png.tmp`):
+/// plotters' own file target picks the encoder from the extension and so needs a
+/// temporary that ends in `.png`, which readers would take for a plot. The encoder is the
+/// one plotters uses (`image`'s PNG encoder with its default settings), so the files are
+/// the same byte for byte.
+fn save_png(drawing: &impl Drawing, path: &Path) -> Result<(), PlotError> {
+    let (width, height) = size(drawing);
+    let mut pixels = vec![0; 3 * width as usize * height as usize];
+    draw(
+        BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area(),
+        drawing,
+    )
+    .map_err(|message| PlotError::Draw {
+        path: path.to_owned(),
+        message,
+    })?;
+    Ok(write_atomically(path, |w| {
+        PngEncoder::new(w)
+            .write_image(&pixels, width, height, ColorType::Rgb8)
+            .map_err(std::io::Error::other)
+    })?)
+}
+
+fn save_svg(drawing: &impl Drawing, path: &Path) -> Result<(), PlotError> {
+    let mut svg = String::new();
+    draw(
+        SVGBackend::with_string(&mut svg, size(drawing)).into_drawing_area(),
+        drawing,
+    )
+    .map_err(|message| PlotError::Draw {
+        path: path.to_owned(),
+        message,
+    })?;
+    Ok(write_atomically(path, |w| w.write_all(svg.as_bytes()))?)
 }
 
 fn register_bundled_font() {
@@ -143,20 +186,25 @@ fn register_bundled_font() {
     });
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, figure: &Figure) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    drawing: &impl Drawing,
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let (title, body) = root.split_vertically(TITLE_HEIGHT);
     title
-        .titled(&figure.title, (FONT_FAMILY, 24))
+        .titled(drawing.title(), (FONT_FAMILY, 24))
         .map_err(|e| e.to_string())?;
-    let columns = figure.columns.max(1);
-    let rows = figure.panels.len().div_ceil(columns).max(1);
-    for (area, panel) in body
+    let (panels, columns) = drawing.grid();
+    let columns = columns.max(1);
+    let rows = panels.div_ceil(columns).max(1);
+    for (index, area) in body
         .split_evenly((rows, columns))
         .iter()
-        .zip(&figure.panels)
+        .take(panels)
+        .enumerate()
     {
-        draw_panel(area, panel).map_err(|e| e.to_string())?;
+        drawing.draw_panel(index, area).map_err(|e| e.to_string())?;
     }
     root.present().map_err(|e| e.to_string())
 }
@@ -240,4 +288,86 @@ fn padded(values: impl Iterator<Item = f64>, fraction: f64) -> Range<f64> {
     }
     let pad = ((hi - lo) * fraction).max(1e-12 * hi.abs().max(1.0));
     (lo - pad)..(hi + pad)
+}
+
+/// One colour map: scattered points coloured by a value on a fixed scale.
+#[derive(Debug, Clone, Default)]
+pub struct ColourMap {
+    /// Caption above the map.
+    pub title: String,
+    /// (x, y, value) per point; a non-finite value is drawn grey.
+    pub points: Vec<(f64, f64, f64)>,
+    /// The value range of the colour scale, blue (start) to red (end); values beyond it
+    /// take the end colours.
+    pub range: Range<f64>,
+    /// What the value is, shown under the map with the scale's ends.
+    pub value_label: String,
+}
+
+/// Colour maps on a grid of `columns` columns under a title.
+#[derive(Debug, Clone)]
+pub struct MapFigure {
+    /// Title over all maps.
+    pub title: String,
+    /// The maps, filled row by row.
+    pub panels: Vec<ColourMap>,
+    /// Number of columns.
+    pub columns: usize,
+}
+
+impl Drawing for MapFigure {
+    fn title(&self) -> &str {
+        &self.title
+    }
+
+    fn grid(&self) -> (usize, usize) {
+        (self.panels.len(), self.columns)
+    }
+
+    fn draw_panel<DB: DrawingBackend>(
+        &self,
+        index: usize,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        draw_map(area, &self.panels[index])
+    }
+}
+
+fn draw_map<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    map: &ColourMap,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let finite = |f: fn(&(f64, f64, f64)) -> f64| padded(map.points.iter().map(f), 0.02);
+    let (x_range, y_range) = (finite(|p| p.0), finite(|p| p.1));
+    let x_label = format!(
+        "{}: blue {:.2} .. red {:.2}",
+        map.value_label, map.range.start, map.range.end
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(&map.title, (FONT_FAMILY, 17))
+        .margin(12)
+        .x_label_area_size(38)
+        .y_label_area_size(40)
+        .build_cartesian_2d(x_range, y_range)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(x_label)
+        .label_style((FONT_FAMILY, 13))
+        .draw()?;
+    let span = map.range.end - map.range.start;
+    let colour = |v: f64| -> RGBColor {
+        if !v.is_finite() {
+            return RGBColor(160, 160, 160);
+        }
+        let t = ((v - map.range.start) / span).clamp(0.0, 1.0);
+        let (r, g, b) = HSLColor(0.66 * (1.0 - t), 0.9, 0.5).rgb();
+        RGBColor(r, g, b)
+    };
+    chart.draw_series(
+        map.points
+            .iter()
+            .map(|&(x, y, v)| Circle::new((x, y), 2, colour(v).filled())),
+    )?;
+    Ok(())
 }

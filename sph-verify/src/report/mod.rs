@@ -11,7 +11,7 @@ pub use hydrostatic::write_hydrostatic_report;
 pub use kernels::write_kernel_report;
 pub use momentum::write_momentum_report;
 
-use crate::plot::{Figure, PlotError};
+use crate::plot::{Drawing, PlotError};
 use serde::{Deserialize, Serialize};
 use sph_core::PressureForm;
 use sph_core::io::{OutputError, ensure_folder, write_atomically};
@@ -150,7 +150,11 @@ impl Report {
     }
 
     /// Draws `plots/STEM.png` and `plots/STEM.svg`.
-    pub fn save_figure(&self, stem: &str, figure: &Figure) -> Result<[PathBuf; 2], ReportError> {
+    pub fn save_figure(
+        &self,
+        stem: &str,
+        figure: &impl Drawing,
+    ) -> Result<[PathBuf; 2], ReportError> {
         Ok(figure.save(&self.plots().join(stem))?)
     }
 
