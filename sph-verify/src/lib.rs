@@ -1,8 +1,9 @@
 //! sph-verify: the checks of sph-lab's SPH claims, their CSV, plots and summary.
 //!
-//! Each check in [`checks`] is a function returning a result struct; [`report`] turns the
-//! results into files, [`plot`] draws them. The `sph-verify` binary runs them; the tests in
-//! `tests/` call the same functions at smaller sizes.
+//! Each check is one folder under [`checks`]: its configuration, its run (a function returning
+//! a result struct) and its writer of CSV tables, plots and summary rows. [`report`] holds
+//! what the writers share (the output folder, the summary), [`plot`] draws. The `sph-verify`
+//! binary runs the checks; the tests in `tests/` call the same functions at smaller sizes.
 
 pub mod checks;
 pub mod plot;

@@ -3,15 +3,12 @@
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use sph_core::{Scene, SceneError};
-use sph_verify::checks::drift::{self, DriftCheckConfig};
-use sph_verify::checks::hydrostatic::{self, HydrostaticCheckConfig};
-use sph_verify::checks::kernels::{self, KernelCheckConfig};
-use sph_verify::checks::momentum::{self, MomentumCheckConfig};
+use sph_verify::checks::hydrostatic::{self, HydrostaticCheckConfig, write_hydrostatic_report};
+use sph_verify::checks::kernels::{self, KernelCheckConfig, write_kernel_report};
+use sph_verify::checks::momentum::drift::{self, DriftCheckConfig, write_drift_report};
+use sph_verify::checks::momentum::{self, MomentumCheckConfig, write_momentum_report};
 use sph_verify::progress::Progress;
-use sph_verify::report::{
-    Report, ReportError, write_drift_report, write_hydrostatic_report, write_kernel_report,
-    write_momentum_report,
-};
+use sph_verify::report::{Report, ReportError};
 use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -1,7 +1,6 @@
-//! The checks: each a library function returning a result struct, used by the report binary
-//! and by the tests.
+//! The checks: each a folder with its configuration, its run (a library function returning a
+//! result struct, used by the report binary and by the tests) and its report writer.
 
-pub mod drift;
 pub mod hydrostatic;
 pub mod kernels;
 pub mod momentum;

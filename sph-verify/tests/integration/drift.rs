@@ -15,12 +15,13 @@
 
 use sph_core::{Integrator, PressureForm};
 use sph_kernels::KernelSetName;
-use sph_verify::checks::drift::{
-    self, DriftCheck, DriftCheckConfig, DriftMaxima, DriftRun, ViscosityCase, round_off_tolerance,
-};
 use sph_verify::checks::momentum::CONTROL_THRESHOLD;
+use sph_verify::checks::momentum::drift::{
+    self, DriftCheck, DriftCheckConfig, DriftMaxima, DriftRun, ViscosityCase, round_off_tolerance,
+    write_drift_report,
+};
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, SummaryRow, Verdict, write_drift_report};
+use sph_verify::report::{Report, SummaryRow, Verdict};
 use std::sync::OnceLock;
 
 const STEPS: u64 = 1000;

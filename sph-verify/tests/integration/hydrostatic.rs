@@ -7,12 +7,12 @@ use sph_core::glam::DVec2;
 use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
 use sph_verify::checks::hydrostatic::{
     self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, SETTLED_TOLERANCE,
-    convergence_order,
+    convergence_order, write_hydrostatic_report,
 };
 use sph_verify::checks::kernels::lattice_figures;
 use sph_verify::progress::Progress;
 use sph_verify::quadrature::{gauss_legendre, integrate};
-use sph_verify::report::{Report, write_hydrostatic_report};
+use sph_verify::report::Report;
 use std::process::Command;
 
 /// The test resolution: H/dx = 40 in 2D (400 fluid particles, about 1200 steps).

@@ -10,10 +10,10 @@
 use sph_core::PressureForm;
 use sph_verify::checks::momentum::{
     self, CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumCheckConfig,
-    MomentumFigures,
+    MomentumFigures, write_momentum_report,
 };
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, SummaryRow, Verdict, write_momentum_report};
+use sph_verify::report::{Report, SummaryRow, Verdict};
 
 fn check() -> MomentumCheck {
     momentum::run(&MomentumCheckConfig::default(), &Progress::hidden())

@@ -1,8 +1,8 @@
 //! The report's files: written where asked, readable, and a clear error where they cannot be.
 
-use sph_verify::checks::kernels::{self, KernelCheckConfig};
+use sph_verify::checks::kernels::{self, KernelCheckConfig, write_kernel_report};
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, write_kernel_report};
+use sph_verify::report::Report;
 
 #[test]
 fn the_kernel_report_writes_readable_tables_plots_and_a_summary() {

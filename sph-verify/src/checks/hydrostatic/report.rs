@@ -1,11 +1,11 @@
 //! The hydrostatic check's tables, plots and summary rows.
 
-use super::{Report, ReportError, SummaryRow, Verdict, form_colour};
-use crate::checks::hydrostatic::{
+use super::{
     Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome,
     SETTLED_TOLERANCE, convergence_order,
 };
 use crate::plot::{Figure, Panel, Series};
+use crate::report::{Report, ReportError, SummaryRow, Verdict, form_colour};
 use serde::Serialize;
 use sph_core::PressureForm;
 use sph_kernels::KernelSetName;

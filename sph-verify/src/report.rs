@@ -1,16 +1,6 @@
 //! The report: CSV tables under `results/`, plots under `plots/`, and `results/summary.md`,
 //! one row per measured figure of every check that has been run.
 
-mod drift;
-mod hydrostatic;
-mod kernels;
-mod momentum;
-
-pub use drift::write_drift_report;
-pub use hydrostatic::write_hydrostatic_report;
-pub use kernels::write_kernel_report;
-pub use momentum::write_momentum_report;
-
 use crate::plot::{Figure, PlotError};
 use serde::{Deserialize, Serialize};
 use sph_core::PressureForm;
@@ -38,7 +28,7 @@ pub enum ReportError {
 }
 
 /// The palette index of a pressure form, so that a form keeps its colour in every plot.
-fn form_colour(form: PressureForm) -> usize {
+pub(crate) fn form_colour(form: PressureForm) -> usize {
     PressureForm::ALL
         .iter()
         .position(|&f| f == form)

@@ -15,6 +15,11 @@
 //! term vanishes for every form), so each viscosity runs once per kernel set and dimension,
 //! with `form = None` ("-" in the table), rather than four identical times.
 
+pub mod drift;
+mod report;
+
+pub use report::write_momentum_report;
+
 use crate::progress::Progress;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -32,9 +37,9 @@ use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
 /// ~N eps ~ 150 x 1.1e-16 ~ 2e-14 relative to the sum of magnitudes.
 pub const CONSERVATION_TOLERANCE: f64 = 1e-12;
 /// The bound a non-conservative control's relative momentum figure must exceed, here and in
-/// the drift check ([`crate::checks::drift`]), whose figures are relative the same way (to a
+/// the drift check ([`drift`]), whose figures are relative the same way (to a
 /// sum of magnitudes, so that round-off is ~eps per operation): far above round-off (~2e-14
-/// here, at most [`crate::checks::drift::round_off_tolerance`] = 2.2e-11 over the drift
+/// here, at most [`drift::round_off_tolerance`] = 2.2e-11 over the drift
 /// check's 1000 steps), far below what the control's unbalanced pair forces give (measured
 /// ~2e-2 here with random pressures, 0.1 to 1 over a drift run).
 pub const CONTROL_THRESHOLD: f64 = 1e-6;

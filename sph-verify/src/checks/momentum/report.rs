@@ -1,9 +1,7 @@
 //! The momentum check's table and summary rows.
 
-use super::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
-use crate::checks::momentum::{
-    CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures,
-};
+use super::{CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures};
+use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::PressureForm;
 use sph_kernels::KernelSetName;

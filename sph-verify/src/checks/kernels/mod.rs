@@ -6,6 +6,10 @@
 //! gradient of f = x, ideally the identity), the neighbour count and the self-contribution
 //! ratio `V W(0)` (= m W(0)/rho0 at lattice mass).
 
+mod report;
+
+pub use report::write_kernel_report;
+
 use crate::progress::Progress;
 use crate::quadrature::{first_derivative, gauss_legendre, integrate, second_derivative};
 use serde::Serialize;

@@ -59,6 +59,10 @@
 //! A run that fails (a blow-up or a time step above the stable bound) is a result: it keeps
 //! the samples taken before the failure and the error's message.
 
+mod report;
+
+pub use report::write_drift_report;
+
 use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::Serialize;

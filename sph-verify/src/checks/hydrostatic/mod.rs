@@ -48,6 +48,10 @@
 //! `sqrt(g H)`. The surface regions are measured from that surface height plus dx/2 (H at the
 //! start): a column that sinks further than the reference is measured at its own surface.
 
+mod report;
+
+pub use report::write_hydrostatic_report;
+
 use crate::checks::kernels::gradient_moment;
 use crate::progress::Progress;
 use rayon::prelude::*;

@@ -3,13 +3,13 @@
 //! (2D, every form, both integrators) and `momentum_drift_energy_{2d,3d}` (energy drift per
 //! kernel set).
 
-use super::{Report, ReportError, SummaryRow, Verdict, form_colour, max_nan, min_nan};
-use crate::checks::drift::{
+use super::{
     ARTIFICIAL_ALPHA, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET, ViscosityCase,
     round_off_tolerance,
 };
 use crate::checks::momentum::CONTROL_THRESHOLD;
 use crate::plot::{Figure, Panel, Series};
+use crate::report::{Report, ReportError, SummaryRow, Verdict, form_colour, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::{Integrator, PressureForm};
 use sph_kernels::KernelSetName;

@@ -1,10 +1,10 @@
 //! The kernel check's tables, plots and summary rows.
 
-use super::{Report, ReportError, SummaryRow, Verdict};
-use crate::checks::kernels::{
+use super::{
     ContinuousFigures, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheck, LatticeFigures,
 };
 use crate::plot::{Figure, Panel, Series};
+use crate::report::{Report, ReportError, SummaryRow, Verdict};
 use serde::Serialize;
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, Vector};
