@@ -1,26 +1,20 @@
 //! `sph-verify`: runs sph-lab's checks and writes the comparison report.
 
 use anyhow::Context;
-use clap::{Parser, Subcommand};
+use clap::{Args, FromArgMatches};
 use sph_core::{Scene, SceneError};
-use sph_verify::checks::hydrostatic::{self, HydrostaticCheckConfig, write_hydrostatic_report};
-use sph_verify::checks::kernels::{self, KernelCheckConfig, write_kernel_report};
-use sph_verify::checks::momentum::drift::{self, DriftCheckConfig, write_drift_report};
-use sph_verify::checks::momentum::{self, MomentumCheckConfig, write_momentum_report};
+use sph_verify::checks::{CHECKS, Size};
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, ReportError};
+use sph_verify::report::Report;
 use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 /// Runs sph-lab's verification checks and writes CSV tables (results/), plots as PNG and SVG
-/// (plots/) and results/summary.md into the output folder.
-#[derive(Debug, Parser)]
+/// (plots/) and results/summary.md into the output folder. The subcommands are built in
+/// [`command`]: `all`, one per registered check ([`CHECKS`]), and `simulate`.
+#[derive(Debug, Args)]
 #[command(version, about, long_about = None)]
 struct Cli {
-    /// Which check to run (default: all).
-    #[command(subcommand)]
-    command: Option<Command>,
     /// Output folder: results/ and plots/ go inside it [default: the workspace's data/; for
     /// `simulate`, data/runs/SCENE-NAME/].
     #[arg(long, global = true)]
@@ -30,35 +24,42 @@ struct Cli {
     quick: bool,
 }
 
-#[derive(Debug, Clone, Subcommand)]
-enum Command {
-    /// Every check, in order.
-    All,
-    /// Kernel normalisation, derivatives against finite differences, lattice sums.
-    Kernels,
-    /// Momentum conservation: force and torque sums of every pressure form and viscosity on
-    /// random clouds, then the drift of momentum, angular momentum and energy over a free
-    /// blob for every form, kernel set and integrator.
-    Momentum,
-    /// The settled hydrostatic column: pressure against depth for every form and kernel set,
-    /// 2D at three resolutions and 3D at one.
-    Hydrostatic,
-    /// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), final.csv and
-    /// summary.csv in the output folder, replacing those of a previous run there. A folder
-    /// that holds anything else is refused (see --overwrite).
-    Simulate {
-        /// The scene file (TOML; examples in data/scenes/).
-        scene: PathBuf,
-        /// Frames to write over the run after the initial one, at least 1 (default: the
-        /// scene's `frames`).
-        #[arg(long, value_parser = frame_count())]
-        frames: Option<usize>,
-        /// Write into an output folder that holds files simulate did not write: they are kept,
-        /// and only simulate's own files (frames/frame_NNNNN.vtk, frames/frame.pvd, final.csv,
-        /// summary.csv) are replaced.
-        #[arg(long)]
-        overwrite: bool,
-    },
+/// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), final.csv and
+/// summary.csv in the output folder, replacing those of a previous run there. A folder that
+/// holds anything else is refused (see --overwrite).
+#[derive(Debug, Args)]
+struct SimulateArgs {
+    /// The scene file (TOML; examples in data/scenes/).
+    scene: PathBuf,
+    /// Frames to write over the run after the initial one, at least 1 (default: the scene's
+    /// `frames`).
+    #[arg(long, value_parser = frame_count())]
+    frames: Option<usize>,
+    /// Write into an output folder that holds files simulate did not write: they are kept,
+    /// and only simulate's own files (frames/frame_NNNNN.vtk, frames/frame.pvd, final.csv,
+    /// summary.csv) are replaced.
+    #[arg(long)]
+    overwrite: bool,
+}
+
+/// The subcommand that runs every check, in registry order (also the default).
+const ALL: &str = "all";
+/// The subcommand that runs a scene file.
+const SIMULATE: &str = "simulate";
+
+/// The command line: `all`, a subcommand per registered check, `simulate`, and the global
+/// options.
+fn command() -> clap::Command {
+    let checks = CHECKS
+        .iter()
+        .map(|check| clap::Command::new(check.name()).about(check.about()));
+    let subcommands = clap::Command::new(env!("CARGO_PKG_NAME"))
+        .subcommand(clap::Command::new(ALL).about("Every check, in order"))
+        .subcommands(checks)
+        .subcommand(SimulateArgs::augment_args(clap::Command::new(SIMULATE)));
+    // The global options after the subcommands, so that a subcommand's help lists its own
+    // options first (clap numbers subcommands and options in the order they are added).
+    Cli::augment_args(subcommands)
 }
 
 /// `--frames`: a whole number, at least 1 (0 used to become 1 silently).
@@ -78,58 +79,31 @@ fn default_out() -> PathBuf {
 }
 
 fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
-    let command = cli.command.unwrap_or(Command::All);
-    if let Command::Simulate {
-        scene,
-        frames,
-        overwrite,
-    } = &command
-    {
-        let output = RunOutput {
-            folder: cli
-                .out
-                .unwrap_or_else(|| default_out().join("runs").join(scene_name(scene))),
-            frames: *frames,
-            overwrite: *overwrite,
-        };
-        return simulate(scene, &output);
+    let matches = command().get_matches();
+    let cli = Cli::from_arg_matches(&matches)?;
+    match matches.subcommand() {
+        Some((SIMULATE, args)) => simulate(&SimulateArgs::from_arg_matches(args)?, cli.out),
+        chosen => run_checks(chosen.map_or(ALL, |(name, _)| name), cli),
     }
+}
+
+/// Runs the check `chosen` (every check for `all`) into the report folder and says where the
+/// summary is.
+fn run_checks(chosen: &str, cli: Cli) -> anyhow::Result<()> {
     let out = cli.out.unwrap_or_else(default_out);
     let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
-    if matches!(command, Command::All | Command::Kernels) {
-        let config = KernelCheckConfig::new(cli.quick);
-        run_check(
-            &report,
-            "kernels",
-            |p| kernels::run(&config, p),
-            write_kernel_report,
-        )?;
-    }
-    if matches!(command, Command::All | Command::Momentum) {
-        let config = MomentumCheckConfig::default();
-        run_check(
-            &report,
-            "momentum",
-            |p| momentum::run(&config, p),
-            write_momentum_report,
-        )?;
-        let config = DriftCheckConfig::new(cli.quick);
-        run_check(
-            &report,
-            "momentum-drift",
-            |p| drift::run(&config, p),
-            write_drift_report,
-        )?;
-    }
-    if matches!(command, Command::All | Command::Hydrostatic) {
-        let config = HydrostaticCheckConfig::new(cli.quick);
-        run_check(
-            &report,
-            "hydrostatic",
-            |p| hydrostatic::run(&config, p),
-            write_hydrostatic_report,
-        )?;
+    let size = if cli.quick {
+        Size::Quick
+    } else {
+        Size::Default
+    };
+    let chosen = CHECKS
+        .iter()
+        .filter(|check| chosen == ALL || check.name() == chosen);
+    for check in chosen {
+        check
+            .run(size, &report)
+            .with_context(|| format!("writing the {} report", check.name()))?;
     }
     println!("summary: {}", report.results().join("summary.md").display());
     Ok(())
@@ -142,7 +116,14 @@ fn scene_name(scene_path: &Path) -> String {
         .map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned())
 }
 
-fn simulate(scene_path: &Path, output: &RunOutput) -> anyhow::Result<()> {
+/// Runs `args.scene` into `out` (default: data/runs/SCENE-NAME/) and says what it did.
+fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
+    let scene_path = &args.scene;
+    let output = RunOutput {
+        folder: out.unwrap_or_else(|| default_out().join("runs").join(scene_name(scene_path))),
+        frames: args.frames,
+        overwrite: args.overwrite,
+    };
     let scene = Scene::from_file(scene_path).map_err(|error| match error {
         // These already name the file.
         SceneError::Read { .. } | SceneError::Parse { .. } => anyhow::Error::new(error),
@@ -150,7 +131,7 @@ fn simulate(scene_path: &Path, output: &RunOutput) -> anyhow::Result<()> {
     })?;
     let name = scene_name(scene_path);
     let progress = Progress::bar(&name);
-    let s = run_scene(&scene, output, &progress)?;
+    let s = run_scene(&scene, &output, &progress)?;
     println!(
         "{name}: {}D, {} fluid + {} wall particles, {} steps to t = {:.3} s, \
          mean |rho/rho0 - 1| = {:.2e}, max {:.2e}, max speed {:.3} m/s, {:.1} s wall ({:.2} ms/step)",
@@ -169,22 +150,5 @@ fn simulate(scene_path: &Path, output: &RunOutput) -> anyhow::Result<()> {
         "output: {} (open frames/frame.pvd in ParaView)",
         output.folder.display()
     );
-    Ok(())
-}
-
-/// Runs one check with a progress bar, writes its report and says how long it took.
-fn run_check<C>(
-    report: &Report,
-    name: &str,
-    check: impl FnOnce(&Progress) -> C,
-    write: impl FnOnce(&Report, &C) -> Result<Vec<PathBuf>, ReportError>,
-) -> anyhow::Result<()> {
-    let start = Instant::now();
-    let progress = Progress::bar(name);
-    let result = check(&progress);
-    progress.finish();
-    let files = write(report, &result).with_context(|| format!("writing the {name} report"))?;
-    let seconds = start.elapsed().as_secs_f64();
-    println!("{name}: {} files in {seconds:.1} s", files.len());
     Ok(())
 }

@@ -5,6 +5,7 @@ mod integration {
     mod hydrostatic;
     mod kernels;
     mod momentum;
+    mod registry;
     mod report;
     mod simulate;
 }

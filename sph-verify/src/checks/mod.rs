@@ -1,6 +1,64 @@
-//! The checks: each a folder with its configuration, its run (a library function returning a
-//! result struct, used by the report binary and by the tests) and its report writer.
+//! The checks, one folder each: its configuration (with a quick size), its run (a function
+//! returning a result struct, which the tests call at their own sizes) and its writer of CSV
+//! tables, plots and summary rows, behind a unit type implementing [`Check`].
+//!
+//! [`CHECKS`] registers them: `sph-verify all` runs them in its order, and each is a
+//! subcommand with its [`Check::about`] line in `--help`. To add a check, write its folder
+//! `checks/NAME/`, then declare the module here and add its unit type to [`CHECKS`].
 
 pub mod hydrostatic;
 pub mod kernels;
 pub mod momentum;
+
+use crate::progress::Progress;
+use crate::report::{Report, ReportError};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Every check, in the order `all` runs them and `--help` lists them.
+pub static CHECKS: &[&dyn Check] = &[
+    &kernels::Kernels,
+    &momentum::Momentum,
+    &hydrostatic::Hydrostatic,
+];
+
+/// How large a run: `--quick` or the report's default.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Size {
+    /// Smaller sweeps, for a fast look (`--quick`: seconds instead of minutes).
+    Quick,
+    /// The report's sweeps.
+    Default,
+}
+
+/// A check of the bench: a subcommand of `sph-verify` that writes its files and its sections
+/// of the summary.
+pub trait Check: Sync {
+    /// The subcommand, e.g. "hydrostatic".
+    fn name(&self) -> &'static str;
+
+    /// Its line in `--help`.
+    fn about(&self) -> &'static str;
+
+    /// Runs the check at `size` and writes its CSV tables, plots and summary rows into
+    /// `report`, each part with a progress bar and a line on standard output ([`run_part`]).
+    fn run(&self, size: Size, report: &Report) -> Result<(), ReportError>;
+}
+
+/// Runs one part of a check: `measure` under a progress bar labelled `section`, then `write`
+/// of its result into `report`; prints `SECTION: N files in S s`.
+pub fn run_part<R>(
+    report: &Report,
+    section: &str,
+    measure: impl FnOnce(&Progress) -> R,
+    write: impl FnOnce(&Report, &R) -> Result<Vec<PathBuf>, ReportError>,
+) -> Result<(), ReportError> {
+    let start = Instant::now();
+    let progress = Progress::bar(section);
+    let result = measure(&progress);
+    progress.finish();
+    let files = write(report, &result)?;
+    let seconds = start.elapsed().as_secs_f64();
+    println!("{section}: {} files in {seconds:.1} s", files.len());
+    Ok(())
+}

@@ -15,6 +15,7 @@
 
 use sph_core::{Integrator, PressureForm};
 use sph_kernels::KernelSetName;
+use sph_verify::checks::Size;
 use sph_verify::checks::momentum::CONTROL_THRESHOLD;
 use sph_verify::checks::momentum::drift::{
     self, DriftCheck, DriftCheckConfig, DriftMaxima, DriftRun, ViscosityCase, round_off_tolerance,
@@ -38,7 +39,7 @@ fn config() -> DriftCheckConfig {
         kernel_sets: vec![KernelSetName::WendlandC2],
         viscous_integrators: vec![],
         refinement_forms: vec![PressureForm::DensityWeighted, PressureForm::MeanPressure],
-        ..DriftCheckConfig::new(true)
+        ..DriftCheckConfig::new(Size::Quick)
     }
 }
 
@@ -222,7 +223,7 @@ fn a_failed_run_is_recorded_with_its_message() {
         integrators: vec![Integrator::Leapfrog],
         viscous_integrators: vec![],
         refinement_forms: vec![],
-        ..DriftCheckConfig::new(true)
+        ..DriftCheckConfig::new(Size::Quick)
     };
     let check = drift::run(&config, &Progress::hidden());
     assert_eq!(check.runs.len(), 1);

@@ -2,6 +2,7 @@
 
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::*;
+use sph_verify::checks::Size;
 use sph_verify::checks::kernels::{
     self, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheckConfig, continuous_figures,
     integral, lattice_figures,
@@ -76,7 +77,7 @@ impl<V: Vector, K: Kernel<V>, L: Kernel<V>> Kernel<V> for WrongLaplacian<K, L> {
 }
 
 fn full_check() -> kernels::KernelCheck {
-    kernels::run(&KernelCheckConfig::new(true), &Progress::hidden())
+    kernels::run(&KernelCheckConfig::new(Size::Quick), &Progress::hidden())
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! The report's files: written where asked, readable, and a clear error where they cannot be.
 
+use sph_verify::checks::Size;
 use sph_verify::checks::kernels::{self, KernelCheckConfig, write_kernel_report};
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
@@ -8,7 +9,7 @@ use sph_verify::report::Report;
 fn the_kernel_report_writes_readable_tables_plots_and_a_summary() {
     let dir = tempfile::tempdir().unwrap();
     let report = Report::new(dir.path()).unwrap();
-    let check = kernels::run(&KernelCheckConfig::new(true), &Progress::hidden());
+    let check = kernels::run(&KernelCheckConfig::new(Size::Quick), &Progress::hidden());
     write_kernel_report(&report, &check).unwrap();
 
     let mut table = csv::Reader::from_path(dir.path().join("results/kernels.csv")).unwrap();

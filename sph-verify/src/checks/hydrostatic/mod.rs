@@ -52,8 +52,10 @@ mod report;
 
 pub use report::write_hydrostatic_report;
 
+use super::{Check, Size, run_part};
 use crate::checks::kernels::gradient_moment;
 use crate::progress::Progress;
+use crate::report::{Report, ReportError};
 use rayon::prelude::*;
 use sph_core::geometry;
 use sph_core::{
@@ -62,6 +64,29 @@ use sph_core::{
 };
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
+
+/// The check's subcommand and summary section.
+const NAME: &str = "hydrostatic";
+
+/// The hydrostatic check in [`super::CHECKS`].
+#[derive(Debug)]
+pub struct Hydrostatic;
+
+impl Check for Hydrostatic {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn about(&self) -> &'static str {
+        "The settled hydrostatic column: pressure against depth for every form and kernel set, \
+         2D at three resolutions and 3D at one"
+    }
+
+    fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
+        let config = HydrostaticCheckConfig::new(size);
+        run_part(report, NAME, |p| run(&config, p), write_hydrostatic_report)
+    }
+}
 
 /// Acoustic crossing times H/c of the damping phase.
 pub const DAMPING_CROSSINGS: f64 = 7.0;
@@ -382,12 +407,11 @@ pub struct HydrostaticCheckConfig {
 }
 
 impl HydrostaticCheckConfig {
-    /// Full: 2D at H/dx = 20, 40, 80 and 3D at 16. Quick: 2D at 20 and 3D at 10.
-    pub fn new(quick: bool) -> Self {
-        let (resolutions_2d, resolutions_3d) = if quick {
-            (vec![20], vec![10])
-        } else {
-            (vec![20, 40, 80], vec![16])
+    /// Full: 2D at H/dx = 20, 40, 80 and 3D at 16. [`Size::Quick`]: 2D at 20 and 3D at 10.
+    pub fn new(size: Size) -> Self {
+        let (resolutions_2d, resolutions_3d) = match size {
+            Size::Quick => (vec![20], vec![10]),
+            Size::Default => (vec![20, 40, 80], vec![16]),
         };
         Self {
             resolutions_2d,

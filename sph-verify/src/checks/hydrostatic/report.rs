@@ -1,7 +1,7 @@
 //! The hydrostatic check's tables, plots and summary rows.
 
 use super::{
-    Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome,
+    Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, NAME, Outcome,
     SETTLED_TOLERANCE, convergence_order,
 };
 use crate::plot::{Figure, Panel, Series};
@@ -12,7 +12,6 @@ use sph_kernels::KernelSetName;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-const CHECK: &str = "hydrostatic";
 /// The pressure axis of the profile plots, in units of rho0 g H: room for MeanPressure's
 /// doubled profile, clipping the non-conservative control's runaway values.
 const PRESSURE_AXIS: std::ops::Range<f64> = -0.2..2.6;
@@ -165,7 +164,7 @@ pub fn write_hydrostatic_report(
     }
     files.extend(report.save_figure("hydrostatic_convergence", &convergence_figure(check))?);
     files.extend(report.save_figure("hydrostatic_density", &density_figure(check))?);
-    files.push(report.update_summary(CHECK, &summary_rows(check))?);
+    files.push(report.update_summary(NAME, &summary_rows(check))?);
     Ok(files)
 }
 
@@ -444,7 +443,7 @@ fn summary_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
 
 /// A finding of this check.
 fn row(item: String, measured: String, criterion: String) -> SummaryRow {
-    SummaryRow::new(CHECK, item, measured, criterion, Verdict::Finding)
+    SummaryRow::new(NAME, item, measured, criterion, Verdict::Finding)
 }
 
 /// The 2D run of `form` and `kernel_set` at `resolution`.

@@ -10,13 +10,37 @@ mod report;
 
 pub use report::write_kernel_report;
 
+use super::{Check, Size, run_part};
 use crate::progress::Progress;
 use crate::quadrature::{first_derivative, gauss_legendre, integrate, second_derivative};
+use crate::report::{Report, ReportError};
 use serde::Serialize;
 use sph_core::lattice::for_each_point_around_origin;
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, Vector};
 use std::f64::consts::PI;
+
+/// The check's subcommand and summary section.
+const NAME: &str = "kernels";
+
+/// The kernel check in [`super::CHECKS`].
+#[derive(Debug)]
+pub struct Kernels;
+
+impl Check for Kernels {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn about(&self) -> &'static str {
+        "Kernel normalisation, derivatives against finite differences, lattice sums"
+    }
+
+    fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
+        let config = KernelCheckConfig::new(size);
+        run_part(report, NAME, |p| run(&config, p), write_kernel_report)
+    }
+}
 
 /// Tolerance on `|integral W - 1|`: the composite Gauss rule is exact for the piecewise
 /// polynomial integrands (break points on panel edges), so only round-off remains (~1e-15).
@@ -38,9 +62,12 @@ pub struct KernelCheckConfig {
 }
 
 impl KernelCheckConfig {
-    /// The report's sweep: h/dx from 1 to 4 in steps of 0.02 (`quick`: steps of 0.1).
-    pub fn new(quick: bool) -> Self {
-        let step: f64 = if quick { 0.1 } else { 0.02 };
+    /// The report's sweep: h/dx from 1 to 4 in steps of 0.02 ([`Size::Quick`]: steps of 0.1).
+    pub fn new(size: Size) -> Self {
+        let step: f64 = match size {
+            Size::Quick => 0.1,
+            Size::Default => 0.02,
+        };
         let count = (3.0 / step).round() as usize;
         Self {
             h_over_dx: (0..=count).map(|k| 1.0 + k as f64 * step).collect(),

@@ -1,7 +1,7 @@
 //! The kernel check's tables, plots and summary rows.
 
 use super::{
-    ContinuousFigures, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheck, LatticeFigures,
+    ContinuousFigures, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheck, LatticeFigures, NAME,
 };
 use crate::plot::{Figure, Panel, Series};
 use crate::report::{Report, ReportError, SummaryRow, Verdict};
@@ -12,7 +12,6 @@ use std::path::PathBuf;
 
 /// The h/dx at which the summary quotes the lattice figures.
 const QUOTED_H_OVER_DX: f64 = 2.0;
-const CHECK: &str = "kernels";
 
 /// One row of `kernels.csv`.
 #[derive(Debug, Serialize)]
@@ -52,7 +51,7 @@ pub fn write_kernel_report(
             &lattice_figure(check, dim),
         )?);
     }
-    files.push(report.update_summary(CHECK, &summary_rows(check))?);
+    files.push(report.update_summary(NAME, &summary_rows(check))?);
     Ok(files)
 }
 
@@ -137,7 +136,7 @@ fn summary_rows(check: &KernelCheck) -> Vec<SummaryRow> {
     let dw_dr = max(&|c| c.dw_dr_error, false);
     let laplacian = max(&|c| c.laplacian_error, true);
     let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(CHECK, item, measured, criterion, verdict)
+        SummaryRow::new(NAME, item, measured, criterion, verdict)
     };
     let mut rows = vec![
         row(

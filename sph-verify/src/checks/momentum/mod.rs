@@ -20,7 +20,9 @@ mod report;
 
 pub use report::write_momentum_report;
 
+use super::{Check, Size, run_part};
 use crate::progress::Progress;
+use crate::report::{Report, ReportError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -30,6 +32,38 @@ use sph_core::neighbours::NeighbourGrid;
 use sph_core::{Kind, Params, Particles, PressureForm, Viscosity, lattice_mass};
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
+
+/// The check's subcommand and the summary section of its force sums.
+const NAME: &str = "momentum";
+
+/// The momentum check in [`super::CHECKS`]: the force sums, then the [`drift`].
+#[derive(Debug)]
+pub struct Momentum;
+
+impl Check for Momentum {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn about(&self) -> &'static str {
+        "Momentum conservation: force and torque sums of every pressure form and viscosity on \
+         random clouds, then the drift of momentum, angular momentum and energy over a free \
+         blob for every form, kernel set and integrator"
+    }
+
+    /// The force sums take a moment and have one size; the drift runs at `size`.
+    fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
+        let config = MomentumCheckConfig::default();
+        run_part(report, NAME, |p| run(&config, p), write_momentum_report)?;
+        let config = drift::DriftCheckConfig::new(size);
+        run_part(
+            report,
+            drift::SECTION,
+            |p| drift::run(&config, p),
+            drift::write_drift_report,
+        )
+    }
+}
 
 /// The bound on the relative force and torque sums of a conservative force: the pair forces
 /// cancel exactly pair by pair (the coefficient is symmetric, `gradW_ji = -gradW_ij` bit for

@@ -1,13 +1,13 @@
 //! The momentum check's table and summary rows.
 
-use super::{CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures};
+use super::{
+    CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures, NAME,
+};
 use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::PressureForm;
 use sph_kernels::KernelSetName;
 use std::path::PathBuf;
-
-const CHECK: &str = "momentum";
 
 /// One row of `momentum.csv`.
 #[derive(Debug, Serialize)]
@@ -43,13 +43,13 @@ pub fn write_momentum_report(
 ) -> Result<Vec<PathBuf>, ReportError> {
     Ok(vec![
         report.write_csv("momentum.csv", check.figures.iter().map(MomentumRow::from))?,
-        report.update_summary(CHECK, &summary_rows(check))?,
+        report.update_summary(NAME, &summary_rows(check))?,
     ])
 }
 
 fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
     let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(CHECK, item, measured, criterion, verdict)
+        SummaryRow::new(NAME, item, measured, criterion, verdict)
     };
     // NaN-propagating (and NaN over no figures), so that neither a NaN nor a missing
     // figure passes.

@@ -63,6 +63,7 @@ mod report;
 
 pub use report::write_drift_report;
 
+use crate::checks::Size;
 use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -76,6 +77,9 @@ use sph_core::{
     Vector, Viscosity,
 };
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor};
+
+/// The drift's section of the summary.
+pub(super) const SECTION: &str = "momentum-drift";
 
 /// Lattice spacing dx (m).
 pub const DX: f64 = 0.01;
@@ -209,9 +213,10 @@ impl DriftCheckConfig {
     /// with leapfrog (the dissipation does not depend on the integrator), plus the 2D dt
     /// refinement. Full: a disc of radius 0.1 m (316 particles) and a ball of radius 0.04 m
     /// (280 particles), refinement of the three symmetric forms; 25 to 30 s of release build
-    /// on two cores. `quick`: the disc only, radius 0.07 m (156 particles), still 1000 steps,
-    /// refinement of form A only; about 3 s.
-    pub fn new(quick: bool) -> Self {
+    /// on two cores. [`Size::Quick`]: the disc only, radius 0.07 m (156 particles), still
+    /// 1000 steps, refinement of form A only; about 3 s.
+    pub fn new(size: Size) -> Self {
+        let quick = size == Size::Quick;
         Self {
             radius_2d: Some(if quick { 0.07 } else { 0.1 }),
             radius_3d: if quick { None } else { Some(0.04) },

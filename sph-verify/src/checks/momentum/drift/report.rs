@@ -4,8 +4,8 @@
 //! kernel set).
 
 use super::{
-    ARTIFICIAL_ALPHA, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET, ViscosityCase,
-    round_off_tolerance,
+    ARTIFICIAL_ALPHA, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET, SECTION,
+    ViscosityCase, round_off_tolerance,
 };
 use crate::checks::momentum::CONTROL_THRESHOLD;
 use crate::plot::{Figure, Panel, Series};
@@ -16,7 +16,6 @@ use sph_kernels::KernelSetName;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-const CHECK: &str = "momentum-drift";
 /// The floor of the log10 plots: an exact zero drift (the first sample, or a run whose
 /// round-off cancels) is drawn at log10(1e-17) instead of minus infinity.
 const LOG_FLOOR: f64 = 1e-17;
@@ -140,7 +139,7 @@ pub fn write_drift_report(
             files.extend(report.save_figure(&format!("momentum_drift_energy_{dim}d"), &figure)?);
         }
     }
-    files.push(report.update_summary(CHECK, &summary_rows(check))?);
+    files.push(report.update_summary(SECTION, &summary_rows(check))?);
     Ok(files)
 }
 
@@ -341,7 +340,7 @@ fn stopped_at_first_step(r: &DriftRun) -> bool {
 
 fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(CHECK, item, measured, criterion, verdict)
+        SummaryRow::new(SECTION, item, measured, criterion, verdict)
     };
     let mut rows = Vec::new();
     let steps = check.steps;
@@ -536,7 +535,7 @@ fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             });
             let (t_end, _) = end_time(&runs);
             rows.push(SummaryRow::new(
-                CHECK,
+                SECTION,
                 format!(
                     "energy, {form}, {}, no viscosity: max abs(E - E0) / KE0 over every step of \
                      {t_end:.3} s (final (E - E0) / KE0, at the last step)",
@@ -615,7 +614,7 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
         });
         let (t_end, _) = end_time(&runs);
         rows.push(SummaryRow::new(
-            CHECK,
+            SECTION,
             format!(
                 "energy with artificial viscosity (alpha = {ARTIFICIAL_ALPHA}, beta = 0), {}: \
                  final (E - E0) / KE0 after {t_end:.3} s, symmetric forms",
@@ -661,7 +660,7 @@ fn refinement_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             .collect();
         let (base, fine) = pairs[0];
         rows.push(SummaryRow::new(
-            CHECK,
+            SECTION,
             format!(
                 "energy, {form}, {}D {}: max abs(E - E0) / KE0 at dt = {:.2e} s -> dt/{}",
                 base.dim, base.kernel_set, base.dt, fine.refinement
