@@ -1,6 +1,7 @@
 //! The report: CSV tables under `results/`, plots under `plots/`, and `results/summary.md`,
 //! one row per measured figure of every check that has been run.
 
+use crate::checks::section_rank;
 use crate::plot::{Figure, PlotError};
 use serde::{Deserialize, Serialize};
 use sph_core::PressureForm;
@@ -145,12 +146,15 @@ impl Report {
     }
 
     /// Replaces the rows of `check` in the summary (kept in `results/summary.csv`, so that
-    /// running one check keeps the others' rows) and rewrites `results/summary.md`.
+    /// running one check keeps the others' rows), orders the rows by their section's place in
+    /// the registry ([`section_rank`]: checks run one at a time in any order give the summary
+    /// of `all`) and rewrites `results/summary.md`.
     pub fn update_summary(&self, check: &str, rows: &[SummaryRow]) -> Result<PathBuf, ReportError> {
         let table = self.results().join("summary.csv");
         let mut all: Vec<SummaryRow> = self.read_summary(&table)?;
         all.retain(|row| row.check != check);
         all.extend_from_slice(rows);
+        all.sort_by_key(|row| section_rank(&row.check));
         self.write_csv("summary.csv", &all)?;
         let path = self.results().join("summary.md");
         let markdown = summary_markdown(&all);
@@ -174,7 +178,7 @@ impl Report {
     }
 }
 
-/// The summary as a Markdown table, in check order.
+/// The summary as a Markdown table, rows in the order given.
 pub fn summary_markdown(rows: &[SummaryRow]) -> String {
     let mut md = String::from(
         "# sph-lab verification summary\n\n\

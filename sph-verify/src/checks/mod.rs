@@ -2,9 +2,10 @@
 //! returning a result struct, which the tests call at their own sizes) and its writer of CSV
 //! tables, plots and summary rows, behind a unit type implementing [`Check`].
 //!
-//! [`CHECKS`] registers them: `sph-verify all` runs them in its order, and each is a
-//! subcommand with its [`Check::about`] line in `--help`. To add a check, write its folder
-//! `checks/NAME/`, then declare the module here and add its unit type to [`CHECKS`].
+//! [`CHECKS`] registers them: `sph-verify all` runs them in its order, each is a subcommand
+//! with its [`Check::about`] line in `--help`, and the summary lists their sections in its
+//! order. To add a check, write its folder `checks/NAME/`, then declare the module here and
+//! add its unit type to [`CHECKS`].
 
 pub mod hydrostatic;
 pub mod kernels;
@@ -15,7 +16,8 @@ use crate::report::{Report, ReportError};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Every check, in the order `all` runs them and `--help` lists them.
+/// Every check, in the order `all` runs them, `--help` lists them and the summary shows
+/// their sections.
 pub static CHECKS: &[&dyn Check] = &[
     &kernels::Kernels,
     &momentum::Momentum,
@@ -40,9 +42,25 @@ pub trait Check: Sync {
     /// Its line in `--help`.
     fn about(&self) -> &'static str;
 
+    /// Its sections of the summary (the rows' `check` column), in the order it writes them:
+    /// by default one, its name.
+    fn sections(&self) -> Vec<&'static str> {
+        vec![self.name()]
+    }
+
     /// Runs the check at `size` and writes its CSV tables, plots and summary rows into
     /// `report`, each part with a progress bar and a line on standard output ([`run_part`]).
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError>;
+}
+
+/// The position of summary section `section` in the registry's order ([`CHECKS`], then each
+/// check's [`Check::sections`]); after all of them if no registered check writes it.
+pub fn section_rank(section: &str) -> usize {
+    CHECKS
+        .iter()
+        .flat_map(|check| check.sections())
+        .position(|s| s == section)
+        .unwrap_or(usize::MAX)
 }
 
 /// Runs one part of a check: `measure` under a progress bar labelled `section`, then `write`

@@ -1,11 +1,18 @@
-//! The check registry: one subcommand per check, and `--help` built from it.
+//! The check registry: one name and one set of summary sections per check, the summary in
+//! registry order, and `--help` built from it.
 
-use sph_verify::checks::CHECKS;
+use sph_verify::checks::{CHECKS, section_rank};
+use sph_verify::report::{Report, SummaryRow, Verdict};
 use std::collections::HashSet;
 use std::process::Command;
 
+/// Every summary section of the registered checks, in registry order.
+fn sections() -> Vec<&'static str> {
+    CHECKS.iter().flat_map(|check| check.sections()).collect()
+}
+
 #[test]
-fn every_check_has_its_own_subcommand() {
+fn every_check_has_its_own_subcommand_and_summary_sections() {
     let mut names = HashSet::from(["all", "simulate", "help"]);
     for check in CHECKS {
         assert!(
@@ -20,6 +27,44 @@ fn every_check_has_its_own_subcommand() {
             check.about()
         );
     }
+    let sections = sections();
+    let unique: HashSet<_> = sections.iter().collect();
+    assert_eq!(
+        unique.len(),
+        sections.len(),
+        "a section is written twice: {sections:?}"
+    );
+}
+
+#[test]
+fn the_summary_is_in_registry_order_whatever_order_the_checks_ran_in() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = Report::new(dir.path()).unwrap();
+    let row = |section: &str| {
+        SummaryRow::new(
+            section,
+            "item".into(),
+            "1".into(),
+            "-".into(),
+            Verdict::Pass,
+        )
+    };
+    // Backwards, with a section no check writes in the middle: it goes last.
+    let mut ran: Vec<&str> = sections().into_iter().rev().collect();
+    ran.insert(1, "unregistered");
+    for section in &ran {
+        report.update_summary(section, &[row(section)]).unwrap();
+    }
+    let summary = std::fs::read_to_string(dir.path().join("results/summary.md")).unwrap();
+    let listed: Vec<&str> = summary
+        .lines()
+        .filter_map(|line| line.strip_prefix("| ")?.split(" | ").next())
+        .filter(|&section| section != "check")
+        .collect();
+    let mut expected = sections();
+    expected.push("unregistered");
+    assert_eq!(listed, expected, "{summary}");
+    assert_eq!(section_rank("unregistered"), usize::MAX);
 }
 
 #[test]

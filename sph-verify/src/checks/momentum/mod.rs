@@ -51,6 +51,10 @@ impl Check for Momentum {
          blob for every form, kernel set and integrator"
     }
 
+    fn sections(&self) -> Vec<&'static str> {
+        vec![NAME, drift::SECTION]
+    }
+
     /// The force sums take a moment and have one size; the drift runs at `size`.
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = MomentumCheckConfig::default();
