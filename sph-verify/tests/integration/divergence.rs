@@ -324,10 +324,14 @@ fn derived_reduction(set: &ParticleSet<DVec2>) -> f64 {
     TOLERANCE * (hi / lo).sqrt()
 }
 
+/// With `L = D G` on the particles psi lives on, the divergence left is the solver's
+/// residual: reduced by at least [`derived_reduction`] (periodic, free surface). With walls,
+/// D u* takes the walls and L does not (the discrete Neumann condition), so only the
+/// approach to u_df is asserted there.
 #[test]
 fn the_projection_removes_the_divergence_and_approaches_u_df() {
     let pair = (Divergence::PressureSum, Gradient::Difference);
-    for boundary in [Boundary::Periodic, Boundary::FreeSurface] {
+    for boundary in Boundary::ALL {
         let mut u_errors = Vec::new();
         for n in [16, 32] {
             let l = layout(n, 2.0, 0.0, boundary);
@@ -336,15 +340,17 @@ fn the_projection_removes_the_divergence_and_approaches_u_df() {
             let p = project(&set, &kernel, pair, Laplacian::Composed, 1.0);
             assert!(p.iterations < MAX_ITERATIONS && p.residual <= TOLERANCE);
             let interior = &p.regions[0];
-            let bound = derived_reduction(&set);
-            assert!(
-                interior.div_after <= bound * interior.div_before,
-                "{boundary:?} N {n}: {} / {} above {bound:e}",
-                interior.div_after,
-                interior.div_before
-            );
+            if boundary != Boundary::Walls {
+                let bound = derived_reduction(&set);
+                assert!(
+                    interior.div_after <= bound * interior.div_before,
+                    "{boundary:?} N {n}: {} / {} above {bound:e}",
+                    interior.div_after,
+                    interior.div_before
+                );
+            }
             u_errors.push(interior.u_error);
-            // The control: the gradient with its sign flipped adds grad psi instead.
+            // The control: the update with its sign flipped adds grad psi instead.
             let flipped = project(&set, &kernel, pair, Laplacian::Composed, -1.0);
             let f = &flipped.regions[0];
             assert!(
@@ -376,7 +382,7 @@ fn the_projection_removes_the_divergence_and_approaches_u_df() {
 fn the_report_writes_its_tables_plots_and_verdicts() {
     let dir = tempfile::tempdir().unwrap();
     let report = sph_verify::report::Report::new(dir.path()).unwrap();
-    let mut config = DivergenceCheckConfig::new(true);
+    let mut config = DivergenceCheckConfig::new(sph_verify::checks::Size::Quick);
     config.n_2d = vec![8, 16];
     config.n_3d = vec![8];
     config.h_over_dx = vec![2.0];

@@ -12,8 +12,9 @@
 //!
 //! The walled projection needs a split whose parts both satisfy the no-flux condition
 //! (`u_df . n = 0` and `d phi/dn = 0` on the walls): [`NoFluxSplit`], with wavenumber pi,
-//! `phi = cos pi x cos pi y (cos pi z)` and `u_df = (sin pi x cos pi y, -cos pi x sin pi y)`
-//! (3D: `(sin cos cos, cos sin cos, -2 cos cos sin)`).
+//! `phi = cos pi x cos pi y (cos pi z)` and the Taylor-Green field
+//! `u_df = (sin pi x cos pi y, -cos pi x sin pi y)` (3D: `(sin cos cos, cos sin cos,
+//! -2 cos cos sin)`).
 
 use serde::Serialize;
 use sph_core::Vector;
@@ -149,14 +150,29 @@ fn sine_product<V: Vector>(x: V, k: f64, cosine: &[bool; 3]) -> f64 {
         .product()
 }
 
-/// The divergence-free field of wavenumber k: `(-cos kx sin ky, sin kx cos ky)` in 2D
-/// (k = 2 pi), `(sin kx cos ky, -cos kx sin ky)` in 2D for the no-flux split (k = pi; the
-/// sign differs, which [`NoFluxSplit`] takes care of), the Taylor-Green field in 3D.
+/// The divergence-free field of the 2 pi fields: `(-cos kx sin ky, sin kx cos ky)` in 2D
+/// (the field), the Taylor-Green field in 3D.
 fn solenoidal<V: Vector>(x: V, k: f64) -> V {
+    if V::DIM == 2 {
+        let ((sx, cx), (sy, cy)) = (
+            (k * x.component(0)).sin_cos(),
+            (k * x.component(1)).sin_cos(),
+        );
+        V::from_fn(|a| [-cx * sy, sx * cy][a])
+    } else {
+        taylor_green(x, k)
+    }
+}
+
+/// The Taylor-Green field `(sin kx cos ky, -cos kx sin ky)` (2D) and
+/// `(sin kx cos ky cos kz, cos kx sin ky cos kz, -2 cos kx cos ky sin kz)` (3D): divergence-free,
+/// and with k = pi without normal flux through the unit box's faces (each component holds the
+/// sine of its own coordinate).
+fn taylor_green<V: Vector>(x: V, k: f64) -> V {
     let sin_cos = |a: usize| (k * x.component(a)).sin_cos();
     let ((sx, cx), (sy, cy)) = (sin_cos(0), sin_cos(1));
     if V::DIM == 2 {
-        V::from_fn(|a| [-cx * sy, sx * cy][a])
+        V::from_fn(|a| [sx * cy, -cx * sy][a])
     } else {
         let (sz, cz) = sin_cos(2);
         V::from_fn(|a| [sx * cy * cz, cx * sy * cz, -2.0 * cx * cy * sz][a])
@@ -187,10 +203,9 @@ impl NoFluxSplit {
         })
     }
 
-    /// `u_df`: `(sin pi x cos pi y, -cos pi x sin pi y)`; 3D the Taylor-Green field at pi.
+    /// `u_df`: the Taylor-Green field at k = pi.
     pub fn u_df<V: Vector>(self, x: V) -> V {
-        let u = solenoidal(x, PI);
-        if V::DIM == 2 { u * -1.0 } else { u }
+        taylor_green(x, PI)
     }
 }
 

@@ -35,7 +35,9 @@ mod report;
 
 pub use report::write_divergence_report;
 
+use super::{Check, Size, run_part};
 use crate::progress::Progress;
+use crate::report::{Report, ReportError};
 use errors::{Errors, Sample};
 use fields::{ScalarField, VectorField};
 use operators::{Divergence, Gradient, corrections, divergence, gradient};
@@ -44,6 +46,29 @@ use projection::{Laplacian, PAIRINGS, Projection, project};
 use sph_core::Vector;
 use sph_core::kernels::{Kernel, KernelSet, KernelSetName, KernelSetVisitor};
 use sph_kernels::glam::{DVec2, DVec3};
+
+/// The check's subcommand and summary section.
+const NAME: &str = "divergence";
+
+/// The divergence check in [`super::CHECKS`] ("the Ref [1] divergence test" of the card).
+#[derive(Debug)]
+pub struct DivergenceTest;
+
+impl Check for DivergenceTest {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn about(&self) -> &'static str {
+        "The Ref [1] divergence test: SPH gradient and divergence operators on analytic fields \
+         near free surfaces, walls and in a periodic box, and the Helmholtz-Hodge projection"
+    }
+
+    fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
+        let config = DivergenceCheckConfig::new(size);
+        run_part(report, NAME, |p| run(&config, p), write_divergence_report)
+    }
+}
 
 /// The seed of the perturbed lattices.
 pub const SEED: u64 = 2006;
@@ -78,9 +103,9 @@ pub struct DivergenceCheckConfig {
 }
 
 impl DivergenceCheckConfig {
-    /// The full check (`quick = false`) or the quick one.
-    pub fn new(quick: bool) -> Self {
-        if quick {
+    /// The sizes of `size`.
+    pub fn new(size: Size) -> Self {
+        if size == Size::Quick {
             Self {
                 n_2d: vec![16, 32],
                 n_3d: vec![8],

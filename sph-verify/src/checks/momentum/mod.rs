@@ -15,7 +15,14 @@
 //! term vanishes for every form), so each viscosity runs once per kernel set and dimension,
 //! with `form = None` ("-" in the table), rather than four identical times.
 
+pub mod drift;
+mod report;
+
+pub use report::write_momentum_report;
+
+use super::{Check, Size, run_part};
 use crate::progress::Progress;
+use crate::report::{Report, ReportError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -26,15 +33,51 @@ use sph_core::{Kind, Params, Particles, PressureForm, Viscosity, lattice_mass};
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
 
+/// The check's subcommand and the summary section of its force sums.
+const NAME: &str = "momentum";
+
+/// The momentum check in [`super::CHECKS`]: the force sums, then the [`drift`].
+#[derive(Debug)]
+pub struct Momentum;
+
+impl Check for Momentum {
+    fn name(&self) -> &'static str {
+        NAME
+    }
+
+    fn about(&self) -> &'static str {
+        "Momentum conservation: force and torque sums of every pressure form and viscosity on \
+         random clouds, then the drift of momentum, angular momentum and energy over a free \
+         blob for every form, kernel set and integrator"
+    }
+
+    fn sections(&self) -> Vec<&'static str> {
+        vec![NAME, drift::SECTION]
+    }
+
+    /// The force sums take a moment and have one size; the drift runs at `size`.
+    fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
+        let config = MomentumCheckConfig::default();
+        run_part(report, NAME, |p| run(&config, p), write_momentum_report)?;
+        let config = drift::DriftCheckConfig::new(size);
+        run_part(
+            report,
+            drift::SECTION,
+            |p| drift::run(&config, p),
+            drift::write_drift_report,
+        )
+    }
+}
+
 /// The bound on the relative force and torque sums of a conservative force: the pair forces
 /// cancel exactly pair by pair (the coefficient is symmetric, `gradW_ji = -gradW_ij` bit for
 /// bit since `x_j - x_i = -(x_i - x_j)` exactly), so only the summation's round-off remains,
 /// ~N eps ~ 150 x 1.1e-16 ~ 2e-14 relative to the sum of magnitudes.
 pub const CONSERVATION_TOLERANCE: f64 = 1e-12;
 /// The bound a non-conservative control's relative momentum figure must exceed, here and in
-/// the drift check ([`crate::checks::drift`]), whose figures are relative the same way (to a
+/// the drift check ([`drift`]), whose figures are relative the same way (to a
 /// sum of magnitudes, so that round-off is ~eps per operation): far above round-off (~2e-14
-/// here, at most [`crate::checks::drift::round_off_tolerance`] = 2.2e-11 over the drift
+/// here, at most [`drift::round_off_tolerance`] = 2.2e-11 over the drift
 /// check's 1000 steps), far below what the control's unbalanced pair forces give (measured
 /// ~2e-2 here with random pressures, 0.1 to 1 over a drift run).
 pub const CONTROL_THRESHOLD: f64 = 1e-6;
