@@ -589,14 +589,14 @@ struct Verdicts {
 }
 
 /// The rule, stated before the numbers in the written report and as the summary's criterion.
-const RULE: &str = "free surface, summation density, boundary-layer relative L2 of the gradient, every valid configuration (2D and 3D, every N, h/dx, perturbation and kernel set) and field: supported if the candidate is below form A in all, refuted if in none, field-dependent if the outcome is the same for every configuration of a field but differs between fields, mixed otherwise";
+const RULE: &str = "free surface, summation density, boundary-layer relative L2 of the gradient (for the rescaled comparison, of both forms after each one's best-fit scale is removed), every valid configuration (2D and 3D, every N, h/dx, perturbation and kernel set) and field: supported if the candidate is below form A in all, refuted if in none, field-dependent if the outcome is the same for every configuration of a field but differs between fields, mixed otherwise";
 
 impl Verdicts {
     fn of(check: &DivergenceCheck) -> Self {
         let candidates: [(&'static str, Gradient, bool); 3] = [
             ("mean-pressure as written", Gradient::MeanPressure, false),
             (
-                "mean-pressure with its scale removed (G / s)",
+                "mean-pressure with the scales removed (its G / s against form A's)",
                 Gradient::MeanPressure,
                 true,
             ),
@@ -637,10 +637,10 @@ fn claim_outcome(
             r.operator == Operator::Gradient(form) && r.field == a.field && r.case == a.case
         });
         let Some(candidate) = candidate else { continue };
-        let error = if rescaled {
-            candidate.errors.l2_rescaled
+        let (error, reference) = if rescaled {
+            (candidate.errors.l2_rescaled, a.errors.l2_rescaled)
         } else {
-            candidate.errors.l2
+            (candidate.errors.l2, a.errors.l2)
         };
         let entry = match per_field.iter_mut().find(|e| e.0 == a.field) {
             Some(entry) => entry,
@@ -649,7 +649,7 @@ fn claim_outcome(
                 per_field.last_mut().expect("just pushed")
             }
         };
-        entry.1 += usize::from(error < a.errors.l2);
+        entry.1 += usize::from(error < reference);
         entry.2 += 1;
     }
     let all = |f: fn(&(&str, usize, usize)) -> bool| per_field.iter().all(f);
@@ -747,8 +747,12 @@ fn summary_rows(check: &DivergenceCheck, verdicts: &Verdicts) -> Vec<SummaryRow>
             );
             match (a, b, c) {
                 (Some(a), Some(b), Some(c)) => format!(
-                    "{field}: A {:.3}, B {:.3}, B/s {:.3}, B' {:.3}",
-                    a.errors.l2, b.errors.l2, b.errors.l2_rescaled, c.errors.l2
+                    "{field}: A {:.3}, B {:.3}, B' {:.3}; rescaled A {:.3}, B {:.3}",
+                    a.errors.l2,
+                    b.errors.l2,
+                    c.errors.l2,
+                    a.errors.l2_rescaled,
+                    b.errors.l2_rescaled
                 ),
                 _ => String::new(),
             }
@@ -1047,7 +1051,7 @@ fn written_report(check: &DivergenceCheck, verdicts: &Verdicts) -> String {
         let (i, b) = (&p.projection.regions[0], &p.projection.regions[1]);
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {:.2e} | {:.2e} | {:.3} | {:.3} | {:.3} | {} |",
+            "| {} | {} | {} | {} | {} | {:.2e} | {:.2e} | {:.3e} | {:.3e} | {:.3e} | {} |",
             p.case.layout.boundary.as_str(),
             p.case.layout.perturbation,
             p.divergence.as_str(),
