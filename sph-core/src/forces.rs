@@ -3,6 +3,7 @@
 //! accelerations. Public so that checks can evaluate forces for imposed fields.
 
 use crate::boundary::WallSums;
+use crate::continuity::DensityFormulation;
 use crate::neighbours::NeighbourGrid;
 use crate::params::Params;
 use crate::viscosity::ViscousPair;
@@ -27,7 +28,9 @@ impl<V: Vector> KernelSetVisitor<V> for Forces<'_, V> {
             params,
             wall_scratch,
         } = self;
-        density_pass(grid, &set.density(), particles);
+        if params.density == DensityFormulation::Summation {
+            density_pass(grid, &set.density(), particles);
+        }
         pressure_pass(particles, params);
         wall_pass(grid, &set.density(), particles, params, wall_scratch);
         acceleration_pass(grid, &set, particles, params);

@@ -40,6 +40,7 @@
 //! kernels.
 
 pub mod boundary;
+pub mod continuity;
 pub mod diagnostics;
 mod eos;
 pub mod forces;
@@ -56,6 +57,7 @@ mod solver;
 mod viscosity;
 
 pub use boundary::ReflectingBox;
+pub use continuity::{DensityDiffusion, DensityFormulation};
 pub use eos::Eos;
 pub use geometry::Geometry;
 pub use params::{
@@ -64,7 +66,7 @@ pub use params::{
 };
 pub use particles::{Kind, Particles, PermuteScratch};
 pub use pressure::PressureForm;
-pub use scene::{Limits, Mass, MassRule, Scene, SceneError, SceneEstimate};
+pub use scene::{InitialDensity, Limits, Mass, MassRule, Scene, SceneError, SceneEstimate};
 pub use solver::{BlowUpHint, BlowUpQuantity, Solver, StepError, StepReport, bytes_per_particle};
 pub use sph_kernels as kernels;
 pub use sph_kernels::Vector;

@@ -1,5 +1,6 @@
 //! Simulation parameters, their validation, and the time-step bounds.
 
+use crate::continuity::{DensityDiffusion, DensityFormulation};
 use crate::lattice::for_each_point_around_origin;
 use crate::{Eos, PressureForm, ReflectingBox, Viscosity};
 use serde::{Deserialize, Serialize};
@@ -139,6 +140,13 @@ pub struct Params {
     /// Re-sort the particle arrays by grid cell every this many steps (0: never).
     #[serde(default = "default_reorder")]
     pub reorder_interval: usize,
+    /// How fluid densities are found: `summation` (default) or `continuity` (see
+    /// [`continuity`](crate::continuity)).
+    #[serde(default)]
+    pub density: DensityFormulation,
+    /// Density diffusion, with continuity density only (default none).
+    #[serde(default)]
+    pub density_diffusion: Option<DensityDiffusion>,
 }
 
 fn default_cfl() -> f64 {
@@ -176,6 +184,8 @@ impl Default for Params {
             max_density_error: None,
             reflecting_box: None,
             reorder_interval: default_reorder(),
+            density: DensityFormulation::Summation,
+            density_diffusion: None,
         }
     }
 }
@@ -183,6 +193,17 @@ impl Default for Params {
 /// A parameter that cannot give a valid simulation: names the field and says what to change.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ParamError {
+    /// A density diffusion coefficient outside [0, 1].
+    #[error("density_diffusion.delta = {delta:?} must lie in [0, 1] (0.1 is the usual value)")]
+    DiffusionCoefficient {
+        /// The coefficient.
+        delta: f64,
+    },
+    /// Density diffusion asked for with summation density, where it has nothing to act on.
+    #[error(
+        "density_diffusion needs density = \"continuity\": summation density is recomputed every step; remove density_diffusion or set density = \"continuity\""
+    )]
+    DiffusionWithoutContinuity,
     /// A value that must be positive and finite is not.
     #[error("{field} = {value:?} must be positive and finite")]
     NotPositive {
@@ -429,6 +450,9 @@ impl Params {
         }
         if let Some(e) = self.max_density_error {
             positive("max_density_error", e)?;
+        }
+        if let Some(diffusion) = self.density_diffusion {
+            diffusion.validate(self.density)?;
         }
         match self.eos {
             Eos::Tait { gamma } => positive("eos.gamma", gamma)?,

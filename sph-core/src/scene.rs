@@ -23,6 +23,7 @@
 //! assert_eq!(particles.fluid_count(), 20 * 30);
 //! ```
 
+use crate::continuity::{DensityFormulation, hydrostatic_density};
 use crate::geometry::{Blob, Geometry};
 use crate::lattice::block_points;
 use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
@@ -81,6 +82,23 @@ pub struct Scene {
     /// How large a run the scene may ask for (a `[limits]` table; defaults in [`Limits`]).
     #[serde(default)]
     pub limits: Limits,
+    /// The fluid density a continuity-density run starts from (summation density ignores
+    /// it): `hydrostatic` (default) or `rest`.
+    #[serde(default)]
+    pub initial_density: InitialDensity,
+}
+
+/// The density a continuity-density run starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum InitialDensity {
+    /// `rho(p = rho0 g (H - y))` below the fluid's top H for a column or a dam break, so that
+    /// water at rest starts in equilibrium; rho0 for a blob (no surface at rest).
+    #[default]
+    #[serde(rename = "hydrostatic")]
+    Hydrostatic,
+    /// rho0 everywhere.
+    #[serde(rename = "rest")]
+    Rest,
 }
 
 fn default_frames() -> usize {
@@ -552,7 +570,23 @@ impl Scene {
         if particles.fluid_count() == 0 {
             return Err(SceneError::EmptyFluid { spacing: dx });
         }
+        self.set_initial_density(&mut particles);
         Ok(particles)
+    }
+
+    /// The hydrostatic initial density of a continuity-density column or dam break.
+    fn set_initial_density<V: Vector>(&self, particles: &mut Particles<V>) {
+        let hydrostatic = self.params.density == DensityFormulation::Continuity
+            && self.initial_density == InitialDensity::Hydrostatic
+            && matches!(self.geometry, Geometry::Column(_) | Geometry::DamBreak(_));
+        if !hydrostatic {
+            return;
+        }
+        let surface = self.geometry.fluid_height();
+        for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
+            let y = particles.position[i].component(1);
+            particles.density[i] = hydrostatic_density(&self.params, surface, y);
+        }
     }
 
     /// Wall particles around the tank [0, tank] (open at the top), `layers` thick, on the

@@ -6,11 +6,13 @@
 //! any number of threads. The solver owns only scratch buffers (grid, permutation), which
 //! reach their size on the first step: later steps do not allocate.
 
+use crate::continuity::{DensityFormulation, advance_density, density_rate_pass};
 use crate::forces::Forces;
 use crate::neighbours::NeighbourGrid;
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
 use crate::{Eos, Kind, Particles, PermuteScratch, Vector};
 use rayon::prelude::*;
+use sph_kernels::{KernelSet, KernelSetVisitor};
 
 /// About how many bytes a particle takes in a run of dimension `dim`, for the memory estimate
 /// of a scene: its arrays in [`Particles`] (three vectors of D f64, three f64, a kind), the
@@ -237,6 +239,8 @@ pub struct Solver<V> {
     grid: NeighbourGrid<V>,
     scratch: PermuteScratch<V>,
     wall_scratch: Vec<f64>,
+    /// `d rho/dt` of every particle (continuity density).
+    density_rate: Vec<f64>,
     step: u64,
     time: f64,
     forces_current: bool,
@@ -250,6 +254,7 @@ impl<V: Vector> Solver<V> {
             grid: NeighbourGrid::new(params.h),
             scratch: PermuteScratch::default(),
             wall_scratch: Vec::new(),
+            density_rate: Vec::new(),
             step: 0,
             time: 0.0,
             forces_current: false,
@@ -271,14 +276,30 @@ impl<V: Vector> Solver<V> {
         self.forces_current = false;
     }
 
-    /// Computes density, pressure and acceleration of every particle for the current
-    /// positions and velocities, without moving anything.
+    /// Computes density (by summation; a continuity density is kept as it is), pressure and
+    /// acceleration of every particle for the current positions and velocities, without
+    /// moving anything.
     pub fn compute_forces(&mut self, particles: &mut Particles<V>, params: &Params) {
+        self.compute_forces_advancing(particles, params, 0.0);
+    }
+
+    /// [`compute_forces`](Self::compute_forces), with a continuity density first advanced by
+    /// `density_dt` at the current positions and velocities (the second half of a leapfrog
+    /// drift, which needs the grid of the new positions that the forces build anyway).
+    fn compute_forces_advancing(
+        &mut self,
+        particles: &mut Particles<V>,
+        params: &Params,
+        density_dt: f64,
+    ) {
         if params.reorder_interval > 0 && self.step % params.reorder_interval as u64 == 0 {
             self.grid.par_build(&particles.position);
             particles.permute(self.grid.sort_order(), &mut self.scratch);
         }
         self.grid.par_build(&particles.position);
+        if density_dt != 0.0 {
+            self.advance_density(particles, params, density_dt);
+        }
         let forces = Forces {
             grid: &self.grid,
             particles,
@@ -307,18 +328,31 @@ impl<V: Vector> Solver<V> {
         // The state at the start of the step passed the checks: the hint of a blow-up in this
         // step is read from it.
         let hint = |particles: &Particles<V>| blow_up_hint(particles, params, &bounds, &extremes);
+        // A continuity density moves with the positions (it is a function of them for
+        // summation density): symplectic Euler advances both with the new velocity at the
+        // old positions; leapfrog's drift advances it by the trapezoidal rule along the
+        // drift, with the half-step velocity at the old and at the new positions, which keeps
+        // the step symmetric (time-reversible) and of second order.
+        let continuity = params.density == DensityFormulation::Continuity;
         match params.integrator {
             Integrator::SymplecticEuler => {
                 kick(particles, dt);
+                if continuity {
+                    self.advance_density(particles, params, dt);
+                }
                 drift(particles, params, dt);
                 self.forces_current = false;
             }
             Integrator::Leapfrog => {
                 kick(particles, 0.5 * dt);
+                if continuity {
+                    self.advance_density(particles, params, 0.5 * dt);
+                }
                 drift(particles, params, dt);
                 // Check before the forces are evaluated on a state that may be broken.
                 check_blow_up(particles, params, self.step + 1, self.time + dt, hint)?;
-                self.compute_forces(particles, params);
+                let density_dt = if continuity { 0.5 * dt } else { 0.0 };
+                self.compute_forces_advancing(particles, params, density_dt);
                 kick(particles, 0.5 * dt);
             }
         }
@@ -331,6 +365,19 @@ impl<V: Vector> Solver<V> {
             time: self.time,
             bounds,
         })
+    }
+
+    /// `rho += dt d rho/dt` for the fluid, the rate taken at the current positions (through
+    /// the grid, which must be built for them) and velocities.
+    fn advance_density(&mut self, particles: &mut Particles<V>, params: &Params, dt: f64) {
+        let pass = RatePass {
+            grid: &self.grid,
+            particles,
+            params,
+            rate: &mut self.density_rate,
+        };
+        params.kernel_set.visit::<V, _>(params.h, pass);
+        advance_density(particles, &self.density_rate, dt);
     }
 
     fn choose_dt(
@@ -368,6 +415,27 @@ impl<V: Vector> Solver<V> {
                 Ok(bound.min(max_dt))
             }
         }
+    }
+}
+
+/// The continuity rate pass for one kernel set, with its pressure-gradient kernel.
+struct RatePass<'a, V> {
+    grid: &'a NeighbourGrid<V>,
+    particles: &'a Particles<V>,
+    params: &'a Params,
+    rate: &'a mut Vec<f64>,
+}
+
+impl<V: Vector> KernelSetVisitor<V> for RatePass<'_, V> {
+    type Output = ();
+    fn visit<S: KernelSet<V>>(self, set: S) {
+        density_rate_pass(
+            self.grid,
+            &set.pressure(),
+            self.particles,
+            self.params,
+            self.rate,
+        );
     }
 }
 

@@ -244,6 +244,7 @@ impl ColumnCase {
                 ..Params::default()
             },
             limits: Default::default(),
+            initial_density: Default::default(),
         }
     }
 
