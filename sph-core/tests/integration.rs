@@ -2,6 +2,7 @@
 
 mod integration {
     mod blow_up;
+    mod continuity;
     mod determinism;
     mod io;
     mod limits;

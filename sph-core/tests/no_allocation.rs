@@ -49,7 +49,14 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn steps_after_the_first_do_not_allocate() {
     let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
-    for integrator in ["symplectic-euler", "leapfrog"] {
+    let densities = [
+        "",
+        "density = \"continuity\"\n density_diffusion = { kind = \"fourtakas\", delta = 0.1 }",
+    ];
+    for (integrator, density) in ["symplectic-euler", "leapfrog"]
+        .into_iter()
+        .flat_map(|i| densities.map(|d| (i, d)))
+    {
         let scene = Scene::from_toml_str(&format!(
             r#"
             dim = 2
@@ -70,6 +77,7 @@ fn steps_after_the_first_do_not_allocate() {
             time_step = {{ kind = "adaptive", max_dt = 1e-3 }}
             integrator = "{integrator}"
             reorder_interval = 5
+            {density}
             "#
         ))
         .unwrap();
@@ -96,7 +104,10 @@ fn steps_after_the_first_do_not_allocate() {
             }
         });
         let during = ALLOCATIONS.load(Ordering::Relaxed) - before;
-        assert_eq!(during, 0, "{integrator}: {during} allocations in 50 steps");
+        assert_eq!(
+            during, 0,
+            "{integrator} {density}: {during} allocations in 50 steps"
+        );
 
         let before = ALLOCATIONS.load(Ordering::Relaxed);
         let mut fresh = Solver::<DVec2>::new(&scene.params).unwrap();

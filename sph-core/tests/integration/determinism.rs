@@ -184,6 +184,16 @@ fn a_3d_blob_is_bit_identical_for_any_thread_count() {
     assert_thread_count_does_not_matter::<DVec3>(BLOB_3D, 61);
 }
 
+/// The continuity density options, after the `[params]` table's other keys.
+const CONTINUITY: &str =
+    "density = \"continuity\"\ndensity_diffusion = { kind = \"fourtakas\", delta = 0.1 }\n";
+
+#[test]
+fn continuity_density_is_bit_identical_for_any_thread_count() {
+    assert_thread_count_does_not_matter::<DVec2>(&format!("{DAM_2D}{CONTINUITY}"), 121);
+    assert_thread_count_does_not_matter::<DVec3>(&format!("{BLOB_3D}{CONTINUITY}"), 61);
+}
+
 /// Control for the two tests above: the comparison does see a change of one ulp.
 #[test]
 fn the_comparison_sees_one_ulp() {
