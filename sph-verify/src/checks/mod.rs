@@ -7,6 +7,7 @@
 //! order. To add a check, write its folder `checks/NAME/`, then declare the module here and
 //! add its unit type to [`CHECKS`].
 
+pub mod density;
 pub mod divergence;
 pub mod hydrostatic;
 pub mod kernels;
@@ -24,6 +25,7 @@ pub static CHECKS: &[&dyn Check] = &[
     &momentum::Momentum,
     &hydrostatic::Hydrostatic,
     &divergence::DivergenceTest,
+    &density::Density,
 ];
 
 /// How large a run: `--quick` or the report's default.
