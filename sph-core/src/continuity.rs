@@ -23,9 +23,15 @@
 //!
 //! gradW is the kernel set's **pressure-gradient** kernel's, the one the force uses, so that
 //! each pair is variational for every kernel set (with summation density that holds only where
-//! the density and pressure kernels are the same, not for the `muller` set). Wall particles
-//! take part with their velocity (zero) and their density from the equation of state at their
-//! extrapolated pressure, as with summation density; only fluid densities are integrated.
+//! the density and pressure kernels are the same, not for the `muller` set).
+//!
+//! **Walls.** Wall particles keep their density from the equation of state at their Adami
+//! pressure, as with summation density; only fluid densities are integrated. What changes is
+//! how a wall enters a fluid particle's density: with summation it adds `m_w W_iw` at once
+//! (a particle next to a wall has a full support), with continuity it adds only through the
+//! rate, `m_w (v_i - 0) . gradW_iw` (or with `V_w = m_w/rho_w`), so a particle compresses
+//! only as it moves towards the wall. The solver's rate buffer adds 8 bytes per particle to
+//! [`bytes_per_particle`](crate::bytes_per_particle) in this mode.
 //!
 //! **Density diffusion** (added to the rate of fluid particles, over fluid neighbours only)
 //! damps the high-frequency density noise of continuity density:
