@@ -30,7 +30,8 @@
 //! how a wall enters a fluid particle's density: with summation it adds `m_w W_iw` at once
 //! (a particle next to a wall has a full support), with continuity it adds only through the
 //! rate, `m_w (v_i - 0) . gradW_iw` (or with `V_w = m_w/rho_w`), so a particle compresses
-//! only as it moves towards the wall. The solver's rate buffer adds 8 bytes per particle to
+//! only as it moves towards the wall. The solver's rate buffer adds 8 bytes per particle (16 with
+//! leapfrog's iterated update) to
 //! [`bytes_per_particle`](crate::bytes_per_particle) in this mode.
 //!
 //! **Density diffusion** (added to the rate of fluid particles, over fluid neighbours only)

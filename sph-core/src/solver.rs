@@ -6,7 +6,7 @@
 //! any number of threads. The solver owns only scratch buffers (grid, permutation), which
 //! reach their size on the first step: later steps do not allocate.
 
-use crate::continuity::{DensityFormulation, advance_density, density_rate_pass};
+use crate::continuity::{ContinuityForm, DensityFormulation, advance_density, density_rate_pass};
 use crate::forces::Forces;
 use crate::neighbours::NeighbourGrid;
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
@@ -241,6 +241,8 @@ pub struct Solver<V> {
     wall_scratch: Vec<f64>,
     /// `d rho/dt` of every particle (continuity density).
     density_rate: Vec<f64>,
+    /// The densities at the start of a density update that is iterated.
+    density_start: Vec<f64>,
     step: u64,
     time: f64,
     forces_current: bool,
@@ -255,6 +257,7 @@ impl<V: Vector> Solver<V> {
             scratch: PermuteScratch::default(),
             wall_scratch: Vec::new(),
             density_rate: Vec::new(),
+            density_start: Vec::new(),
             step: 0,
             time: 0.0,
             forces_current: false,
@@ -298,7 +301,7 @@ impl<V: Vector> Solver<V> {
         }
         self.grid.par_build(&particles.position);
         if density_dt != 0.0 {
-            self.advance_density(particles, params, density_dt);
+            self.advance_density_to_end(particles, params, density_dt);
         }
         let forces = Forces {
             grid: &self.grid,
@@ -331,8 +334,9 @@ impl<V: Vector> Solver<V> {
         // A continuity density moves with the positions (it is a function of them for
         // summation density): symplectic Euler advances both with the new velocity at the
         // old positions; leapfrog's drift advances it by the trapezoidal rule along the
-        // drift, with the half-step velocity at the old and at the new positions, which keeps
-        // the step symmetric (time-reversible) and of second order.
+        // drift, with the half-step velocity at the old and at the new positions (and, where
+        // the rate depends on the densities, at the new densities by one fixed-point
+        // iteration), which keeps the step of second order.
         let continuity = params.density == DensityFormulation::Continuity;
         match params.integrator {
             Integrator::SymplecticEuler => {
@@ -367,9 +371,35 @@ impl<V: Vector> Solver<V> {
         })
     }
 
+    /// The second half of leapfrog's density drift, `rho_{n+1} = rho_{n+1/2} + dt R(x_{n+1},
+    /// rho_{n+1})`. Where the rate depends on the densities (the volume-weighted form, or any
+    /// diffusion) it is evaluated at a predicted `rho_{n+1}` and taken again from
+    /// `rho_{n+1/2}`: one fixed-point iteration, without which the rate would be taken at the
+    /// half-step densities and the step would be of first order only (measured: an energy
+    /// error falling 2.2 to 2.9 times per halving of dt instead of 4).
+    fn advance_density_to_end(&mut self, particles: &mut Particles<V>, params: &Params, dt: f64) {
+        let depends_on_density = params.density_diffusion.is_some()
+            || ContinuityForm::paired_with(params.pressure_form) == ContinuityForm::VolumeWeighted;
+        if !depends_on_density {
+            self.advance_density(particles, params, dt);
+            return;
+        }
+        self.density_start.clone_from(&particles.density);
+        self.advance_density(particles, params, dt);
+        self.evaluate_density_rate(particles, params);
+        particles.density.clone_from(&self.density_start);
+        advance_density(particles, &self.density_rate, dt);
+    }
+
     /// `rho += dt d rho/dt` for the fluid, the rate taken at the current positions (through
     /// the grid, which must be built for them) and velocities.
     fn advance_density(&mut self, particles: &mut Particles<V>, params: &Params, dt: f64) {
+        self.evaluate_density_rate(particles, params);
+        advance_density(particles, &self.density_rate, dt);
+    }
+
+    /// `d rho/dt` into the rate buffer, at the current state.
+    fn evaluate_density_rate(&mut self, particles: &Particles<V>, params: &Params) {
         let pass = RatePass {
             grid: &self.grid,
             particles,
@@ -377,7 +407,6 @@ impl<V: Vector> Solver<V> {
             rate: &mut self.density_rate,
         };
         params.kernel_set.visit::<V, _>(params.h, pass);
-        advance_density(particles, &self.density_rate, dt);
     }
 
     fn choose_dt(
