@@ -1,5 +1,6 @@
 //! Check 2 (dynamic part): drift of linear momentum, angular momentum and energy over a long
-//! free run, for every pressure form, kernel set and integrator.
+//! free run, for every pressure form, kernel set, integrator and density formulation
+//! (summation, and continuity: see the last section).
 //!
 //! The scene is a free blob (a disc in 2D, a ball in 3D, [`Geometry::Blob`]) centred at the
 //! origin, with no gravity and no walls, at the lattice mass. With summation density its
@@ -7,7 +8,7 @@
 //! of state with tension the surface is first pulled in: a transient that holds several
 //! times the kinetic energy of the imposed velocities and drives speeds to ~0.4 c. So the
 //! blob is first relaxed at rest ([`RELAX_STEPS`] steps of symplectic Euler with the run's
-//! form and kernel set, velocities damped by [`RELAX_DAMPING`] after each step), then given
+//! form, kernel set and density formulation, velocities damped by [`RELAX_DAMPING`] after each step), then given
 //! the blob's velocities: a rigid spin about z ([`SPIN`], re-evaluated at the relaxed
 //! positions) plus the seeded random velocities of [`Geometry::Blob`] ([`RANDOM_VELOCITY`]).
 //! The kinetic energy left from the relaxation is recorded (`relaxation_residual`: 1e-5 to
@@ -30,9 +31,9 @@
 //!   the origin differs from L_c by the constant `x_c(0) x P`, so both are conserved, but
 //!   about the centre of mass the control form's momentum drift does not leak into its
 //!   angular momentum figure, which then measures only its net torque;
-//! - energy: kinetic plus the EOS's internal energy `sum_i m_i e(rho_i)`, with densities
-//!   recomputed at the sampled positions (symplectic Euler's stored densities lag one
-//!   drift behind), drift `(E(t) - E(0)) / KE(0)`, signed, relative to the initial kinetic
+//! - energy: kinetic plus the EOS's internal energy `sum_i m_i e(rho_i)`, with summation
+//!   densities recomputed at the sampled positions (symplectic Euler's stored densities lag
+//!   one drift behind; a continuity density is the state and is used as stored), drift `(E(t) - E(0)) / KE(0)`, signed, relative to the initial kinetic
 //!   energy: the energy of the motion, which is what is conserved, exchanged or lost (the
 //!   relaxed blob starts with almost no internal energy, so E(0) ~ KE(0)).
 //!
@@ -58,6 +59,26 @@
 //!
 //! A run that fails (a blow-up or a time step above the stable bound) is a result: it keeps
 //! the samples taken before the failure and the error's message.
+//!
+//! **Continuity density** ([`DensityFormulation::Continuity`], issue 10) is the test of the
+//! pairing argument of `sph_core::continuity`: the energy `sum m v^2/2 + sum m e(rho)` is
+//! conserved by the semi-discrete system of form A with the mass-weighted continuity
+//! equation, and of pressure-sum with the volume-weighted one, for every kernel set (both use
+//! the pressure kernel's gradient, so `muller` too), while mean-pressure, given the
+//! volume-weighted rate, has half the force of its partner and is not variational. Every
+//! inviscid case (form, kernel set, integrator, 2D and 3D) runs with it beside its summation
+//! run, and the 2D dt refinement covers every symmetric form and kernel set
+//! ([`DriftCheckConfig::continuity_refinement_forms`]). The runs use no density diffusion:
+//! diffusion is dissipative, and would hide whether the pair is variational behind the energy
+//! it removes. The relaxation uses the run's formulation too. A continuity blob starts at
+//! rho0 (the scene's initial density for a blob: it has no surface at rest, so no surface
+//! deficit), where every pressure is exactly zero: the relaxation has no force to act on and
+//! leaves the lattice and rho0 as they are (its measured residual is 0), and that is the
+//! start the velocities are imposed on. The density is then the state: the energy is
+//! `sum m e(rho_i)` of the stored `particles.density`, which both integrators advance with
+//! the positions (symplectic Euler with the new velocity at the old positions, leapfrog by
+//! the trapezoid over the drift), so it is never recomputed. The viscous variant stays a
+//! summation run (it measures the viscosity's dissipation).
 
 mod report;
 
@@ -73,8 +94,8 @@ use sph_core::geometry::Blob;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::{
-    Eos, Geometry, Integrator, Mass, Params, Particles, PressureForm, Scene, Solver, TimeStep,
-    Vector, Viscosity,
+    DensityFormulation, Eos, Geometry, Integrator, Mass, Params, Particles, PressureForm, Scene,
+    Solver, TimeStep, Vector, Viscosity,
 };
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor};
 
@@ -191,32 +212,53 @@ pub struct DriftCheckConfig {
     pub kernel_sets: Vec<KernelSetName>,
     /// The integrators of the inviscid runs (every form and kernel set).
     pub integrators: Vec<Integrator>,
+    /// The density formulations of the inviscid runs (every form, kernel set and
+    /// integrator, and the relaxation before them): summation, and continuity without
+    /// diffusion (see the module documentation). The viscous variant and
+    /// [`refinement_forms`](Self::refinement_forms) are summation runs.
+    pub densities: Vec<DensityFormulation>,
     /// The integrators of the viscous variant (every form and kernel set, artificial
-    /// viscosity with alpha = [`ARTIFICIAL_ALPHA`]); empty for none.
+    /// viscosity with alpha = [`ARTIFICIAL_ALPHA`], summation density); empty for none.
     pub viscous_integrators: Vec<Integrator>,
     /// The dimensions (2, 3) of the viscous variant.
     pub viscous_dims: Vec<usize>,
-    /// Forms of the dt-refinement runs: 2D (if 2D runs), [`REFINEMENT_KERNEL_SET`], no
-    /// viscosity, every integrator, at dt/2 for twice the steps from the same start; the
-    /// ratio of the energy drifts tells an integrator's error (which shrinks with dt, by 2
-    /// for symplectic Euler and 4 for leapfrog) from a form's (which does not). Empty for none.
+    /// Forms of the dt-refinement runs with summation density: 2D (if 2D runs),
+    /// [`REFINEMENT_KERNEL_SET`], no viscosity, every integrator, at dt/2 for twice the steps
+    /// from the same start; the ratio of the energy drifts tells an integrator's error (which
+    /// shrinks with dt, by 2 for symplectic Euler and 4 for leapfrog) from a form's (which
+    /// does not). Empty for none.
     pub refinement_forms: Vec<PressureForm>,
+    /// Forms of the dt-refinement runs with continuity density (run only if
+    /// [`densities`](Self::densities) holds continuity, whose base runs they are compared
+    /// with): 2D, every kernel set of
+    /// [`continuity_refinement_kernel_sets`](Self::continuity_refinement_kernel_sets), no
+    /// viscosity, every integrator. Empty for none.
+    pub continuity_refinement_forms: Vec<PressureForm>,
+    /// The kernel sets of the continuity refinement runs.
+    pub continuity_refinement_kernel_sets: Vec<KernelSetName>,
 }
 
-/// The kernel set of the dt-refinement runs: a variational one (one kernel for density and
-/// pressure gradient), smooth (C2), so that form A's energy error is the integrator's alone.
+/// The kernel set of the summation dt-refinement runs: a variational one (one kernel for
+/// density and pressure gradient), smooth (C2), so that form A's energy error is the
+/// integrator's alone.
 pub const REFINEMENT_KERNEL_SET: KernelSetName = KernelSetName::WendlandC2;
 
 impl DriftCheckConfig {
     /// The report's runs, 1000 steps each, sampled every 20 steps, seed 2026: every form and
-    /// kernel set, without viscosity with both integrators and with artificial viscosity
-    /// with leapfrog (the dissipation does not depend on the integrator), plus the 2D dt
-    /// refinement. Full: a disc of radius 0.1 m (316 particles) and a ball of radius 0.04 m
-    /// (280 particles), refinement of the three symmetric forms; 25 to 30 s of release build
-    /// on two cores. [`Size::Quick`]: the disc only, radius 0.07 m (156 particles), still
-    /// 1000 steps, refinement of form A only; about 3 s.
+    /// kernel set, without viscosity with both integrators and both density formulations,
+    /// and with artificial viscosity with leapfrog and summation density (the dissipation
+    /// does not depend on the integrator), plus the 2D dt refinement. Full: a disc of radius
+    /// 0.1 m (316 particles) and a ball of radius 0.04 m (280 particles), refinement of the
+    /// three symmetric forms, with continuity density for every kernel set; about 25 s of
+    /// release build on two cores. [`Size::Quick`]: the disc only, radius 0.07 m (156
+    /// particles), still 1000 steps, refinement of form A with summation density and of form
+    /// A and pressure-sum with continuity density, [`REFINEMENT_KERNEL_SET`] only; about 4 s.
     pub fn new(size: Size) -> Self {
         let quick = size == Size::Quick;
+        let symmetric: Vec<PressureForm> = PressureForm::ALL
+            .into_iter()
+            .filter(|f| f.conserves_momentum())
+            .collect();
         Self {
             radius_2d: Some(if quick { 0.07 } else { 0.1 }),
             radius_3d: if quick { None } else { Some(0.04) },
@@ -226,52 +268,86 @@ impl DriftCheckConfig {
             forms: PressureForm::ALL.to_vec(),
             kernel_sets: KernelSetName::ALL.to_vec(),
             integrators: Integrator::ALL.to_vec(),
+            densities: vec![
+                DensityFormulation::Summation,
+                DensityFormulation::Continuity,
+            ],
             viscous_integrators: vec![Integrator::Leapfrog],
             viscous_dims: if quick { vec![2] } else { vec![2, 3] },
             refinement_forms: if quick {
                 vec![PressureForm::DensityWeighted]
             } else {
-                PressureForm::ALL
-                    .into_iter()
-                    .filter(|f| f.conserves_momentum())
-                    .collect()
+                symmetric.clone()
+            },
+            continuity_refinement_forms: if quick {
+                vec![PressureForm::DensityWeighted, PressureForm::PressureSum]
+            } else {
+                symmetric
+            },
+            continuity_refinement_kernel_sets: if quick {
+                vec![REFINEMENT_KERNEL_SET]
+            } else {
+                KernelSetName::ALL.to_vec()
             },
         }
     }
 
-    /// The cases in report order: dimension, viscosity, integrator, kernel set, form; then the
-    /// refinement runs.
+    /// The cases in report order: the summation runs (dimension, viscosity, integrator,
+    /// kernel set, form; then the refinement runs), then the continuity runs in the same
+    /// order, so that the summation runs come first, as they did before continuity density.
     fn cases(&self) -> Vec<Case> {
         let mut blocks = Vec::new();
-        for (dim, radius) in [(2, self.radius_2d), (3, self.radius_3d)] {
-            let Some(radius) = radius else { continue };
-            blocks.push(Block {
-                dim,
-                radius,
-                viscosity: ViscosityCase::None,
-                integrators: &self.integrators,
-                kernel_sets: &self.kernel_sets,
-                forms: &self.forms,
-                refinement: 1,
-            });
-            if self.viscous_dims.contains(&dim) {
+        for density in [
+            DensityFormulation::Summation,
+            DensityFormulation::Continuity,
+        ] {
+            if !self.densities.contains(&density) {
+                continue;
+            }
+            let summation = density == DensityFormulation::Summation;
+            for (dim, radius) in [(2, self.radius_2d), (3, self.radius_3d)] {
+                let Some(radius) = radius else { continue };
                 blocks.push(Block {
-                    viscosity: ViscosityCase::Artificial,
-                    integrators: &self.viscous_integrators,
-                    ..blocks[blocks.len() - 1]
+                    dim,
+                    radius,
+                    density,
+                    viscosity: ViscosityCase::None,
+                    integrators: &self.integrators,
+                    kernel_sets: &self.kernel_sets,
+                    forms: &self.forms,
+                    refinement: 1,
+                });
+                if summation && self.viscous_dims.contains(&dim) {
+                    blocks.push(Block {
+                        viscosity: ViscosityCase::Artificial,
+                        integrators: &self.viscous_integrators,
+                        ..blocks[blocks.len() - 1]
+                    });
+                }
+            }
+            if let Some(radius) = self.radius_2d {
+                let (kernel_sets, forms) = if summation {
+                    (
+                        std::slice::from_ref(&REFINEMENT_KERNEL_SET),
+                        &self.refinement_forms,
+                    )
+                } else {
+                    (
+                        &self.continuity_refinement_kernel_sets[..],
+                        &self.continuity_refinement_forms,
+                    )
+                };
+                blocks.push(Block {
+                    dim: 2,
+                    radius,
+                    density,
+                    viscosity: ViscosityCase::None,
+                    integrators: &self.integrators,
+                    kernel_sets,
+                    forms,
+                    refinement: 2,
                 });
             }
-        }
-        if let Some(radius) = self.radius_2d {
-            blocks.push(Block {
-                dim: 2,
-                radius,
-                viscosity: ViscosityCase::None,
-                integrators: &self.integrators,
-                kernel_sets: &[REFINEMENT_KERNEL_SET],
-                forms: &self.refinement_forms,
-                refinement: 2,
-            });
         }
         blocks.iter().flat_map(Block::cases).collect()
     }
@@ -283,6 +359,7 @@ impl DriftCheckConfig {
 struct Block<'a> {
     dim: usize,
     radius: f64,
+    density: DensityFormulation,
     viscosity: ViscosityCase,
     integrators: &'a [Integrator],
     kernel_sets: &'a [KernelSetName],
@@ -299,6 +376,7 @@ impl Block<'_> {
                     cases.push(Case {
                         dim: self.dim,
                         radius: self.radius,
+                        density: self.density,
                         form,
                         kernel_set,
                         integrator,
@@ -317,6 +395,7 @@ impl Block<'_> {
 struct Case {
     dim: usize,
     radius: f64,
+    density: DensityFormulation,
     form: PressureForm,
     kernel_set: KernelSetName,
     integrator: Integrator,
@@ -328,7 +407,10 @@ struct Case {
 impl Case {
     /// Whether two cases start from the same relaxed blob.
     fn same_blob(&self, other: &Case) -> bool {
-        self.dim == other.dim && self.kernel_set == other.kernel_set && self.form == other.form
+        self.dim == other.dim
+            && self.density == other.density
+            && self.kernel_set == other.kernel_set
+            && self.form == other.form
     }
 }
 
@@ -367,6 +449,9 @@ pub struct DriftScales {
 pub struct DriftRun {
     /// 2 or 3.
     pub dim: usize,
+    /// How the density is found: by summation, or advanced by the continuity equation
+    /// paired with the form (no diffusion).
+    pub density: DensityFormulation,
     /// The pressure form.
     pub form: PressureForm,
     /// The kernel set.
@@ -466,8 +551,9 @@ impl DriftMaxima {
 pub struct DriftCheck {
     /// Steps asked of every run.
     pub steps: u64,
-    /// One entry per case, in the configuration's order (dimension, viscosity, integrator,
-    /// kernel set, form; then the refinement runs).
+    /// One entry per case, in the configuration's order (density formulation, summation
+    /// first; in each, dimension, viscosity, integrator, kernel set, form; then the
+    /// refinement runs).
     pub runs: Vec<DriftRun>,
 }
 
@@ -488,11 +574,17 @@ impl DriftCheck {
         self.base_runs().filter(move |r| r.form == form)
     }
 
-    /// The base-dt run matching a refinement run (same dimension, form, kernel set,
-    /// integrator and viscosity).
+    /// The base-dt runs of one density formulation.
+    pub fn of_density(&self, density: DensityFormulation) -> impl Iterator<Item = &DriftRun> {
+        self.base_runs().filter(move |r| r.density == density)
+    }
+
+    /// The base-dt run matching a refinement run (same dimension, density formulation,
+    /// form, kernel set, integrator and viscosity).
     pub fn base_of(&self, fine: &DriftRun) -> Option<&DriftRun> {
         self.base_runs().find(|r| {
             r.dim == fine.dim
+                && r.density == fine.density
                 && r.form == fine.form
                 && r.kernel_set == fine.kernel_set
                 && r.integrator == fine.integrator
@@ -501,8 +593,8 @@ impl DriftCheck {
     }
 }
 
-/// Runs every configured case. The blob is relaxed once per dimension, kernel set and form
-/// (a group), and every integrator, viscosity and refinement case of the group starts from
+/// Runs every configured case. The blob is relaxed once per dimension, density formulation,
+/// kernel set and form (a group), and every integrator, viscosity and refinement case of the group starts from
 /// that relaxed state. The groups run in parallel on rayon's pool: at a few hundred
 /// particles a step is short enough that sending each of its parallel passes into the pool
 /// from outside and waiting for it costs as much as the work, while from inside the pool
@@ -556,6 +648,7 @@ fn params(case: &Case) -> Params {
         reflecting_box: None,
         // Particle i stays particle i, so that the relaxed blob gets back its own velocity.
         reorder_interval: 0,
+        density: case.density,
         ..Params::default()
     }
 }
@@ -564,6 +657,7 @@ fn params(case: &Case) -> Params {
 fn empty_run(case: &Case) -> DriftRun {
     DriftRun {
         dim: case.dim,
+        density: case.density,
         form: case.form,
         kernel_set: case.kernel_set,
         integrator: case.integrator,
@@ -585,7 +679,7 @@ fn empty_run(case: &Case) -> DriftRun {
     }
 }
 
-/// The blob of one dimension, kernel set and form, relaxed, with its velocities imposed.
+/// The blob of one dimension, density formulation, kernel set and form, relaxed, with its velocities imposed.
 struct Start<V> {
     particles: Particles<V>,
     dt: f64,
@@ -706,11 +800,14 @@ fn simulate<V: Vector>(
     let mut solver = Solver::<V>::new(&params).map_err(|e| e.to_string())?;
 
     let mut meter = Meter::new(&particles);
-    // The relaxed start's densities lag its last drift: recompute them.
-    let first = meter.measure(&particles, &params, false);
-    // Leapfrog evaluates the densities at the positions it ends a step with; symplectic
-    // Euler's lag one drift behind.
-    let densities_current = params.integrator == Integrator::Leapfrog;
+    // A continuity density is the state: its energy is `sum m e(rho)` of the stored
+    // densities, which both integrators advance with the positions.
+    let continuity = case.density == DensityFormulation::Continuity;
+    // A summation start's densities lag its last drift: recompute them.
+    let first = meter.measure(&particles, &params, continuity);
+    // Leapfrog evaluates summation densities at the positions it ends a step with;
+    // symplectic Euler's lag one drift behind.
+    let densities_current = continuity || params.integrator == Integrator::Leapfrog;
     run.scales = DriftScales {
         momentum: sum_over(&particles, |m, _, v| m * v.length()),
         angular_momentum: sum_over(&particles, |m, x, v| {

@@ -1,7 +1,11 @@
 //! The drift check's tables, plots and summary rows: `momentum_drift.csv` (one row per run),
-//! `momentum_drift_series.csv` (the time series, long format), the plots `momentum_drift`
-//! (2D, every form, both integrators) and `momentum_drift_energy_{2d,3d}` (energy drift per
-//! kernel set).
+//! `momentum_drift_series.csv` (the time series, long format), both with a `density` column
+//! (`summation` or `continuity`), the plots `momentum_drift` (2D, every form, both
+//! integrators), `momentum_drift_energy_{2d,3d}` (energy drift per kernel set) of the
+//! summation runs, and `momentum_drift_energy_continuity_{2d,3d}` (the same for the
+//! continuity runs, with summation pressure-sum beside them). The summation runs' files and
+//! rows are those of the check before continuity density (only the column is new); the
+//! continuity runs add their own rows and the pairing verdicts.
 
 use super::{
     ARTIFICIAL_ALPHA, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET, SECTION,
@@ -11,7 +15,7 @@ use crate::checks::momentum::CONTROL_THRESHOLD;
 use crate::plot::{Figure, Panel, Series};
 use crate::report::{Report, ReportError, SummaryRow, Verdict, form_colour, max_nan, min_nan};
 use serde::Serialize;
-use sph_core::{Integrator, PressureForm};
+use sph_core::{DensityFormulation, Integrator, PressureForm};
 use sph_kernels::KernelSetName;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -34,6 +38,8 @@ type RunValue = fn(&DriftRun) -> f64;
 #[derive(Debug, Serialize)]
 struct RunRow {
     dim: usize,
+    /// "summation" or "continuity".
+    density: DensityFormulation,
     form: PressureForm,
     kernel_set: KernelSetName,
     integrator: Integrator,
@@ -59,6 +65,7 @@ impl From<&DriftRun> for RunRow {
     fn from(r: &DriftRun) -> Self {
         Self {
             dim: r.dim,
+            density: r.density,
             form: r.form,
             kernel_set: r.kernel_set,
             integrator: r.integrator,
@@ -83,6 +90,7 @@ impl From<&DriftRun> for RunRow {
 #[derive(Debug, Serialize)]
 struct SeriesRow {
     dim: usize,
+    density: DensityFormulation,
     form: PressureForm,
     kernel_set: KernelSetName,
     integrator: Integrator,
@@ -106,6 +114,7 @@ fn rounded(x: f64, digits: usize) -> f64 {
 fn series_rows(r: &DriftRun) -> impl Iterator<Item = SeriesRow> + '_ {
     r.samples.iter().map(move |s| SeriesRow {
         dim: r.dim,
+        density: r.density,
         form: r.form,
         kernel_set: r.kernel_set,
         integrator: r.integrator,
@@ -131,16 +140,46 @@ pub fn write_drift_report(
             check.runs.iter().flat_map(series_rows),
         )?,
     ];
-    if let Some(figure) = drift_figure(check) {
+    let summation = restricted(check, DensityFormulation::Summation);
+    let continuity = restricted(check, DensityFormulation::Continuity);
+    if let Some(figure) = drift_figure(&summation) {
         files.extend(report.save_figure("momentum_drift", &figure)?);
     }
     for dim in [2, 3] {
-        if let Some(figure) = energy_figure(check, dim) {
+        if let Some(figure) = energy_figure(&summation, dim, None) {
             files.extend(report.save_figure(&format!("momentum_drift_energy_{dim}d"), &figure)?);
+        }
+        if let Some(figure) = energy_figure(&continuity, dim, Some(&summation)) {
+            files.extend(
+                report.save_figure(&format!("momentum_drift_energy_continuity_{dim}d"), &figure)?,
+            );
         }
     }
     files.push(report.update_summary(SECTION, &summary_rows(check))?);
     Ok(files)
+}
+
+/// The runs of `check` with one density formulation, in their order: the summation part is
+/// what the check measured before continuity density, and is reported as it was.
+fn restricted(check: &DriftCheck, density: DensityFormulation) -> DriftCheck {
+    DriftCheck {
+        steps: check.steps,
+        runs: check
+            .runs
+            .iter()
+            .filter(|r| r.density == density)
+            .cloned()
+            .collect(),
+    }
+}
+
+/// The suffix that names continuity density in an item ("" for summation, whose items are
+/// as they were before continuity density).
+fn density_tag(density: DensityFormulation) -> &'static str {
+    match density {
+        DensityFormulation::Summation => "",
+        DensityFormulation::Continuity => ", continuity density",
+    }
 }
 
 /// `log10(max(|value|, 1e-17))`; NaN stays NaN (left out of the drawing).
@@ -258,8 +297,12 @@ fn series_label(r: &DriftRun) -> String {
 }
 
 /// One panel per kernel set: log10 |energy drift| of every form with leapfrog, form A with
-/// symplectic Euler, and form A with artificial viscosity.
-fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
+/// symplectic Euler, and form A with artificial viscosity (summation runs only). For the
+/// continuity runs (`summation` given: the summation part of the check), the same curves
+/// with continuity density, plus pressure-sum with leapfrog and summation density (labelled
+/// "summation") for comparison, in the viscous curve's colour (no continuity run has
+/// viscosity).
+fn energy_figure(check: &DriftCheck, dim: usize, summation: Option<&DriftCheck>) -> Option<Figure> {
     let sets: Vec<KernelSetName> = KernelSetName::ALL
         .into_iter()
         .filter(|&s| check.base_runs().any(|r| r.dim == dim && r.kernel_set == s))
@@ -271,7 +314,7 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
         .into_iter()
         .map(|set| {
             let mut series: Vec<Series> = Vec::new();
-            let mut add = |form, integrator, viscosity, colour| {
+            let mut add = |check: &DriftCheck, form, integrator, viscosity, colour| {
                 let found = check.base_runs().find(|r| {
                     r.dim == dim
                         && r.kernel_set == set
@@ -283,6 +326,9 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
                     let mut label = format!("{form}, {}", integrator.as_str());
                     if viscosity != ViscosityCase::None {
                         let _ = write!(label, ", {viscosity} viscosity");
+                    }
+                    if summation.is_some() && r.density == DensityFormulation::Summation {
+                        label.push_str(", summation");
                     }
                     if !r.completed() {
                         let _ = write!(label, " (stopped after {} steps)", r.steps);
@@ -296,6 +342,7 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
             };
             let others = PressureForm::ALL.len();
             add(
+                check,
                 PressureForm::DensityWeighted,
                 Integrator::SymplecticEuler,
                 ViscosityCase::None,
@@ -303,6 +350,7 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
             );
             for form in PressureForm::ALL {
                 add(
+                    check,
                     form,
                     Integrator::Leapfrog,
                     ViscosityCase::None,
@@ -310,11 +358,21 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
                 );
             }
             add(
+                check,
                 PressureForm::DensityWeighted,
                 Integrator::Leapfrog,
                 ViscosityCase::Artificial,
                 others + 1,
             );
+            if let Some(summation) = summation {
+                add(
+                    summation,
+                    PressureForm::PressureSum,
+                    Integrator::Leapfrog,
+                    ViscosityCase::None,
+                    others + 1,
+                );
+            }
             Panel {
                 title: set.to_string(),
                 x_label: "t (s)".into(),
@@ -325,8 +383,13 @@ fn energy_figure(check: &DriftCheck, dim: usize) -> Option<Figure> {
             }
         })
         .collect();
+    let density = if summation.is_some() {
+        ", continuity density"
+    } else {
+        ""
+    };
     Some(Figure {
-        title: format!("Energy drift over a free {dim}D blob (kinetic + internal)"),
+        title: format!("Energy drift over a free {dim}D blob (kinetic + internal){density}"),
         panels,
         columns: 2,
     })
@@ -338,7 +401,24 @@ fn stopped_at_first_step(r: &DriftRun) -> bool {
     !r.completed() && r.steps == 0 && !r.samples.is_empty()
 }
 
+/// The summation rows (as before continuity density), then the continuity rows and the
+/// pairing verdicts.
 fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
+    let mut rows = density_rows(
+        &restricted(check, DensityFormulation::Summation),
+        DensityFormulation::Summation,
+    );
+    let continuity = restricted(check, DensityFormulation::Continuity);
+    if !continuity.runs.is_empty() {
+        rows.extend(density_rows(&continuity, DensityFormulation::Continuity));
+        rows.extend(pairing_rows(check));
+    }
+    rows
+}
+
+/// The rows of the runs of one density formulation (`check` holds only those).
+fn density_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryRow> {
+    let tag = density_tag(density);
     let row = |item, measured, criterion, verdict| {
         SummaryRow::new(SECTION, item, measured, criterion, verdict)
     };
@@ -382,7 +462,8 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                 .all(|r| drift(r) < round_off_tolerance(r.steps.max(1)));
             rows.push(row(
                 format!(
-                    "{name}: max rel. drift over every step, symmetric forms ({} runs: {scope})",
+                    "{name}{tag}: max rel. drift over every step, symmetric forms ({} runs: \
+                     {scope})",
                     conservative.len()
                 ),
                 format!("{max:.1e}"),
@@ -419,7 +500,7 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
                 control_unstarted == 0 && (control_measured.is_empty() || min > CONTROL_THRESHOLD);
             rows.push(row(
                 format!(
-                    "{name}: min rel. drift, {} (control, {} runs)",
+                    "{name}{tag}: min rel. drift, {} (control, {} runs)",
                     PressureForm::NonConservative,
                     control.len()
                 ),
@@ -429,9 +510,12 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             ));
         }
     }
-    rows.extend(energy_rows(check));
+    rows.extend(energy_rows(check, density));
     rows.extend(viscous_rows(check));
-    rows.extend(refinement_rows(check));
+    if density == DensityFormulation::Summation {
+        // The continuity refinement runs are reported by [`pairing_rows`].
+        rows.extend(refinement_rows(check));
+    }
     let failed: Vec<String> = check
         .runs
         .iter()
@@ -455,8 +539,8 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     if !failed.is_empty() {
         rows.push(row(
             format!(
-                "runs stopped early (their samples up to the stop are kept above; messages in \
-                 momentum_drift.csv): {} of {}",
+                "runs stopped early{tag} (their samples up to the stop are kept above; messages \
+                 in momentum_drift.csv): {} of {}",
                 failed.len(),
                 check.runs.len()
             ),
@@ -516,7 +600,8 @@ fn energy_text(r: &DriftRun) -> String {
 
 /// Per integrator and form, no viscosity, base dt: max |E - E0| / KE0 per kernel set, and
 /// the final (E - E0) / KE0.
-fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
+fn energy_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryRow> {
+    let tag = density_tag(density);
     let mut rows = Vec::new();
     for integrator in Integrator::ALL {
         for form in PressureForm::ALL {
@@ -537,12 +622,12 @@ fn energy_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             rows.push(SummaryRow::new(
                 SECTION,
                 format!(
-                    "energy, {form}, {}, no viscosity: max abs(E - E0) / KE0 over every step of \
-                     {t_end:.3} s (final (E - E0) / KE0, at the last step)",
+                    "energy, {form}, {}, no viscosity{tag}: max abs(E - E0) / KE0 over every \
+                     step of {t_end:.3} s (final (E - E0) / KE0, at the last step)",
                     integrator.as_str()
                 ),
                 measured,
-                energy_criterion(form, integrator),
+                energy_criterion(form, integrator, density),
                 Verdict::Finding,
             ));
         }
@@ -559,11 +644,35 @@ fn end_time(runs: &[&DriftRun]) -> (f64, bool) {
     (t, runs.iter().all(|r| r.completed()))
 }
 
-fn energy_criterion(form: PressureForm, integrator: Integrator) -> String {
+fn energy_criterion(
+    form: PressureForm,
+    integrator: Integrator,
+    density: DensityFormulation,
+) -> String {
     let order = match integrator {
         Integrator::SymplecticEuler => "first order, O(dt)",
         Integrator::Leapfrog => "second order, O(dt^2)",
     };
+    if density == DensityFormulation::Continuity {
+        return match form {
+            PressureForm::DensityWeighted => format!(
+                "none; variational with its continuity equation (mass-weighted, with the pressure \
+                 kernel's gradient) for every kernel set, muller included: integrator error \
+                 only, {order}"
+            ),
+            PressureForm::PressureSum => format!(
+                "none; variational with its continuity equation (volume-weighted, with the \
+                 pressure kernel's gradient) for every kernel set: integrator error only, {order}"
+            ),
+            PressureForm::MeanPressure => "none; not variational: given the volume-weighted \
+                 rate, whose partner is pressure-sum (its own would be half that rate, no \
+                 consistent continuity equation), so about half the pressure force"
+                .into(),
+            PressureForm::NonConservative => {
+                "none; the control: not even momentum-conserving".into()
+            }
+        };
+    }
     match form {
         PressureForm::DensityWeighted => format!(
             "none; variational with poly6-only, cubic, wendland-c2 (one kernel for density and \
@@ -669,6 +778,226 @@ fn refinement_rows(check: &DriftCheck) -> Vec<SummaryRow> {
             "none; integrator-limited error shrinks by 2 (symplectic Euler) or 4 (leapfrog) per \
              halving, a form's error does not (ratio ~1)"
                 .into(),
+            Verdict::Finding,
+        ));
+    }
+    rows
+}
+
+/// The smallest ratio of an error at dt to its error at dt/2 that counts as shrinking at an
+/// integrator's order: 1.5 for symplectic Euler (first order gives 2, higher-order terms
+/// more) and 3 for leapfrog (second order gives 4); between 1.5 and 3 a leapfrog error
+/// shrinks, but slower than second order. A dt-independent error (the form's) gives ~1, so
+/// 1.5 separates it from any integrator-limited one.
+const fn order_ratio(integrator: Integrator) -> f64 {
+    match integrator {
+        Integrator::SymplecticEuler => 1.5,
+        Integrator::Leapfrog => 3.0,
+    }
+}
+
+/// Below this ratio (error at dt over error at dt/2) an error does not shrink with dt: it is
+/// the form's, not the integrator's.
+const SHRINK_RATIO: f64 = 1.5;
+
+/// How a measured ratio (max energy error at dt over at dt/2) reads by the rule of
+/// [`order_ratio`] and [`SHRINK_RATIO`].
+fn ratio_class(integrator: Integrator, ratio: f64) -> &'static str {
+    if ratio >= order_ratio(integrator) {
+        "at the integrator's order"
+    } else if ratio >= SHRINK_RATIO {
+        "shrinks, below the integrator's order"
+    } else if ratio.is_nan() {
+        "not measured"
+    } else {
+        "does not shrink"
+    }
+}
+
+/// The ratios max abs(E - E0) at dt over at dt/2 of the refinement runs of one density
+/// formulation and form, as (base, fine, ratio).
+fn refinement_ratios(
+    check: &DriftCheck,
+    density: DensityFormulation,
+    form: PressureForm,
+) -> Vec<(&DriftRun, &DriftRun, f64)> {
+    check
+        .runs
+        .iter()
+        .filter(|r| r.refinement > 1 && r.density == density && r.form == form)
+        .filter_map(|fine| check.base_of(fine).map(|base| (base, fine)))
+        .map(|(base, fine)| {
+            let ratio = if base.completed() && fine.completed() {
+                base.max_energy_drift() / fine.max_energy_drift()
+            } else {
+                f64::NAN
+            };
+            (base, fine, ratio)
+        })
+        .collect()
+}
+
+/// The pairing verdicts: with continuity density, per symmetric form, the ratio of the max
+/// energy error at dt to that at dt/2 for every kernel set and integrator of the refinement
+/// runs, read by the rule stated in the criterion; then, per form, which density formulation
+/// its error shrinks with.
+fn pairing_rows(check: &DriftCheck) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    let rule = format!(
+        "rule: a variational pair leaves only the integrator's error, which halving dt divides \
+         by ~2 (symplectic Euler) or ~4 (leapfrog): ratio >= {} resp. >= {} is at the \
+         integrator's order; a form's error does not shrink: ratio < {SHRINK_RATIO} (~1)",
+        order_ratio(Integrator::SymplecticEuler),
+        order_ratio(Integrator::Leapfrog)
+    );
+    for form in PressureForm::ALL {
+        let pairs = refinement_ratios(check, DensityFormulation::Continuity, form);
+        let Some(&(first, fine, _)) = pairs.first() else {
+            continue;
+        };
+        let measured: Vec<String> = Integrator::ALL
+            .into_iter()
+            .filter_map(|integrator| {
+                let of: Vec<_> = pairs
+                    .iter()
+                    .filter(|(base, _, _)| base.integrator == integrator)
+                    .collect();
+                if of.is_empty() {
+                    return None;
+                }
+                let at_order = of
+                    .iter()
+                    .filter(|(_, _, ratio)| *ratio >= order_ratio(integrator))
+                    .count();
+                let shrinking = of
+                    .iter()
+                    .filter(|(_, _, ratio)| *ratio >= SHRINK_RATIO)
+                    .count();
+                let sets: Vec<String> = of
+                    .iter()
+                    .map(|(base, fine, ratio)| {
+                        format!(
+                            "{} {:.1e} -> {:.1e} (ratio {ratio:.2})",
+                            base.kernel_set,
+                            base.max_energy_drift(),
+                            fine.max_energy_drift()
+                        )
+                    })
+                    .collect();
+                Some(format!(
+                    "{}: {}; at the integrator's order for {at_order} of {} kernel sets, \
+                     shrinking for {shrinking} of {}",
+                    integrator.as_str(),
+                    sets.join(", "),
+                    of.len(),
+                    of.len()
+                ))
+            })
+            .collect();
+        rows.push(SummaryRow::new(
+            SECTION,
+            format!(
+                "pairing, {form} with continuity density ({}): max abs(E - E0) / KE0 at dt -> \
+                 dt/{}, {}D, no viscosity, ratio dt over dt/2",
+                continuity_equation(form),
+                fine.refinement,
+                first.dim
+            ),
+            measured.join("; "),
+            format!("none; {rule}; expected: {}", pairing_expectation(form)),
+            Verdict::Finding,
+        ));
+    }
+    rows.extend(pairs_with_rows(check));
+    rows
+}
+
+/// The continuity equation the engine pairs with a form (`sph_core::continuity`).
+fn continuity_equation(form: PressureForm) -> &'static str {
+    match form {
+        PressureForm::DensityWeighted | PressureForm::NonConservative => {
+            "mass-weighted, d rho_i/dt = sum_j m_j v_ij . gradW_ij"
+        }
+        PressureForm::MeanPressure | PressureForm::PressureSum => {
+            "volume-weighted, d rho_i/dt = rho_i sum_j V_j v_ij . gradW_ij"
+        }
+    }
+}
+
+fn pairing_expectation(form: PressureForm) -> &'static str {
+    match form {
+        PressureForm::DensityWeighted | PressureForm::PressureSum => {
+            "variational for every kernel set (gradW of the pressure kernel in both the force \
+             and the continuity equation)"
+        }
+        PressureForm::MeanPressure => {
+            "not variational (half the pressure force of the rate it is given)"
+        }
+        PressureForm::NonConservative => "not variational",
+    }
+}
+
+/// Per symmetric form with refinement runs of both formulations: with which density
+/// formulation its energy error shrinks with dt (every ratio >= [`SHRINK_RATIO`]), on the
+/// kernel sets both refined.
+fn pairs_with_rows(check: &DriftCheck) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    for form in PressureForm::ALL {
+        let summation = refinement_ratios(check, DensityFormulation::Summation, form);
+        let continuity = refinement_ratios(check, DensityFormulation::Continuity, form);
+        let both: Vec<KernelSetName> = KernelSetName::ALL
+            .into_iter()
+            .filter(|&set| {
+                summation.iter().any(|(b, _, _)| b.kernel_set == set)
+                    && continuity.iter().any(|(b, _, _)| b.kernel_set == set)
+            })
+            .collect();
+        if both.is_empty() {
+            continue;
+        }
+        let verdict = |pairs: &[(&DriftRun, &DriftRun, f64)]| {
+            let of: Vec<_> = pairs
+                .iter()
+                .filter(|(b, _, _)| both.contains(&b.kernel_set))
+                .collect();
+            let ratios: Vec<String> = of
+                .iter()
+                .map(|(b, _, ratio)| {
+                    format!(
+                        "{} {ratio:.2} ({})",
+                        b.integrator.as_str(),
+                        ratio_class(b.integrator, *ratio)
+                    )
+                })
+                .collect();
+            let shrinks = of.iter().all(|(_, _, ratio)| *ratio >= SHRINK_RATIO);
+            (shrinks, ratios.join(", "))
+        };
+        let (with_summation, s_text) = verdict(&summation);
+        let (with_continuity, c_text) = verdict(&continuity);
+        let pairs_with = match (with_summation, with_continuity) {
+            (true, true) => "both",
+            (true, false) => "summation only",
+            (false, true) => "continuity only",
+            (false, false) => "neither",
+        };
+        let sets: Vec<String> = both.iter().map(ToString::to_string).collect();
+        rows.push(SummaryRow::new(
+            SECTION,
+            format!(
+                "pairing, {form}: the density formulation with which its energy error shrinks \
+                 with dt (2D {}, ratio max abs(E - E0) at dt over at dt/2)",
+                sets.join(", ")
+            ),
+            format!("{pairs_with}: summation {s_text}; continuity {c_text}"),
+            format!(
+                "none; shrinks: every ratio >= {SHRINK_RATIO}; expected from the derivation: {}",
+                match form {
+                    PressureForm::DensityWeighted => "both",
+                    PressureForm::PressureSum => "continuity only",
+                    _ => "neither",
+                }
+            ),
             Verdict::Finding,
         ));
     }
