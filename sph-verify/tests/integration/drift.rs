@@ -1,6 +1,8 @@
 //! The dynamic momentum check: a free 2D blob (112 particles, Wendland C2, 1000 steps per
-//! run) with every pressure form and both integrators, plus the dt refinement of forms A
-//! and B, computed once and shared by the tests.
+//! run) with every pressure form, both integrators and both density formulations
+//! (summation, continuity), plus the dt refinement of forms A and B and pressure-sum with
+//! summation density and of pressure-sum and form B with continuity density, computed once
+//! and shared by the tests.
 //!
 //! Tolerances:
 //! - momentum and angular momentum of the symmetric forms: [`round_off_tolerance`] =
@@ -13,7 +15,7 @@
 //! - energy: ratios between integrators and between time steps, from the integrators'
 //!   orders (see each test).
 
-use sph_core::{Integrator, PressureForm};
+use sph_core::{DensityFormulation, Integrator, PressureForm};
 use sph_kernels::KernelSetName;
 use sph_verify::checks::Size;
 use sph_verify::checks::momentum::CONTROL_THRESHOLD;
@@ -28,8 +30,9 @@ use std::sync::OnceLock;
 const STEPS: u64 = 1000;
 
 /// 2D only, a disc of radius 0.06 m (112 particles), Wendland C2 (a variational kernel
-/// set: one kernel for density and gradient), every form, both integrators, no viscous
-/// variant, dt refinement of forms A and B (as the notes write it).
+/// set: one kernel for density and gradient), every form, both integrators, both density
+/// formulations, no viscous variant; dt refinement with summation density of forms A, B (as
+/// the notes write it) and pressure-sum, with continuity density of pressure-sum and B.
 fn config() -> DriftCheckConfig {
     DriftCheckConfig {
         radius_2d: Some(0.06),
@@ -37,8 +40,18 @@ fn config() -> DriftCheckConfig {
         steps: STEPS,
         sample_interval: 50,
         kernel_sets: vec![KernelSetName::WendlandC2],
+        densities: vec![
+            DensityFormulation::Summation,
+            DensityFormulation::Continuity,
+        ],
         viscous_integrators: vec![],
-        refinement_forms: vec![PressureForm::DensityWeighted, PressureForm::MeanPressure],
+        refinement_forms: vec![
+            PressureForm::DensityWeighted,
+            PressureForm::MeanPressure,
+            PressureForm::PressureSum,
+        ],
+        continuity_refinement_forms: vec![PressureForm::PressureSum, PressureForm::MeanPressure],
+        continuity_refinement_kernel_sets: vec![KernelSetName::WendlandC2],
         ..DriftCheckConfig::new(Size::Quick)
     }
 }
@@ -50,8 +63,9 @@ fn check() -> &'static DriftCheck {
 
 fn describe(r: &DriftRun) -> String {
     format!(
-        "{}D {} {} {} {} viscosity, dt/{}",
+        "{}D {:?} density {} {} {} {} viscosity, dt/{}",
         r.dim,
+        r.density,
         r.kernel_set,
         r.form,
         r.integrator.as_str(),
@@ -60,19 +74,46 @@ fn describe(r: &DriftRun) -> String {
     )
 }
 
-fn base_run(form: PressureForm, integrator: Integrator) -> &'static DriftRun {
+const SUMMATION: DensityFormulation = DensityFormulation::Summation;
+const CONTINUITY: DensityFormulation = DensityFormulation::Continuity;
+
+fn base_run(
+    density: DensityFormulation,
+    form: PressureForm,
+    integrator: Integrator,
+) -> &'static DriftRun {
     check()
-        .base_runs()
+        .of_density(density)
         .find(|r| r.form == form && r.integrator == integrator)
-        .unwrap_or_else(|| panic!("no base run of {form} with {integrator:?}"))
+        .unwrap_or_else(|| panic!("no {density:?} base run of {form} with {integrator:?}"))
 }
 
-fn refined_run(form: PressureForm, integrator: Integrator) -> &'static DriftRun {
+fn refined_run(
+    density: DensityFormulation,
+    form: PressureForm,
+    integrator: Integrator,
+) -> &'static DriftRun {
     check()
         .runs
         .iter()
-        .find(|r| r.refinement == 2 && r.form == form && r.integrator == integrator)
-        .unwrap_or_else(|| panic!("no refinement run of {form} with {integrator:?}"))
+        .find(|r| {
+            r.refinement == 2
+                && r.density == density
+                && r.form == form
+                && r.integrator == integrator
+        })
+        .unwrap_or_else(|| panic!("no {density:?} refinement run of {form} with {integrator:?}"))
+}
+
+/// max |E - E0|/KE0 at dt over the same at dt/2 (same start, same end time).
+fn refinement_ratio(
+    density: DensityFormulation,
+    form: PressureForm,
+    integrator: Integrator,
+) -> (f64, f64, f64) {
+    let coarse = base_run(density, form, integrator).max_energy_drift();
+    let fine = refined_run(density, form, integrator).max_energy_drift();
+    (coarse, fine, coarse / fine)
 }
 
 /// The assertion both the symmetric forms and the control are held to.
@@ -91,15 +132,32 @@ fn conserves_to_round_off(r: &DriftRun) -> Result<(), String> {
     }
 }
 
-/// Every case ran to the end, with its samples.
+/// Every case of a symmetric form ran to the end, with its samples; a control run either
+/// did too or stopped when its growing speeds took dt above the CFL bound (the continuity
+/// control with leapfrog does, at step ~470), with its samples up to the stop.
 #[test]
 fn every_run_completes_with_its_samples() {
     let check = check();
-    // 4 forms x 2 integrators, plus 2 refined forms x 2 integrators.
-    assert_eq!(check.runs.len(), 4 * 2 + 2 * 2);
+    // Per density, 4 forms x 2 integrators; refinement of 3 forms (summation) and 2 forms
+    // (continuity) x 2 integrators.
+    assert_eq!(check.runs.len(), 2 * 4 * 2 + 3 * 2 + 2 * 2);
+    for density in [SUMMATION, CONTINUITY] {
+        assert_eq!(check.of_density(density).count(), 4 * 2, "{density:?}");
+    }
     for r in &check.runs {
-        assert!(r.completed(), "{}: {:?}", describe(r), r.failure);
-        assert_eq!(r.steps, STEPS * r.refinement, "{}", describe(r));
+        if r.form.conserves_momentum() || r.completed() {
+            assert!(r.completed(), "{}: {:?}", describe(r), r.failure);
+            assert_eq!(r.steps, STEPS * r.refinement, "{}", describe(r));
+        } else {
+            let message = r.failure.as_deref().unwrap_or("");
+            assert!(
+                message.contains("exceeds the stable bound") && r.steps > 0,
+                "{}: stopped after {} steps: {message}",
+                describe(r),
+                r.steps
+            );
+            continue;
+        }
         // Step 0, every step below the interval (50, times the refinement), then every
         // interval up to the last.
         let interval = 50 * r.refinement;
@@ -158,8 +216,16 @@ fn non_conservative_control_fails_the_same_assertion() {
 /// factor 2, which equal errors (or swapped integrators) would fail.
 #[test]
 fn leapfrog_conserves_form_a_energy_better_than_symplectic_euler() {
-    let euler = base_run(PressureForm::DensityWeighted, Integrator::SymplecticEuler);
-    let leapfrog = base_run(PressureForm::DensityWeighted, Integrator::Leapfrog);
+    let euler = base_run(
+        SUMMATION,
+        PressureForm::DensityWeighted,
+        Integrator::SymplecticEuler,
+    );
+    let leapfrog = base_run(
+        SUMMATION,
+        PressureForm::DensityWeighted,
+        Integrator::Leapfrog,
+    );
     let (e, l) = (euler.max_energy_drift(), leapfrog.max_energy_drift());
     assert!(
         l < 0.5 * e,
@@ -177,9 +243,8 @@ fn form_a_energy_error_shrinks_with_the_integrators_order() {
         (Integrator::SymplecticEuler, 1.5..3.0),
         (Integrator::Leapfrog, 3.0..6.0),
     ] {
-        let coarse = base_run(PressureForm::DensityWeighted, integrator).max_energy_drift();
-        let fine = refined_run(PressureForm::DensityWeighted, integrator).max_energy_drift();
-        let ratio = coarse / fine;
+        let (coarse, fine, ratio) =
+            refinement_ratio(SUMMATION, PressureForm::DensityWeighted, integrator);
         assert!(
             band.contains(&ratio),
             "{integrator:?}: max |E - E0|/KE0 {coarse:.3e} at dt, {fine:.3e} at dt/2, ratio \
@@ -196,23 +261,114 @@ fn form_a_energy_error_shrinks_with_the_integrators_order() {
 #[test]
 fn mean_pressure_energy_error_is_the_forms() {
     for integrator in Integrator::ALL {
-        let coarse = base_run(PressureForm::MeanPressure, integrator).max_energy_drift();
-        let fine = refined_run(PressureForm::MeanPressure, integrator).max_energy_drift();
+        let (coarse, fine, ratio) =
+            refinement_ratio(SUMMATION, PressureForm::MeanPressure, integrator);
         assert!(
-            coarse / fine < 1.5,
+            ratio < 1.5,
             "{integrator:?}: form B's max |E - E0|/KE0 {coarse:.3e} at dt, {fine:.3e} at dt/2"
         );
     }
-    let form_b = base_run(PressureForm::MeanPressure, Integrator::Leapfrog).max_energy_drift();
-    let form_a = base_run(PressureForm::DensityWeighted, Integrator::Leapfrog).max_energy_drift();
+    let form_b =
+        base_run(SUMMATION, PressureForm::MeanPressure, Integrator::Leapfrog).max_energy_drift();
+    let form_a = base_run(
+        SUMMATION,
+        PressureForm::DensityWeighted,
+        Integrator::Leapfrog,
+    )
+    .max_energy_drift();
     assert!(
         form_b > 10.0 * form_a,
         "leapfrog max |E - E0|/KE0: form B {form_b:.3e}, form A {form_a:.3e}"
     );
 }
 
+/// The bound between an error that shrinks with dt and one that does not, on the ratio of
+/// the max energy error at dt to that at dt/2: an error of order p gives 2^p (higher-order
+/// terms add to it), a dt-independent one (the form's) 1; 1.5 is halfway between 1 and the
+/// 2 of the lowest order, first.
+const SHRINKS: f64 = 1.5;
+
+/// The pairing argument (`sph_core::continuity`): pressure-sum with the volume-weighted
+/// continuity equation is variational, so only the integrator's error is left and halving dt
+/// shrinks it, ratio >= [`SHRINKS`] for both integrators (measured: symplectic Euler 2.5,
+/// first order; leapfrog 2.9, not the 4 of second order: the engine's leapfrog integrates
+/// this pairing at order ~1.3, ratios 2.3 to 2.8 over four halvings, where it gives form A's
+/// mass-weighted pairing 4.0; see the summary's pairing rows). The control is the existing
+/// finding on the same blob: with summation density pressure-sum is not variational, its
+/// error is mostly the form's and shrinks by less than [`SHRINKS`] (measured: leapfrog 1.17;
+/// symplectic Euler 1.37, above 1 because its integrator part is as large as form A's,
+/// ~1e-2).
+#[test]
+fn continuity_pressure_sum_energy_error_shrinks_with_dt_and_summation_does_not() {
+    for integrator in Integrator::ALL {
+        let (coarse, fine, ratio) =
+            refinement_ratio(CONTINUITY, PressureForm::PressureSum, integrator);
+        assert!(
+            ratio >= SHRINKS,
+            "continuity density, {integrator:?}: pressure-sum's max |E - E0|/KE0 {coarse:.3e} \
+             at dt, {fine:.3e} at dt/2, ratio {ratio:.2}; expected >= {SHRINKS} (an \
+             integrator's error; a form's gives ~1)"
+        );
+        let (coarse, fine, ratio) =
+            refinement_ratio(SUMMATION, PressureForm::PressureSum, integrator);
+        assert!(
+            ratio < SHRINKS,
+            "summation density (the control), {integrator:?}: pressure-sum's max |E - E0|/KE0 \
+             {coarse:.3e} at dt, {fine:.3e} at dt/2, ratio {ratio:.2}; expected < {SHRINKS} \
+             (the form's error)"
+        );
+    }
+}
+
+/// The second control, with continuity density itself: form B given the volume-weighted
+/// rate has half the force of its partner (pressure-sum), so its error is the form's and
+/// does not shrink (ratio < [`SHRINKS`]; measured 1.00), and stays above pressure-sum's at
+/// dt/2 by more than 10 times (measured ~570 with leapfrog, ~15 with symplectic Euler). So
+/// the ratio above tells the pairing, not continuity density as such.
+#[test]
+fn continuity_mean_pressure_energy_error_is_the_forms() {
+    for integrator in Integrator::ALL {
+        let (coarse, fine, ratio) =
+            refinement_ratio(CONTINUITY, PressureForm::MeanPressure, integrator);
+        assert!(
+            ratio < SHRINKS,
+            "continuity density, {integrator:?}: form B's max |E - E0|/KE0 {coarse:.3e} at dt, \
+             {fine:.3e} at dt/2, ratio {ratio:.2}; expected < {SHRINKS}"
+        );
+        let pressure_sum =
+            refined_run(CONTINUITY, PressureForm::PressureSum, integrator).max_energy_drift();
+        assert!(
+            fine > 10.0 * pressure_sum,
+            "continuity density, {integrator:?}, dt/2: form B {fine:.3e}, pressure-sum \
+             {pressure_sum:.3e}"
+        );
+    }
+}
+
+/// A continuity run starts from what its relaxation leaves: the blob at rho0 (no surface
+/// deficit), where every pressure is zero, so the relaxation does not move it (residual 0)
+/// and the internal energy `sum m e(rho)` of the stored densities is exactly 0 (e(rho0) = 0).
+/// The summation runs of the same blob start with a surface short of neighbours: recomputed
+/// densities give them a nonzero internal energy, which a continuity run would show too if
+/// its energy were taken from summation densities rather than from its state.
+#[test]
+fn continuity_runs_start_at_rest_density_and_measure_the_state_density() {
+    for r in check().runs.iter().filter(|r| r.density == CONTINUITY) {
+        assert_eq!(r.relaxation_residual, 0.0, "{}", describe(r));
+        assert_eq!(r.scales.internal_energy, 0.0, "{}", describe(r));
+    }
+    for r in check().runs.iter().filter(|r| r.density == SUMMATION) {
+        let ratio = r.scales.internal_energy / r.scales.kinetic_energy;
+        assert!(
+            ratio.abs() > 1e-6,
+            "{}: U(0)/KE(0) = {ratio:.3e}, expected the relaxed surface's nonzero U",
+            describe(r)
+        );
+    }
+}
+
 /// A run that cannot start (here: a disc too small to hold a particle) is a recorded result
-/// with the error's message, not a panic.
+/// with the error's message, not a panic, with either density formulation.
 #[test]
 fn a_failed_run_is_recorded_with_its_message() {
     let config = DriftCheckConfig {
@@ -221,16 +377,20 @@ fn a_failed_run_is_recorded_with_its_message() {
         forms: vec![PressureForm::DensityWeighted],
         kernel_sets: vec![KernelSetName::Cubic],
         integrators: vec![Integrator::Leapfrog],
+        densities: vec![SUMMATION, CONTINUITY],
         viscous_integrators: vec![],
         refinement_forms: vec![],
+        continuity_refinement_forms: vec![],
         ..DriftCheckConfig::new(Size::Quick)
     };
     let check = drift::run(&config, &Progress::hidden());
-    assert_eq!(check.runs.len(), 1);
-    let r = &check.runs[0];
-    let message = r.failure.as_deref().unwrap_or("");
-    assert!(message.contains("no fluid particles"), "{message:?}");
-    assert!(r.samples.is_empty() && r.steps == 0);
+    assert_eq!(check.runs.len(), 2);
+    for (r, density) in check.runs.iter().zip([SUMMATION, CONTINUITY]) {
+        assert_eq!(r.density, density);
+        let message = r.failure.as_deref().unwrap_or("");
+        assert!(message.contains("no fluid particles"), "{message:?}");
+        assert!(r.samples.is_empty() && r.steps == 0);
+    }
 }
 
 /// The report writes both tables (one row per run; one per sample), the plots and the
@@ -246,6 +406,7 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
     let header: Vec<String> = table.headers().unwrap().iter().map(str::to_owned).collect();
     for column in [
         "dim",
+        "density",
         "form",
         "kernel_set",
         "integrator",
@@ -270,7 +431,17 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
     for (record, run) in records.iter().zip(&check.runs) {
         assert_eq!(&record[column("form")], run.form.as_str());
         assert_eq!(&record[column("integrator")], run.integrator.as_str());
-        assert_eq!(&record[column("status")], "completed");
+        let density = match run.density {
+            SUMMATION => "summation",
+            CONTINUITY => "continuity",
+        };
+        assert_eq!(&record[column("density")], density);
+        let status = if run.completed() {
+            "completed"
+        } else {
+            "failed"
+        };
+        assert_eq!(&record[column("status")], status, "{}", describe(run));
         let drift: f64 = record[column("max_rel_momentum_drift")].parse().unwrap();
         assert_eq!(drift, run.max_momentum_drift(), "{}", describe(run));
         assert_eq!(
@@ -286,7 +457,11 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
     let samples: usize = check.runs.iter().map(|r| r.samples.len()).sum();
     assert_eq!(series.into_records().count(), samples);
 
-    for stem in ["momentum_drift", "momentum_drift_energy_2d"] {
+    for stem in [
+        "momentum_drift",
+        "momentum_drift_energy_2d",
+        "momentum_drift_energy_continuity_2d",
+    ] {
         let png = std::fs::read(dir.path().join(format!("plots/{stem}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{stem}.png is not a PNG");
         let svg = std::fs::read_to_string(dir.path().join(format!("plots/{stem}.svg"))).unwrap();
@@ -307,6 +482,24 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
         "{summary}"
     );
     assert!(summary.contains("(the control must fail)"), "{summary}");
+    assert!(
+        summary.contains("| momentum-drift | linear momentum, continuity density: max rel. drift"),
+        "{summary}"
+    );
+    // The pairing verdict, from the refinement runs of both formulations.
+    assert!(
+        summary.contains(
+            "| momentum-drift | pairing, pressure-sum: the density formulation with which its \
+             energy error shrinks with dt (2D wendland-c2, ratio max abs(E - E0) at dt over at \
+             dt/2) | continuity only: "
+        ),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("| momentum-drift | pairing, mean-pressure: the density formulation")
+            && summary.contains(") | neither: "),
+        "{summary}"
+    );
     assert!(!summary.contains("FAIL"), "{summary}");
 }
 
@@ -368,7 +561,11 @@ fn a_nan_control_drift_does_not_pass_the_control_row() {
 /// the verdict.
 #[test]
 fn a_control_that_stops_at_its_first_step_is_counted_as_failing() {
-    let total = check().of_form(PressureForm::NonConservative).count();
+    // The (summation) control row counts the summation control runs.
+    let total = check()
+        .of_density(SUMMATION)
+        .filter(|r| r.form == PressureForm::NonConservative)
+        .count();
     let mut check = check().clone();
     let first = check
         .runs
