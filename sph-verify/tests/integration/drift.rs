@@ -290,24 +290,28 @@ const SHRINKS: f64 = 1.5;
 
 /// The pairing argument (`sph_core::continuity`): pressure-sum with the volume-weighted
 /// continuity equation is variational, so only the integrator's error is left and halving dt
-/// shrinks it, ratio >= [`SHRINKS`] for both integrators (measured: symplectic Euler 2.5,
-/// first order; leapfrog 2.9, not the 4 of second order: the engine's leapfrog integrates
-/// this pairing at order ~1.3, ratios 2.3 to 2.8 over four halvings, where it gives form A's
-/// mass-weighted pairing 4.0; see the summary's pairing rows). The control is the existing
-/// finding on the same blob: with summation density pressure-sum is not variational, its
-/// error is mostly the form's and shrinks by less than [`SHRINKS`] (measured: leapfrog 1.17;
-/// symplectic Euler 1.37, above 1 because its integrator part is as large as form A's,
-/// ~1e-2).
+/// shrinks it at the integrator's order: ratio >= [`SHRINKS`] for symplectic Euler (first
+/// order) and in the second-order band [3, 6] for leapfrog, the band of form A's test above.
+/// (Before the engine took leapfrog's second density half-step at the new densities, this
+/// pairing measured 2.2 to 2.9 with leapfrog: first order; the band catches that.) The
+/// control is the existing finding on the same blob: with summation density pressure-sum is
+/// not variational, its error is mostly the form's and shrinks by less than [`SHRINKS`]
+/// (measured: leapfrog 1.17; symplectic Euler 1.37, above 1 because its integrator part is as
+/// large as form A's, ~1e-2).
 #[test]
 fn continuity_pressure_sum_energy_error_shrinks_with_dt_and_summation_does_not() {
     for integrator in Integrator::ALL {
         let (coarse, fine, ratio) =
             refinement_ratio(CONTINUITY, PressureForm::PressureSum, integrator);
+        let order_band = match integrator {
+            Integrator::SymplecticEuler => SHRINKS..f64::INFINITY,
+            Integrator::Leapfrog => 3.0..6.0,
+        };
         assert!(
-            ratio >= SHRINKS,
+            order_band.contains(&ratio),
             "continuity density, {integrator:?}: pressure-sum's max |E - E0|/KE0 {coarse:.3e} \
-             at dt, {fine:.3e} at dt/2, ratio {ratio:.2}; expected >= {SHRINKS} (an \
-             integrator's error; a form's gives ~1)"
+             at dt, {fine:.3e} at dt/2, ratio {ratio:.2}; expected in {order_band:?} (the \
+             integrator's order; a form's error gives ~1)"
         );
         let (coarse, fine, ratio) =
             refinement_ratio(SUMMATION, PressureForm::PressureSum, integrator);
