@@ -2,8 +2,8 @@
 //! configuration against it with a control that must fail the same assertion, MeanPressure's
 //! doubled gradient, failures recorded as results, and the report's files.
 
-use sph_core::PressureForm;
 use sph_core::glam::DVec2;
+use sph_core::{DensityFormulation, PressureForm};
 use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
 use sph_verify::checks::hydrostatic::{
     self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, SETTLED_TOLERANCE,
@@ -54,6 +54,7 @@ fn lattice_bound() -> f64 {
 fn case(form: PressureForm) -> ColumnCase {
     ColumnCase {
         dim: 2,
+        density: DensityFormulation::Summation,
         form,
         kernel_set: KernelSetName::Cubic,
         resolution: RESOLUTION,
@@ -210,20 +211,28 @@ fn a_configuration_that_cannot_run_is_recorded_with_its_reason() {
 }
 
 /// The report writes the table with every column the issue names, the profile and order
-/// tables, the plots, and summary rows.
+/// tables, the plots of each density formulation, and summary rows of both.
 #[test]
 fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     let column = Column::water();
-    let runs = [PressureForm::DensityWeighted, PressureForm::MeanPressure]
-        .into_iter()
-        .map(|form| {
-            let case = ColumnCase {
-                resolution: 20,
-                ..case(form)
-            };
-            hydrostatic::run_case(&case, &column, &column, &Progress::hidden())
-        })
-        .collect();
+    let runs = [
+        (DensityFormulation::Summation, PressureForm::DensityWeighted),
+        (DensityFormulation::Summation, PressureForm::MeanPressure),
+        (
+            DensityFormulation::Continuity,
+            PressureForm::DensityWeighted,
+        ),
+    ]
+    .into_iter()
+    .map(|(density, form)| {
+        let case = ColumnCase {
+            resolution: 20,
+            density,
+            ..case(form)
+        };
+        hydrostatic::run_case(&case, &column, &column, &Progress::hidden())
+    })
+    .collect();
     let check = HydrostaticCheck { column, runs };
     let dir = tempfile::tempdir().expect("temporary folder");
     let report = Report::new(dir.path()).expect("report folder");
@@ -236,6 +245,9 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         "plots/hydrostatic_pressure_2d_h20.svg",
         "plots/hydrostatic_convergence.png",
         "plots/hydrostatic_density.svg",
+        "plots/hydrostatic_pressure_2d_h20_continuity.png",
+        "plots/hydrostatic_convergence_continuity.svg",
+        "plots/hydrostatic_density_continuity.png",
         "results/summary.md",
     ] {
         assert!(files.contains(&dir.path().join(name)), "{name} not written");
@@ -245,6 +257,7 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     let header = table.headers().expect("header").clone();
     for column in [
         "dim",
+        "density",
         "form",
         "kernel_set",
         "h_over_dx",
@@ -256,11 +269,16 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         "mean_density_ratio",
         "max_speed_ratio",
         "surface_drift",
+        "compression_ratio",
+        "peak_rise",
     ] {
         assert!(header.iter().any(|h| h == column), "no column {column}");
     }
     let rows: Vec<csv::StringRecord> = table.records().map(|r| r.expect("row")).collect();
-    assert_eq!(rows.len(), 2);
+    assert_eq!(rows.len(), 3);
+    let density = header.iter().position(|h| h == "density").expect("column");
+    let densities: Vec<&str> = rows.iter().map(|r| &r[density]).collect();
+    assert_eq!(densities, ["summation", "summation", "continuity"]);
     let h_over_dx = header
         .iter()
         .position(|h| h == "h_over_dx")
@@ -272,6 +290,21 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     let summary =
         std::fs::read_to_string(dir.path().join("results/summary.md")).expect("summary readable");
     assert!(summary.contains("| hydrostatic | mean-pressure (with the 1/2)"));
+    assert!(summary.contains(
+        "| hydrostatic | continuity density: does continuity density remove the free-surface"
+    ));
+    for (file, column) in [
+        ("hydrostatic_profile.csv", "density_formulation"),
+        ("hydrostatic_order.csv", "density"),
+    ] {
+        let mut table =
+            csv::Reader::from_path(dir.path().join("results").join(file)).expect("table readable");
+        let header = table.headers().expect("header");
+        assert!(
+            header.iter().any(|h| h == column),
+            "{file}: no column {column}"
+        );
+    }
 }
 
 /// `sph-verify hydrostatic --quick` runs the quick variant end to end.
@@ -290,6 +323,7 @@ fn the_quick_hydrostatic_command_writes_its_report() {
     );
     let table =
         std::fs::read_to_string(dir.path().join("results/hydrostatic.csv")).expect("table written");
-    // Quick: 2D at one resolution and 3D at one, 16 configurations each, plus the header.
-    assert_eq!(table.lines().count(), 1 + 2 * 16);
+    // Quick: 2D at one resolution and 3D at one, 16 configurations each, with both density
+    // formulations, plus the header.
+    assert_eq!(table.lines().count(), 1 + 2 * 2 * 16);
 }

@@ -1,4 +1,5 @@
-//! Check 3: the hydrostatic column, every pressure form against every kernel set.
+//! Check 3: the hydrostatic column, every pressure form against every kernel set, with
+//! summation and with continuity density.
 //!
 //! A column of water of height H fills a walled tank of width H/2 (H/2 by H/2 in 3D). It
 //! starts on the lattice at rest density with the lattice mass, under gravity g, with the
@@ -35,6 +36,16 @@
 //! `integral rho^2 dy / integral rho dy`), and its centre of mass is at
 //! `H (e - ln(1 + e)) / e^2` with `e = g H / c^2`, about `H/2 - e H / 3`.
 //!
+//! **Reference of the continuity runs**: their particles start on the uncompressed lattice,
+//! filling the height H, with the density of a compressed column, `rho(p = rho0 g (H - y))`:
+//! the column that density describes has its surface at H, not at `H_s`, and it needs no
+//! motion to hold its pressure. Its pressure differs from the reference's by
+//! `rho0 g (H - H_s)`, about `g H / (2 c^2)` = 0.5 % of `rho0 g H` everywhere, which within h
+//! of the surface is about a third of the pressure there at H/dx = 80 and would be counted as
+//! the scheme's error. The continuity runs' pressure is therefore measured against the exact
+//! column with its surface at H (`rho0 c^2 (exp(g (H - y) / c^2) - 1)`); their mean density
+//! and centre-of-mass drop against the same references as summation density's.
+//!
 //! **Metrics**, over the *core* (fluid particles at least one support radius h from the side
 //! walls) and time-averaged over the window, binned by height in bins of one spacing dx from
 //! the bottom to the initial surface H (particles thrown above it are left out): the relative
@@ -47,6 +58,37 @@
 //! first half of the window to the second; the largest speed in the window against
 //! `sqrt(g H)`. The surface regions are measured from that surface height plus dx/2 (H at the
 //! start): a column that sinks further than the reference is measured at its own surface.
+//! Over the whole run, damping included, the **peak rise**: how far the highest fluid particle
+//! rose above H, in support radii h. The surface is **intact** if it stayed below 1: no
+//! particle left the top layer's support, nor the tank, whose walls end h above the water.
+//!
+//! **Density formulation**: every configuration runs with summation density (the engine's
+//! default, `rho_i = sum_j m_j W_ij`) and with continuity density (`d rho_i/dt` by the
+//! continuity equation that pairs with the pressure form, `sph_core::continuity`), at the same
+//! resolutions and with the same unclamped linear EOS. The continuity runs make two choices:
+//!
+//! - **Fourtakas density diffusion, delta = 0.1** ([`CONTINUITY_DIFFUSION`]): continuity density
+//!   alone accumulates particle-scale density noise (nothing ties the density back to the
+//!   positions), and delta = 0.1 is the usual value (Fourtakas et al. 2019). Of the two
+//!   diffusion terms, Molteni & Colagrossi's is not zero in the hydrostatic density field
+//!   itself: it would diffuse mass up the column, towards the lower density, and so move the
+//!   very equilibrium this check measures. Fourtakas' term subtracts the hydrostatic density
+//!   difference and vanishes on it.
+//! - **Hydrostatic initial density** (`InitialDensity::Hydrostatic`, the scene default):
+//!   `rho(p = rho0 g (H - y))` of the linear EOS. With continuity density the density is a
+//!   state variable, not a function of the positions, so a column started at rho0 would hold
+//!   no pressure until it had compressed by the continuity equation; started hydrostatic, it
+//!   starts within the lattice error of its equilibrium. This also means the positions need
+//!   not compress: the centre-of-mass drop of a continuity column measures how far the
+//!   particles moved, not the compression that its density holds (its mean density starts at
+//!   about the reference's, `1 + g H / (2 c^2)`).
+//!
+//! The free surface is where the two differ most: with summation density a top-layer particle
+//! has about half its neighbours, so its summed density is short of rho0 (0.79 rho0 with the
+//! muller set's poly6 at h = 2 dx) and the unclamped EOS turns that into a tension; with
+//! continuity density the top layer keeps the density it started with, which no neighbour
+//! deficit changes. The report asks whether that removes the summation runs' surface error
+//! and the muller set's blow-up.
 
 mod report;
 
@@ -59,8 +101,8 @@ use crate::report::{Report, ReportError};
 use rayon::prelude::*;
 use sph_core::geometry;
 use sph_core::{
-    Eos, Geometry, Integrator, Kind, Mass, MassRule, Params, Particles, PressureForm, Scene,
-    Solver, TimeStep, Viscosity, lattice_mass,
+    DensityDiffusion, DensityFormulation, Eos, Geometry, InitialDensity, Integrator, Kind, Mass,
+    MassRule, Params, Particles, PressureForm, Scene, Solver, TimeStep, Viscosity, lattice_mass,
 };
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
@@ -79,7 +121,7 @@ impl Check for Hydrostatic {
 
     fn about(&self) -> &'static str {
         "The settled hydrostatic column: pressure against depth for every form and kernel set, \
-         2D at three resolutions and 3D at one"
+         with summation and continuity density, 2D at three resolutions and 3D at one"
     }
 
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
@@ -106,6 +148,16 @@ pub const SOUND_SPEED_FACTOR: f64 = 10.0;
 /// Artificial viscosity alpha of every run (beta = 0), a usual WCSPH value. At rest it adds
 /// nothing to the equilibrium; in the free phase it damps the particle-scale noise.
 pub const ALPHA: f64 = 0.02;
+/// The density diffusion of the continuity-density runs (see the module documentation).
+pub const CONTINUITY_DIFFUSION: DensityDiffusion = DensityDiffusion::Fourtakas { delta: 0.1 };
+
+/// "summation" or "continuity", the name the scene file and the CSV tables use.
+pub fn density_name(density: DensityFormulation) -> &'static str {
+    match density {
+        DensityFormulation::Summation => "summation",
+        DensityFormulation::Continuity => "continuity",
+    }
+}
 
 /// The physical column: height, gravity, rest density (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,8 +201,25 @@ impl Column {
 
     /// The reference pressure at height y, `rho0 c^2 (exp(g (H_s - y) / c^2) - 1)` (Pa).
     pub fn pressure(&self, y: f64) -> f64 {
+        self.pressure_below(self.surface(), y)
+    }
+
+    /// The pressure at height y of the linear-EOS column with its surface at `surface`,
+    /// `rho0 c^2 (exp(g (surface - y) / c^2) - 1)` (Pa).
+    pub fn pressure_below(&self, surface: f64, y: f64) -> f64 {
         let c2 = self.sound_speed * self.sound_speed;
-        self.rho0 * c2 * (self.gravity * (self.surface() - y) / c2).exp_m1()
+        self.rho0 * c2 * (self.gravity * (surface - y) / c2).exp_m1()
+    }
+
+    /// The surface of the reference column a run with `density` is measured against (m):
+    /// the column holding the initial mass, `H_s`, for summation density; the column the
+    /// hydrostatic initial density describes, with its surface at H, for continuity density
+    /// (see the module documentation).
+    pub fn reference_surface(&self, density: DensityFormulation) -> f64 {
+        match density {
+            DensityFormulation::Summation => self.surface(),
+            DensityFormulation::Continuity => self.height,
+        }
     }
 
     /// The reference centre-of-mass height `H (e - ln(1 + e)) / e^2`, `e = g H / c^2` (m).
@@ -181,11 +250,14 @@ impl Column {
     }
 }
 
-/// One configuration: dimension, pressure form, kernel set, resolution.
+/// One configuration: dimension, density formulation, pressure form, kernel set, resolution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ColumnCase {
     /// 2 or 3.
     pub dim: usize,
+    /// Summation or continuity density (the latter with [`CONTINUITY_DIFFUSION`] and the
+    /// hydrostatic initial density).
+    pub density: DensityFormulation,
     /// The pressure form.
     pub form: PressureForm,
     /// The kernel set.
@@ -206,8 +278,10 @@ impl ColumnCase {
     }
 
     /// The scene: the column in its tank (walls one support radius above the water, enough
-    /// layers to cover h), with the case's form and kernel set and the check's fixed choices.
+    /// layers to cover h), with the case's density formulation, form and kernel set and the
+    /// check's fixed choices.
     pub fn scene(&self, column: &Column) -> Scene {
+        let continuity = self.density == DensityFormulation::Continuity;
         let dx = self.spacing(column.height);
         let h = H_OVER_DX * dx;
         let crossing = column.crossing_time();
@@ -241,10 +315,13 @@ impl ColumnCase {
                     min_dt: None,
                 },
                 integrator: Integrator::SymplecticEuler,
+                density: self.density,
+                density_diffusion: continuity.then_some(CONTINUITY_DIFFUSION),
                 ..Params::default()
             },
             limits: Default::default(),
-            initial_density: Default::default(),
+            // Used by continuity density only.
+            initial_density: InitialDensity::Hydrostatic,
         }
     }
 
@@ -377,6 +454,10 @@ pub struct ColumnMetrics {
     pub max_speed_ratio: f64,
     /// Mean kinetic energy in the window over the elastic energy `M g^2 H^2 / (6 c^2)`.
     pub kinetic_ratio: f64,
+    /// The highest any fluid particle rose over the whole run (damping included) above the
+    /// initial surface H, over the support radius h. Below 1 no particle left the top layer's
+    /// support or the tank (whose walls end h above the water): the surface stayed intact.
+    pub peak_rise: f64,
 }
 
 /// One run of one configuration.
@@ -403,12 +484,15 @@ pub struct HydrostaticCheckConfig {
     pub resolutions_2d: Vec<usize>,
     /// H/dx of the 3D runs.
     pub resolutions_3d: Vec<usize>,
+    /// The density formulations, each run at every resolution.
+    pub densities: Vec<DensityFormulation>,
     /// The physical column.
     pub column: Column,
 }
 
 impl HydrostaticCheckConfig {
     /// Full: 2D at H/dx = 20, 40, 80 and 3D at 16. [`Size::Quick`]: 2D at 20 and 3D at 10.
+    /// Both density formulations at each.
     pub fn new(size: Size) -> Self {
         let (resolutions_2d, resolutions_3d) = match size {
             Size::Quick => (vec![20], vec![10]),
@@ -417,24 +501,31 @@ impl HydrostaticCheckConfig {
         Self {
             resolutions_2d,
             resolutions_3d,
+            densities: vec![
+                DensityFormulation::Summation,
+                DensityFormulation::Continuity,
+            ],
             column: Column::water(),
         }
     }
 
-    /// Every configuration: dimension x resolution x kernel set x form.
+    /// Every configuration: density x dimension x resolution x kernel set x form.
     pub fn cases(&self) -> Vec<ColumnCase> {
         let dims = [(2, &self.resolutions_2d), (3, &self.resolutions_3d)];
         let mut cases = Vec::new();
-        for (dim, resolutions) in dims {
-            for &resolution in resolutions {
-                for kernel_set in KernelSetName::ALL {
-                    for form in PressureForm::ALL {
-                        cases.push(ColumnCase {
-                            dim,
-                            form,
-                            kernel_set,
-                            resolution,
-                        });
+        for &density in &self.densities {
+            for (dim, resolutions) in dims {
+                for &resolution in resolutions {
+                    for kernel_set in KernelSetName::ALL {
+                        for form in PressureForm::ALL {
+                            cases.push(ColumnCase {
+                                dim,
+                                density,
+                                form,
+                                kernel_set,
+                                resolution,
+                            });
+                        }
                     }
                 }
             }
@@ -515,9 +606,9 @@ impl HalfWindow {
     }
 }
 
-/// The time-averaged profile of `sums`' bins, with the reference pressure at each bin's
-/// mean height.
-fn profile(sums: &[BinSums], reference: &Column) -> Vec<ProfileBin> {
+/// The time-averaged profile of `sums`' bins, with the pressure of the reference column with
+/// its surface at `surface` at each bin's mean height.
+fn profile(sums: &[BinSums], reference: &Column, surface: f64) -> Vec<ProfileBin> {
     sums.iter()
         .filter(|b| b.count > 0)
         .map(|b| {
@@ -526,16 +617,18 @@ fn profile(sums: &[BinSums], reference: &Column) -> Vec<ProfileBin> {
                 y: b.y / n,
                 pressure: b.pressure / n,
                 density: b.density / n,
-                reference: reference.pressure(b.y / n),
+                reference: reference.pressure_below(surface, b.y / n),
             }
         })
         .collect()
 }
 
-/// The averaging window: its two halves, and the largest speed seen in it.
+/// The averaging window: its two halves, the largest speed seen in it, and the highest
+/// fluid particle of the whole run.
 struct Window {
     halves: [HalfWindow; 2],
     max_speed: f64,
+    peak_height: f64,
 }
 
 impl Window {
@@ -693,6 +786,7 @@ impl<V: Vector> Runner<V> {
         let mut window = Window {
             halves: [HalfWindow::new(bins), HalfWindow::new(bins)],
             max_speed: 0.0,
+            peak_height: f64::NEG_INFINITY,
         };
         while solver.time() < scene.end_time {
             let report = solver
@@ -702,6 +796,7 @@ impl<V: Vector> Runner<V> {
             if report.step <= estimate {
                 progress.inc(1);
             }
+            window.peak_height = window.peak_height.max(self.highest_fluid());
             if report.time < damp_until {
                 let factor = (-gamma * report.dt).exp();
                 for (v, kind) in self.particles.velocity.iter_mut().zip(&self.particles.kind) {
@@ -719,6 +814,17 @@ impl<V: Vector> Runner<V> {
             return Err("the run ended before its averaging window".into());
         }
         Ok(window)
+    }
+
+    /// The height of the highest fluid particle (m).
+    fn highest_fluid(&self) -> f64 {
+        let p = &self.particles;
+        p.position
+            .iter()
+            .zip(&p.kind)
+            .filter(|(_, kind)| **kind == Kind::Fluid)
+            .map(|(x, _)| x.component(1))
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Adds the current state to one half-window's sums and returns the largest fluid speed.
@@ -767,14 +873,16 @@ impl<V: Vector> Runner<V> {
         max_speed
     }
 
-    /// The window's averages against the reference column.
+    /// The window's averages against the reference column (its pressure with the surface
+    /// [`Column::reference_surface`] of the run's density formulation).
     fn measure(
         &self,
         window: &Window,
         simulated: &Column,
         reference: &Column,
     ) -> (ColumnMetrics, Vec<ProfileBin>) {
-        let profile = profile(&window.bins(), reference);
+        let surface = reference.reference_surface(self.params.density);
+        let profile = profile(&window.bins(), reference, surface);
         let samples = window.samples();
         let surface_height = window.sum(|h| h.surface) / samples;
         let h = self.params.h;
@@ -802,6 +910,7 @@ impl<V: Vector> Runner<V> {
             kinetic_ratio: window.sum(|h| h.kinetic)
                 / samples
                 / (self.mass * simulated.elastic_energy_per_mass()),
+            peak_rise: (window.peak_height - simulated.height) / h,
         };
         (metrics, profile)
     }
@@ -847,7 +956,33 @@ fn least_squares_slope(points: impl Iterator<Item = (f64, f64)> + Clone) -> f64 
 }
 
 impl HydrostaticCheck {
-    /// The runs of one dimension, form and kernel set, by resolution.
+    /// The runs with one density formulation, in the same order (the check as it would have
+    /// been with that formulation alone).
+    pub fn with_density(&self, density: DensityFormulation) -> HydrostaticCheck {
+        HydrostaticCheck {
+            column: self.column,
+            runs: self
+                .runs
+                .iter()
+                .filter(|r| r.case.density == density)
+                .cloned()
+                .collect(),
+        }
+    }
+
+    /// The density formulations run, in run order.
+    pub fn densities(&self) -> Vec<DensityFormulation> {
+        let mut densities: Vec<DensityFormulation> = Vec::new();
+        for run in &self.runs {
+            if !densities.contains(&run.case.density) {
+                densities.push(run.case.density);
+            }
+        }
+        densities
+    }
+
+    /// The runs of one dimension, form and kernel set, by resolution (of every density
+    /// formulation the check holds: see [`Self::with_density`]).
     pub fn of(
         &self,
         dim: usize,

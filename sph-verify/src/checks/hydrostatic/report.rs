@@ -1,13 +1,13 @@
 //! The hydrostatic check's tables, plots and summary rows.
 
 use super::{
-    Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, NAME, Outcome,
-    SETTLED_TOLERANCE, convergence_order,
+    CONTINUITY_DIFFUSION, Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX,
+    HydrostaticCheck, NAME, Outcome, SETTLED_TOLERANCE, convergence_order, density_name,
 };
 use crate::plot::{Figure, Panel, Series};
 use crate::report::{Report, ReportError, SummaryRow, Verdict, form_colour};
 use serde::Serialize;
-use sph_core::PressureForm;
+use sph_core::{DensityFormulation, PressureForm};
 use sph_kernels::KernelSetName;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -56,6 +56,8 @@ impl Region {
 #[derive(Debug, Serialize)]
 struct RunRow {
     dim: usize,
+    /// "summation" or "continuity".
+    density: &'static str,
     form: &'static str,
     kernel_set: KernelSetName,
     h_over_dx: f64,
@@ -77,6 +79,8 @@ struct RunRow {
     profile_change: f64,
     max_speed_ratio: f64,
     kinetic_ratio: f64,
+    /// The highest rise of a fluid particle above H over the run, over h.
+    peak_rise: f64,
     /// Why a run failed (empty otherwise).
     reason: String,
 }
@@ -87,6 +91,7 @@ impl RunRow {
         let get = |f: fn(&ColumnMetrics) -> f64| m.as_ref().map_or(f64::NAN, f);
         Self {
             dim: run.case.dim,
+            density: density_name(run.case.density),
             form: run.case.form.as_str(),
             kernel_set: run.case.kernel_set,
             h_over_dx: H_OVER_DX,
@@ -107,6 +112,7 @@ impl RunRow {
             profile_change: get(|m| m.profile_change),
             max_speed_ratio: get(|m| m.max_speed_ratio),
             kinetic_ratio: get(|m| m.kinetic_ratio),
+            peak_rise: get(|m| m.peak_rise),
             reason: match &run.outcome {
                 Outcome::Failed { reason } => reason.clone(),
                 _ => String::new(),
@@ -119,6 +125,8 @@ impl RunRow {
 #[derive(Debug, Serialize)]
 struct ProfileRow {
     dim: usize,
+    /// "summation" or "continuity" (the column `density` is the bin's mean density).
+    density_formulation: &'static str,
     form: &'static str,
     kernel_set: KernelSetName,
     resolution: usize,
@@ -133,6 +141,8 @@ struct ProfileRow {
 /// One row of `hydrostatic_order.csv`: the fitted order over the 2D resolutions.
 #[derive(Debug, Serialize)]
 struct OrderRow {
+    /// "summation" or "continuity".
+    density: &'static str,
     form: &'static str,
     kernel_set: KernelSetName,
     region: &'static str,
@@ -156,16 +166,50 @@ pub fn write_hydrostatic_report(
         report.write_csv("hydrostatic_profile.csv", profile_rows(check))?,
         report.write_csv("hydrostatic_order.csv", order_rows(check))?,
     ];
-    for (dim, resolution) in configurations(check) {
+    // One set of figures per density formulation: summation's under the names they had
+    // before continuity density was added, continuity's with a suffix.
+    for density in check.densities() {
+        let one = check.with_density(density);
+        let suffix = match density {
+            DensityFormulation::Summation => "",
+            DensityFormulation::Continuity => "_continuity",
+        };
+        for (dim, resolution) in configurations(&one) {
+            files.extend(report.save_figure(
+                &format!("hydrostatic_pressure_{dim}d_h{resolution}{suffix}"),
+                &pressure_figure(&one, dim, resolution),
+            )?);
+        }
         files.extend(report.save_figure(
-            &format!("hydrostatic_pressure_{dim}d_h{resolution}"),
-            &pressure_figure(check, dim, resolution),
+            &format!("hydrostatic_convergence{suffix}"),
+            &convergence_figure(&one),
+        )?);
+        files.extend(report.save_figure(
+            &format!("hydrostatic_density{suffix}"),
+            &density_figure(&one),
         )?);
     }
-    files.extend(report.save_figure("hydrostatic_convergence", &convergence_figure(check))?);
-    files.extend(report.save_figure("hydrostatic_density", &density_figure(check))?);
-    files.push(report.update_summary(NAME, &summary_rows(check))?);
+    let mut rows = summary_rows(&check.with_density(DensityFormulation::Summation));
+    rows.extend(continuity_rows(check));
+    files.push(report.update_summary(NAME, &rows)?);
     Ok(files)
+}
+
+/// The density formulation of a figure's runs, for its title: ", summation density" or
+/// ", continuity density (Fourtakas diffusion, delta = 0.1)".
+fn density_title(check: &HydrostaticCheck) -> String {
+    let names: Vec<String> = check
+        .densities()
+        .into_iter()
+        .map(|d| match d {
+            DensityFormulation::Summation => "summation density".to_owned(),
+            DensityFormulation::Continuity => format!(
+                "continuity density (Fourtakas diffusion, delta = {})",
+                CONTINUITY_DIFFUSION.delta()
+            ),
+        })
+        .collect();
+    format!(", {}", names.join(" and "))
 }
 
 /// The finest resolution run in `dim` dimensions.
@@ -224,6 +268,7 @@ fn profile_rows(check: &HydrostaticCheck) -> impl Iterator<Item = ProfileRow> + 
     check.runs.iter().flat_map(move |run| {
         run.profile.iter().map(move |b| ProfileRow {
             dim: run.case.dim,
+            density_formulation: density_name(run.case.density),
             form: run.case.form.as_str(),
             kernel_set: run.case.kernel_set,
             resolution: run.case.resolution,
@@ -253,21 +298,25 @@ fn error_points(
 
 fn order_rows(check: &HydrostaticCheck) -> Vec<OrderRow> {
     let mut rows = Vec::new();
-    for kernel_set in KernelSetName::ALL {
-        for form in PressureForm::ALL {
-            for region in Region::ALL {
-                let points = error_points(check, form, kernel_set, region);
-                let join = |f: &dyn Fn(&(f64, f64)) -> String| {
-                    points.iter().map(f).collect::<Vec<_>>().join(" ")
-                };
-                rows.push(OrderRow {
-                    form: form.as_str(),
-                    kernel_set,
-                    region: region.as_str(),
-                    resolutions: join(&|p| format!("{:.0}", 1.0 / p.0)),
-                    errors: join(&|p| format!("{:.4e}", p.1)),
-                    order: convergence_order(&points),
-                });
+    for density in check.densities() {
+        let one = check.with_density(density);
+        for kernel_set in KernelSetName::ALL {
+            for form in PressureForm::ALL {
+                for region in Region::ALL {
+                    let points = error_points(&one, form, kernel_set, region);
+                    let join = |f: &dyn Fn(&(f64, f64)) -> String| {
+                        points.iter().map(f).collect::<Vec<_>>().join(" ")
+                    };
+                    rows.push(OrderRow {
+                        density: density_name(density),
+                        form: form.as_str(),
+                        kernel_set,
+                        region: region.as_str(),
+                        resolutions: join(&|p| format!("{:.0}", 1.0 / p.0)),
+                        errors: join(&|p| format!("{:.4e}", p.1)),
+                        order: convergence_order(&points),
+                    });
+                }
             }
         }
     }
@@ -279,14 +328,17 @@ fn order_rows(check: &HydrostaticCheck) -> Vec<OrderRow> {
 fn pressure_figure(check: &HydrostaticCheck, dim: usize, resolution: usize) -> Figure {
     let column = check.column;
     let scale = column.pressure_scale();
+    // The reference surface of the figure's runs (one density formulation per figure).
+    let density = check.densities().first().copied().unwrap_or_default();
+    let surface = column.reference_surface(density);
     let reference = Series {
         label: "exact (linear EOS)".into(),
         points: (0..=50)
             .map(|i| {
-                let y = column.surface() * i as f64 / 50.0;
+                let y = surface * i as f64 / 50.0;
                 (
                     (column.height - y) / column.height,
-                    column.pressure(y) / scale,
+                    column.pressure_below(surface, y) / scale,
                 )
             })
             .collect(),
@@ -325,7 +377,8 @@ fn pressure_figure(check: &HydrostaticCheck, dim: usize, resolution: usize) -> F
         .collect();
     Figure {
         title: format!(
-            "Hydrostatic column, {dim}D, H/dx = {resolution}, h = {H_OVER_DX} dx: time-averaged pressure (outcome in brackets)"
+            "Hydrostatic column, {dim}D, H/dx = {resolution}, h = {H_OVER_DX} dx{}: time-averaged pressure (outcome in brackets)",
+            density_title(check)
         ),
         panels,
         columns: 2,
@@ -365,9 +418,10 @@ fn convergence_figure(check: &HydrostaticCheck) -> Figure {
         }
     }
     Figure {
-        title:
-            "Hydrostatic pressure error of the settled runs against resolution (2D; slope = order)"
-                .into(),
+        title: format!(
+            "Hydrostatic pressure error of the settled runs against resolution (2D{}; slope = order)",
+            density_title(check)
+        ),
         panels,
         columns: KernelSetName::ALL.len(),
     }
@@ -413,8 +467,10 @@ fn density_figure(check: &HydrostaticCheck) -> Figure {
         })
         .collect();
     Figure {
-        title: "Mean density of the column (core particles, time-averaged; unstable runs left out)"
-            .into(),
+        title: format!(
+            "Mean density of the column (core particles, time-averaged; unstable runs left out{})",
+            density_title(check)
+        ),
         panels,
         columns: 2,
     }
@@ -643,16 +699,7 @@ fn form_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
             Some(b / a).filter(|x| x.is_finite())
         })
         .collect();
-    ratios.sort_by(f64::total_cmp);
-    let measured = match (ratios.first(), ratios.last()) {
-        (Some(lo), Some(hi)) => format!(
-            "median {:.2}, range {lo:.2} to {hi:.2}; lower in {} of {}",
-            (ratios[(ratios.len() - 1) / 2] + ratios[ratios.len() / 2]) / 2.0,
-            ratios.iter().filter(|&&x| x < 1.0).count(),
-            ratios.len()
-        ),
-        _ => "no configuration where both settled".into(),
-    };
+    let measured = ratio_summary(&mut ratios);
     row(
         format!(
             "pressure-sum / density-weighted rel. L2 pressure error {}, every configuration \
@@ -662,6 +709,20 @@ fn form_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
         measured,
         "below 1: pressure-sum (form B without the 1/2) more accurate".into(),
     )
+}
+
+/// "median 1.00, range 0.87 to 1.81; lower in 3 of 8" of the ratios (sorted in place).
+fn ratio_summary(ratios: &mut [f64]) -> String {
+    ratios.sort_by(f64::total_cmp);
+    match (ratios.first(), ratios.last()) {
+        (Some(lo), Some(hi)) => format!(
+            "median {:.2}, range {lo:.2} to {hi:.2}; lower in {} of {}",
+            (ratios[(ratios.len() - 1) / 2] + ratios[ratios.len() / 2]) / 2.0,
+            ratios.iter().filter(|&&x| x < 1.0).count(),
+            ratios.len()
+        ),
+        _ => "no configuration where both settled".into(),
+    }
 }
 
 /// "settled 40, moving 12, unstable 10, failed 2 of 64: unstable ...".
@@ -704,4 +765,297 @@ fn outcome_counts(check: &HydrostaticCheck) -> String {
         );
     }
     text
+}
+
+/// The forms of the free-surface finding, forms A and pressure-sum: mean-pressure's surface
+/// error is that of its doubled gradient, the non-conservative control's that of its
+/// instability.
+const SURFACE_FORMS: [PressureForm; 2] = [PressureForm::DensityWeighted, PressureForm::PressureSum];
+
+/// A continuity-density finding.
+fn continuity_row(item: String, measured: String, criterion: String) -> SummaryRow {
+    row(format!("continuity density: {item}"), measured, criterion)
+}
+
+/// The surface stayed intact over the whole run: no fluid particle rose h above H.
+fn intact(run: &ColumnRun) -> bool {
+    run.metrics.is_some_and(|m| m.peak_rise < 1.0)
+}
+
+/// The run of `check` with `case`'s configuration but the density formulation `density`.
+fn counterpart<'a>(
+    check: &'a HydrostaticCheck,
+    case: &ColumnCase,
+    density: DensityFormulation,
+) -> Option<&'a ColumnRun> {
+    check
+        .runs
+        .iter()
+        .find(|r| r.case == ColumnCase { density, ..*case })
+}
+
+/// The continuity-density rows, each against the summation runs of the same configuration.
+fn continuity_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
+    let continuity = check.with_density(DensityFormulation::Continuity);
+    if continuity.runs.is_empty() {
+        return Vec::new();
+    }
+    let summation = check.with_density(DensityFormulation::Summation);
+    let mut rows = vec![
+        continuity_row(
+            format!(
+                "outcomes of all configurations (Fourtakas diffusion delta = {}, hydrostatic \
+                 initial density, pressure against the exact column with its surface at H; \
+                 settled and unstable as for summation density; surface intact: no fluid \
+                 particle rose h above H over the whole run)",
+                CONTINUITY_DIFFUSION.delta()
+            ),
+            format!(
+                "{}; surface intact in {} of {} (summation density: {} of {})",
+                outcome_counts(&continuity),
+                continuity.runs.iter().filter(|r| intact(r)).count(),
+                continuity.runs.len(),
+                summation.runs.iter().filter(|r| intact(r)).count(),
+                summation.runs.len(),
+            ),
+            "reported".into(),
+        ),
+        settle_row(&summation, &continuity),
+    ];
+    rows.extend(Region::ALL.map(|region| density_ratio_row(check, region)));
+    if let Some(resolution) = finest(&continuity, 2) {
+        rows.extend(
+            Region::ALL.map(|region| finest_region_row(check, &continuity, resolution, region)),
+        );
+        rows.push(column_shape_row(check, &continuity, resolution));
+    }
+    rows.push(tension_row(&summation, &continuity));
+    rows
+}
+
+/// Per kernel set and form: how many configurations settled with continuity density, and with
+/// summation density.
+fn settle_row(summation: &HydrostaticCheck, continuity: &HydrostaticCheck) -> SummaryRow {
+    let count = |check: &HydrostaticCheck, form, kernel_set| {
+        let runs: Vec<&ColumnRun> = check
+            .runs
+            .iter()
+            .filter(|r| r.case.form == form && r.case.kernel_set == kernel_set)
+            .collect();
+        let settled = runs
+            .iter()
+            .filter(|r| r.outcome == Outcome::Settled)
+            .count();
+        format!("{settled}/{}", runs.len())
+    };
+    let parts: Vec<String> = KernelSetName::ALL
+        .iter()
+        .map(|&kernel_set| {
+            let forms: Vec<String> = PressureForm::ALL
+                .iter()
+                .map(|&form| {
+                    format!(
+                        "{form} {} ({})",
+                        count(continuity, form, kernel_set),
+                        count(summation, form, kernel_set)
+                    )
+                })
+                .collect();
+            format!("{kernel_set}: {}", forms.join(", "))
+        })
+        .collect();
+    continuity_row(
+        "configurations settled per kernel set and form, continuity (summation) density".into(),
+        parts.join("; "),
+        format!("settled: half-window profiles within {SETTLED_TOLERANCE} rho0 g H"),
+    )
+}
+
+/// The continuity error over the summation error in `region`, over every configuration in
+/// which both settled: median and range.
+fn density_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
+    let mut ratios: Vec<f64> = check
+        .runs
+        .iter()
+        .filter(|r| r.case.density == DensityFormulation::Continuity)
+        .filter_map(|r| {
+            let c = region.error(&settled(r)?);
+            let s = region.error(&settled(counterpart(
+                check,
+                &r.case,
+                DensityFormulation::Summation,
+            )?)?);
+            Some(c / s).filter(|x| x.is_finite())
+        })
+        .collect();
+    continuity_row(
+        format!(
+            "continuity / summation rel. L2 pressure error {}, every configuration (form, \
+             kernel set, dimension, resolution) where both settled",
+            region.description()
+        ),
+        ratio_summary(&mut ratios),
+        "below 1: continuity density more accurate".into(),
+    )
+}
+
+/// "0.123" for a settled run, "0.123 (moving)" for one still moving, else its outcome.
+fn error_text(run: Option<&ColumnRun>, region: Region) -> String {
+    let Some(run) = run else { return "-".into() };
+    match (reached_window(run), &run.outcome) {
+        (Some(m), Outcome::Settled) => format!("{:.3}", region.error(&m)),
+        (Some(m), outcome) => format!("{:.3} ({})", region.error(&m), outcome.as_str()),
+        (None, outcome) => outcome.as_str().to_owned(),
+    }
+}
+
+/// The error in `region` of each compared form at the finest 2D resolution, continuity
+/// density against summation density, per kernel set.
+fn finest_region_row(
+    check: &HydrostaticCheck,
+    continuity: &HydrostaticCheck,
+    resolution: usize,
+    region: Region,
+) -> SummaryRow {
+    let parts: Vec<String> = KernelSetName::ALL
+        .iter()
+        .map(|&kernel_set| {
+            let forms: Vec<String> = COMPARED
+                .iter()
+                .map(|&form| {
+                    let c = run_at(continuity, form, kernel_set, resolution);
+                    let s =
+                        c.and_then(|c| counterpart(check, &c.case, DensityFormulation::Summation));
+                    format!("{} vs {}", error_text(c, region), error_text(s, region))
+                })
+                .collect();
+            format!("{kernel_set}: {}", forms.join(" / "))
+        })
+        .collect();
+    continuity_row(
+        format!(
+            "rel. L2 pressure error {}, 2D H/dx = {resolution}, continuity vs summation \
+             (density-weighted / mean-pressure / pressure-sum)",
+            region.description()
+        ),
+        parts.join("; "),
+        "exact linear-EOS column; lower is better; a run still moving is marked".into(),
+    )
+}
+
+/// Mean density, surface drift and centre-of-mass drop over the exact column's at the finest
+/// 2D resolution, continuity against summation, for forms A and pressure-sum.
+fn column_shape_row(
+    check: &HydrostaticCheck,
+    continuity: &HydrostaticCheck,
+    resolution: usize,
+) -> SummaryRow {
+    let mut parts = Vec::new();
+    for kernel_set in KernelSetName::ALL {
+        for form in SURFACE_FORMS {
+            let Some(c) = run_at(continuity, form, kernel_set, resolution) else {
+                continue;
+            };
+            let s = counterpart(check, &c.case, DensityFormulation::Summation);
+            let text = |run: Option<&ColumnRun>| match run.and_then(reached_window) {
+                Some(m) => format!(
+                    "rho/rho0 {:.4}, drift {:+.1e} H, drop x{:.2}",
+                    m.mean_density_ratio, m.surface_drift, m.compression_ratio
+                ),
+                None => run.map_or("-", |r| r.outcome.as_str()).to_owned(),
+            };
+            parts.push(format!(
+                "{kernel_set} {form}{}: {} vs {}",
+                outcomes_unless_settled(&[Some(c), s].into_iter().flatten().collect::<Vec<_>>()),
+                text(Some(c)),
+                text(s)
+            ));
+        }
+    }
+    continuity_row(
+        format!(
+            "mean density, surface drift over the window and centre-of-mass drop / exact, 2D \
+             H/dx = {resolution}, continuity vs summation"
+        ),
+        parts.join("; "),
+        format!(
+            "exact: mean rho/rho0 {:.4}, drift 0, drop 1 (a continuity column starts at the \
+             hydrostatic density, so it need not move to hold its pressure: drop 0 is its \
+             equilibrium)",
+            check.column.mean_density_ratio()
+        ),
+    )
+}
+
+/// The verdict on "continuity density removes the free-surface tension", by the rule in the
+/// row's item.
+fn tension_row(summation: &HydrostaticCheck, continuity: &HydrostaticCheck) -> SummaryRow {
+    let broken: Vec<String> = continuity
+        .runs
+        .iter()
+        .filter(|r| r.case.form.conserves_momentum())
+        .filter(|r| !intact(r) || !matches!(r.outcome, Outcome::Settled | Outcome::Moving { .. }))
+        .map(|r| {
+            format!(
+                "{}D/{}/{}/{}: {}{}",
+                r.case.dim,
+                r.case.resolution,
+                r.case.kernel_set,
+                r.case.form,
+                r.outcome.as_str(),
+                if intact(r) { "" } else { ", surface broken" }
+            )
+        })
+        .collect();
+    let surface_errors = |check: &HydrostaticCheck| -> Vec<f64> {
+        let mut errors: Vec<f64> = check
+            .runs
+            .iter()
+            .filter(|r| SURFACE_FORMS.contains(&r.case.form))
+            .filter_map(|r| Some(settled(r)?.l2_surface))
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        errors
+    };
+    let (c, s) = (surface_errors(continuity), surface_errors(summation));
+    let range = |e: &[f64]| match (e.first(), e.last()) {
+        (Some(lo), Some(hi)) => format!("{lo:.3} to {hi:.3} ({} runs)", e.len()),
+        _ => "no settled run".into(),
+    };
+    let intact_all = broken.is_empty();
+    let below = match (c.last(), s.first()) {
+        (Some(worst), Some(best)) => worst < best,
+        _ => false,
+    };
+    let verdict = match (intact_all, below) {
+        (true, true) => "removed",
+        (false, false) => "not removed",
+        _ => "partly removed",
+    };
+    let measured = format!(
+        "(a) {}{}; (b) {}: surface error with continuity {} against summation {}; {verdict}",
+        if intact_all { "yes" } else { "no" },
+        if intact_all {
+            String::new()
+        } else {
+            format!(" ({})", broken.join(", "))
+        },
+        if below { "yes" } else { "no" },
+        range(&c),
+        range(&s),
+    );
+    continuity_row(
+        "does continuity density remove the free-surface tension finding? Rule, stated before \
+         the numbers: removed if (a) every run of a conservative form (all but the \
+         non-conservative control; every kernel set, muller included, dimension and \
+         resolution) keeps its surface intact and is neither unstable nor failed, and (b) \
+         the largest surface error of the settled form-A and pressure-sum runs with \
+         continuity density is below the smallest with summation density; partly removed if \
+         one of (a), (b) holds"
+            .into(),
+        measured,
+        "the summation-density finding: the muller set thrown apart, forms A and pressure-sum \
+         off by 11 % to 45 % near the surface"
+            .into(),
+    )
 }
