@@ -1,9 +1,10 @@
 //! The hydrostatic column: the reference solution, the settled profile of the best
 //! configuration against it with a control that must fail the same assertion, MeanPressure's
-//! doubled gradient, failures recorded as results, and the report's files.
+//! doubled gradient, the muller column that continuity density holds together and summation
+//! density throws apart, failures recorded as results, and the report's files.
 
 use sph_core::glam::DVec2;
-use sph_core::{DensityFormulation, PressureForm};
+use sph_core::{DensityFormulation, Kind, PressureForm, Solver, Vector};
 use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
 use sph_verify::checks::hydrostatic::{
     self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, SETTLED_TOLERANCE,
@@ -183,6 +184,133 @@ fn mean_pressure_holds_twice_the_pressure_gradient() {
     assert!(
         !band.contains(&control),
         "pressure-sum: {control:.3} in {band:.3?}"
+    );
+}
+
+/// What became of an undamped column: its largest fluid speed and how many fluid particles
+/// left the tank, up to the end or to the first step that broke the bound.
+#[derive(Debug)]
+struct Excursion {
+    /// The largest fluid speed at any step (m/s).
+    max_speed: f64,
+    /// The most fluid particles outside the tank at any step.
+    escaped: usize,
+    /// Why the run stopped with an error, if it did.
+    error: Option<String>,
+    /// Steps taken.
+    steps: u64,
+    /// The time reached (s).
+    time: f64,
+}
+
+impl Excursion {
+    /// Inside the tank, without error, no fluid particle faster than `bound` (m/s).
+    fn held(&self, bound: f64) -> bool {
+        self.error.is_none() && self.escaped == 0 && self.max_speed <= bound
+    }
+}
+
+/// Runs the check's muller column at H/dx = [`RESOLUTION`] with `form` and `density` from rest
+/// for `duration` (s), with no damping (a harder test than the check's, which damps first), and
+/// records its largest speed and the fluid particles outside the tank (below the floor,
+/// beyond a side wall, or above the walls' top, H + h); it stops at the first step at which
+/// the column no longer [`Excursion::held`] the speed `bound`.
+fn undamped_muller_column(
+    form: PressureForm,
+    density: DensityFormulation,
+    duration: f64,
+    bound: f64,
+) -> Excursion {
+    let column = Column::water();
+    let case = ColumnCase {
+        density,
+        kernel_set: KernelSetName::Muller,
+        ..case(form)
+    };
+    let scene = case.scene(&column);
+    let mut particles = scene.build::<DVec2>().expect("the check's scene builds");
+    let params = scene.params;
+    let (width, top) = (case.width(column.height), column.height + params.h);
+    let mut solver = Solver::<DVec2>::new(&params).expect("valid parameters");
+    let mut excursion = Excursion {
+        max_speed: 0.0,
+        escaped: 0,
+        error: None,
+        steps: 0,
+        time: 0.0,
+    };
+    while solver.time() < duration && excursion.held(bound) {
+        if let Err(e) = solver.step(&mut particles, &params) {
+            excursion.error = Some(e.to_string());
+            break;
+        }
+        excursion.steps += 1;
+        let mut escaped = 0;
+        for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
+            excursion.max_speed = excursion.max_speed.max(particles.velocity[i].length());
+            let x = particles.position[i];
+            if !(0.0..=width).contains(&x.component(0)) || !(0.0..=top).contains(&x.component(1)) {
+                escaped += 1;
+            }
+        }
+        excursion.escaped = excursion.escaped.max(escaped);
+        excursion.time = solver.time();
+    }
+    excursion
+}
+
+/// The speed bound of a column that holds its surface: free fall through one support radius,
+/// `sqrt(2 g h)` (a fraction `sqrt(h/H)` = 0.22 of the free fall from the full height at
+/// H/dx = 40). The column starts at rest and near its equilibrium, so its acoustic motion
+/// carries at most `dp / (rho0 c)` for a pressure error dp, which is `g H / c = 0.1 sqrt(g H)`
+/// even for an error as large as the whole bottom pressure, below the bound
+/// (`sqrt(2 g h) = 0.32 sqrt(g H)`). A particle faster than it has fallen or been thrown,
+/// unsupported, across more than a support radius: the surface came apart.
+fn intact_speed_bound() -> f64 {
+    let column = Column::water();
+    let h = H_OVER_DX * column.height / RESOLUTION as f64;
+    (2.0 * column.gravity * h).sqrt()
+}
+
+/// The stated time: the free-fall time from the full height, `sqrt(2 H / g)` (0.45 s, 14
+/// acoustic crossings H/c, seven periods of the slowest acoustic mode).
+fn excursion_time() -> f64 {
+    let column = Column::water();
+    (2.0 * column.height / column.gravity).sqrt()
+}
+
+/// Issue 10's free-surface claim: with the unclamped linear EOS the muller column (poly6
+/// density, spiky pressure gradient), which summation density throws apart, stays inside its
+/// tank with continuity density (Fourtakas diffusion, hydrostatic start), no fluid particle
+/// faster than [`intact_speed_bound`] over [`excursion_time`], undamped, for forms A and
+/// pressure-sum (each with its paired continuity equation). Control: the same scene with
+/// summation density fails the same assertion (the check's finding: its top layer starts at
+/// 0.79 rho0, under tension).
+#[test]
+fn continuity_density_holds_the_muller_column_that_summation_density_throws_apart() {
+    let (bound, duration) = (intact_speed_bound(), excursion_time());
+    for form in [PressureForm::DensityWeighted, PressureForm::PressureSum] {
+        let run = undamped_muller_column(form, DensityFormulation::Continuity, duration, bound);
+        assert!(
+            run.held(bound) && run.time >= duration,
+            "{form}, continuity density over {duration:.3} s: largest speed {:.4} m/s \
+             against the bound sqrt(2 g h) = {bound:.4} m/s, {} fluid particles out of the \
+             tank, {run:?}",
+            run.max_speed,
+            run.escaped
+        );
+    }
+    let control = undamped_muller_column(
+        PressureForm::DensityWeighted,
+        DensityFormulation::Summation,
+        duration,
+        bound,
+    );
+    assert!(
+        !control.held(bound),
+        "summation density (control) held the muller column over {duration:.3} s: largest \
+         speed {:.4} m/s within the bound {bound:.4} m/s, {control:?}",
+        control.max_speed
     );
 }
 
