@@ -195,21 +195,11 @@ pub fn write_hydrostatic_report(
     Ok(files)
 }
 
-/// The density formulation of a figure's runs, for its title: ", summation density" or
-/// ", continuity density (Fourtakas diffusion, delta = 0.1)".
+/// The density formulation of a figure's runs, for its title (kept short: the titles fill
+/// the figure's width): "summation density" or "continuity density".
 fn density_title(check: &HydrostaticCheck) -> String {
-    let names: Vec<String> = check
-        .densities()
-        .into_iter()
-        .map(|d| match d {
-            DensityFormulation::Summation => "summation density".to_owned(),
-            DensityFormulation::Continuity => format!(
-                "continuity density (Fourtakas diffusion, delta = {})",
-                CONTINUITY_DIFFUSION.delta()
-            ),
-        })
-        .collect();
-    format!(", {}", names.join(" and "))
+    let names: Vec<&str> = check.densities().into_iter().map(density_name).collect();
+    format!("{} density", names.join(" and "))
 }
 
 /// The finest resolution run in `dim` dimensions.
@@ -377,7 +367,7 @@ fn pressure_figure(check: &HydrostaticCheck, dim: usize, resolution: usize) -> F
         .collect();
     Figure {
         title: format!(
-            "Hydrostatic column, {dim}D, H/dx = {resolution}, h = {H_OVER_DX} dx{}: time-averaged pressure (outcome in brackets)",
+            "Hydrostatic column {dim}D, H/dx = {resolution}, h = {H_OVER_DX} dx, {}: mean pressure (outcome)",
             density_title(check)
         ),
         panels,
@@ -419,7 +409,7 @@ fn convergence_figure(check: &HydrostaticCheck) -> Figure {
     }
     Figure {
         title: format!(
-            "Hydrostatic pressure error of the settled runs against resolution (2D{}; slope = order)",
+            "Hydrostatic pressure error of the settled runs, 2D, {} (slope = order)",
             density_title(check)
         ),
         panels,
@@ -468,7 +458,7 @@ fn density_figure(check: &HydrostaticCheck) -> Figure {
         .collect();
     Figure {
         title: format!(
-            "Mean density of the column (core particles, time-averaged; unstable runs left out{})",
+            "Mean core density, {} (time-averaged; unstable runs left out)",
             density_title(check)
         ),
         panels,
