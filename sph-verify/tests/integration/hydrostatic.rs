@@ -1,9 +1,10 @@
 //! The hydrostatic column: the reference solution, the settled profile of the best
 //! configuration against it with a control that must fail the same assertion, MeanPressure's
-//! doubled gradient, failures recorded as results, and the report's files.
+//! doubled gradient, the muller column that continuity density holds together and summation
+//! density throws apart, failures recorded as results, and the report's files.
 
-use sph_core::PressureForm;
 use sph_core::glam::DVec2;
+use sph_core::{DensityFormulation, Kind, PressureForm, Solver, Vector};
 use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
 use sph_verify::checks::hydrostatic::{
     self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, SETTLED_TOLERANCE,
@@ -54,6 +55,7 @@ fn lattice_bound() -> f64 {
 fn case(form: PressureForm) -> ColumnCase {
     ColumnCase {
         dim: 2,
+        density: DensityFormulation::Summation,
         form,
         kernel_set: KernelSetName::Cubic,
         resolution: RESOLUTION,
@@ -185,6 +187,133 @@ fn mean_pressure_holds_twice_the_pressure_gradient() {
     );
 }
 
+/// What became of an undamped column: its largest fluid speed and how many fluid particles
+/// left the tank, up to the end or to the first step that broke the bound.
+#[derive(Debug)]
+struct Excursion {
+    /// The largest fluid speed at any step (m/s).
+    max_speed: f64,
+    /// The most fluid particles outside the tank at any step.
+    escaped: usize,
+    /// Why the run stopped with an error, if it did.
+    error: Option<String>,
+    /// Steps taken.
+    steps: u64,
+    /// The time reached (s).
+    time: f64,
+}
+
+impl Excursion {
+    /// Inside the tank, without error, no fluid particle faster than `bound` (m/s).
+    fn held(&self, bound: f64) -> bool {
+        self.error.is_none() && self.escaped == 0 && self.max_speed <= bound
+    }
+}
+
+/// Runs the check's muller column at H/dx = [`RESOLUTION`] with `form` and `density` from rest
+/// for `duration` (s), with no damping (a harder test than the check's, which damps first), and
+/// records its largest speed and the fluid particles outside the tank (below the floor,
+/// beyond a side wall, or above the walls' top, H + h); it stops at the first step at which
+/// the column no longer [`Excursion::held`] the speed `bound`.
+fn undamped_muller_column(
+    form: PressureForm,
+    density: DensityFormulation,
+    duration: f64,
+    bound: f64,
+) -> Excursion {
+    let column = Column::water();
+    let case = ColumnCase {
+        density,
+        kernel_set: KernelSetName::Muller,
+        ..case(form)
+    };
+    let scene = case.scene(&column);
+    let mut particles = scene.build::<DVec2>().expect("the check's scene builds");
+    let params = scene.params;
+    let (width, top) = (case.width(column.height), column.height + params.h);
+    let mut solver = Solver::<DVec2>::new(&params).expect("valid parameters");
+    let mut excursion = Excursion {
+        max_speed: 0.0,
+        escaped: 0,
+        error: None,
+        steps: 0,
+        time: 0.0,
+    };
+    while solver.time() < duration && excursion.held(bound) {
+        if let Err(e) = solver.step(&mut particles, &params) {
+            excursion.error = Some(e.to_string());
+            break;
+        }
+        excursion.steps += 1;
+        let mut escaped = 0;
+        for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
+            excursion.max_speed = excursion.max_speed.max(particles.velocity[i].length());
+            let x = particles.position[i];
+            if !(0.0..=width).contains(&x.component(0)) || !(0.0..=top).contains(&x.component(1)) {
+                escaped += 1;
+            }
+        }
+        excursion.escaped = excursion.escaped.max(escaped);
+        excursion.time = solver.time();
+    }
+    excursion
+}
+
+/// The speed bound of a column that holds its surface: free fall through one support radius,
+/// `sqrt(2 g h)` (a fraction `sqrt(h/H)` = 0.22 of the free fall from the full height at
+/// H/dx = 40). The column starts at rest and near its equilibrium, so its acoustic motion
+/// carries at most `dp / (rho0 c)` for a pressure error dp, which is `g H / c = 0.1 sqrt(g H)`
+/// even for an error as large as the whole bottom pressure, below the bound
+/// (`sqrt(2 g h) = 0.32 sqrt(g H)`). A particle faster than it has fallen or been thrown,
+/// unsupported, across more than a support radius: the surface came apart.
+fn intact_speed_bound() -> f64 {
+    let column = Column::water();
+    let h = H_OVER_DX * column.height / RESOLUTION as f64;
+    (2.0 * column.gravity * h).sqrt()
+}
+
+/// The stated time: the free-fall time from the full height, `sqrt(2 H / g)` (0.45 s, 14
+/// acoustic crossings H/c, seven periods of the slowest acoustic mode).
+fn excursion_time() -> f64 {
+    let column = Column::water();
+    (2.0 * column.height / column.gravity).sqrt()
+}
+
+/// Issue 10's free-surface claim: with the unclamped linear EOS the muller column (poly6
+/// density, spiky pressure gradient), which summation density throws apart, stays inside its
+/// tank with continuity density (Fourtakas diffusion, hydrostatic start), no fluid particle
+/// faster than [`intact_speed_bound`] over [`excursion_time`], undamped, for forms A and
+/// pressure-sum (each with its paired continuity equation). Control: the same scene with
+/// summation density fails the same assertion (the check's finding: its top layer starts at
+/// 0.79 rho0, under tension).
+#[test]
+fn continuity_density_holds_the_muller_column_that_summation_density_throws_apart() {
+    let (bound, duration) = (intact_speed_bound(), excursion_time());
+    for form in [PressureForm::DensityWeighted, PressureForm::PressureSum] {
+        let run = undamped_muller_column(form, DensityFormulation::Continuity, duration, bound);
+        assert!(
+            run.held(bound) && run.time >= duration,
+            "{form}, continuity density over {duration:.3} s: largest speed {:.4} m/s \
+             against the bound sqrt(2 g h) = {bound:.4} m/s, {} fluid particles out of the \
+             tank, {run:?}",
+            run.max_speed,
+            run.escaped
+        );
+    }
+    let control = undamped_muller_column(
+        PressureForm::DensityWeighted,
+        DensityFormulation::Summation,
+        duration,
+        bound,
+    );
+    assert!(
+        !control.held(bound),
+        "summation density (control) held the muller column over {duration:.3} s: largest \
+         speed {:.4} m/s within the bound {bound:.4} m/s, {control:?}",
+        control.max_speed
+    );
+}
+
 /// The non-conservative control does not settle to the profile, and that is a result with
 /// its metrics, not a crash.
 #[test]
@@ -210,20 +339,28 @@ fn a_configuration_that_cannot_run_is_recorded_with_its_reason() {
 }
 
 /// The report writes the table with every column the issue names, the profile and order
-/// tables, the plots, and summary rows.
+/// tables, the plots of each density formulation, and summary rows of both.
 #[test]
 fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     let column = Column::water();
-    let runs = [PressureForm::DensityWeighted, PressureForm::MeanPressure]
-        .into_iter()
-        .map(|form| {
-            let case = ColumnCase {
-                resolution: 20,
-                ..case(form)
-            };
-            hydrostatic::run_case(&case, &column, &column, &Progress::hidden())
-        })
-        .collect();
+    let runs = [
+        (DensityFormulation::Summation, PressureForm::DensityWeighted),
+        (DensityFormulation::Summation, PressureForm::MeanPressure),
+        (
+            DensityFormulation::Continuity,
+            PressureForm::DensityWeighted,
+        ),
+    ]
+    .into_iter()
+    .map(|(density, form)| {
+        let case = ColumnCase {
+            resolution: 20,
+            density,
+            ..case(form)
+        };
+        hydrostatic::run_case(&case, &column, &column, &Progress::hidden())
+    })
+    .collect();
     let check = HydrostaticCheck { column, runs };
     let dir = tempfile::tempdir().expect("temporary folder");
     let report = Report::new(dir.path()).expect("report folder");
@@ -236,6 +373,9 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         "plots/hydrostatic_pressure_2d_h20.svg",
         "plots/hydrostatic_convergence.png",
         "plots/hydrostatic_density.svg",
+        "plots/hydrostatic_pressure_2d_h20_continuity.png",
+        "plots/hydrostatic_convergence_continuity.svg",
+        "plots/hydrostatic_density_continuity.png",
         "results/summary.md",
     ] {
         assert!(files.contains(&dir.path().join(name)), "{name} not written");
@@ -245,6 +385,7 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     let header = table.headers().expect("header").clone();
     for column in [
         "dim",
+        "density",
         "form",
         "kernel_set",
         "h_over_dx",
@@ -256,11 +397,16 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         "mean_density_ratio",
         "max_speed_ratio",
         "surface_drift",
+        "compression_ratio",
+        "peak_rise",
     ] {
         assert!(header.iter().any(|h| h == column), "no column {column}");
     }
     let rows: Vec<csv::StringRecord> = table.records().map(|r| r.expect("row")).collect();
-    assert_eq!(rows.len(), 2);
+    assert_eq!(rows.len(), 3);
+    let density = header.iter().position(|h| h == "density").expect("column");
+    let densities: Vec<&str> = rows.iter().map(|r| &r[density]).collect();
+    assert_eq!(densities, ["summation", "summation", "continuity"]);
     let h_over_dx = header
         .iter()
         .position(|h| h == "h_over_dx")
@@ -272,6 +418,21 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     let summary =
         std::fs::read_to_string(dir.path().join("results/summary.md")).expect("summary readable");
     assert!(summary.contains("| hydrostatic | mean-pressure (with the 1/2)"));
+    assert!(summary.contains(
+        "| hydrostatic | continuity density: does continuity density remove the free-surface"
+    ));
+    for (file, column) in [
+        ("hydrostatic_profile.csv", "density_formulation"),
+        ("hydrostatic_order.csv", "density"),
+    ] {
+        let mut table =
+            csv::Reader::from_path(dir.path().join("results").join(file)).expect("table readable");
+        let header = table.headers().expect("header");
+        assert!(
+            header.iter().any(|h| h == column),
+            "{file}: no column {column}"
+        );
+    }
 }
 
 /// `sph-verify hydrostatic --quick` runs the quick variant end to end.
@@ -290,6 +451,7 @@ fn the_quick_hydrostatic_command_writes_its_report() {
     );
     let table =
         std::fs::read_to_string(dir.path().join("results/hydrostatic.csv")).expect("table written");
-    // Quick: 2D at one resolution and 3D at one, 16 configurations each, plus the header.
-    assert_eq!(table.lines().count(), 1 + 2 * 16);
+    // Quick: 2D at one resolution and 3D at one, 16 configurations each, with both density
+    // formulations, plus the header.
+    assert_eq!(table.lines().count(), 1 + 2 * 2 * 16);
 }
