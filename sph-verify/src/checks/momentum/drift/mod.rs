@@ -82,15 +82,11 @@
 //!
 //! Measured (2D, the refinement ratio max |E - E0| at dt over at dt/2, every kernel set):
 //! form A with continuity 1.9 to 3.1 with symplectic Euler and 4.0 with leapfrog, `muller`
-//! included (with summation its energy grows to ~1e2 KE0); pressure-sum 2.1 to 3.7 and 2.2 to
-//! 2.8; mean-pressure 1.0. So both pairings are variational and form B is not, but leapfrog
-//! integrates the volume-weighted pairing below second order: in a probe at the quick size
-//! (wendland-c2, dt/2 to dt/16) its ratios stayed 2.3 to 2.8 per halving (order ~1.3) while
-//! form A's were 4.00, and its energy error grows over the run where form A's stays
-//! bounded. A likely cause, not verified here: its rate `rho_i sum_j V_j ...` depends on the
-//! densities, and the second half of the drift evaluates it at the half-advanced densities,
-//! so the density trapezoid is not symmetric as it is for the mass-weighted rate, which does
-//! not depend on them.
+//! included (with summation its energy grows to ~1e2 KE0); pressure-sum 2.1 to 3.7 and 4.0;
+//! mean-pressure 1.0. So both pairings are variational and form B is not. (This check found
+//! that the engine's first leapfrog took the second density half-step at the half-advanced
+//! densities, which for the volume-weighted rate, which depends on them, made it first
+//! order: ratios 2.2 to 2.9. The engine now iterates that half-step once.)
 
 mod report;
 
