@@ -718,32 +718,21 @@ fn summary_rows(check: &DivergenceCheck, verdicts: &Verdicts) -> Vec<SummaryRow>
             .map(|(field, below, of)| format!("{field} {below}/{of}"))
             .collect();
         let quote = |field| {
-            let a = quoted(
-                check,
-                Boundary::FreeSurface,
-                0.0,
-                PLOT_KERNEL_SET,
-                Operator::Gradient(Gradient::FormA),
-                field,
-                Region::BoundaryLayer,
-            );
-            let b = quoted(
-                check,
-                Boundary::FreeSurface,
-                0.0,
-                PLOT_KERNEL_SET,
-                Operator::Gradient(Gradient::MeanPressure),
-                field,
-                Region::BoundaryLayer,
-            );
-            let c = quoted(
-                check,
-                Boundary::FreeSurface,
-                0.0,
-                PLOT_KERNEL_SET,
-                Operator::Gradient(Gradient::PressureSum),
-                field,
-                Region::BoundaryLayer,
+            let form = |g| {
+                quoted(
+                    check,
+                    Boundary::FreeSurface,
+                    0.0,
+                    PLOT_KERNEL_SET,
+                    Operator::Gradient(g),
+                    field,
+                    Region::BoundaryLayer,
+                )
+            };
+            let (a, b, c) = (
+                form(Gradient::FormA),
+                form(Gradient::MeanPressure),
+                form(Gradient::PressureSum),
             );
             match (a, b, c) {
                 (Some(a), Some(b), Some(c)) => format!(
