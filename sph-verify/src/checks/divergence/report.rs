@@ -339,18 +339,9 @@ const SUBJECTS: [(&str, &str); 3] = [
 /// Error against N (fixed h/dx = 2) or against h/dx (fixed N = the largest), 2D, for
 /// [`PLOT_KERNEL_SET`]: one panel per subject, boundary and region, one curve per operator.
 fn convergence_figure(check: &DivergenceCheck, perturbed: bool, along: Along) -> Figure {
-    let largest_n = check
-        .operators
-        .iter()
-        .filter(|r| r.case.dim == 2)
-        .map(|r| r.case.layout.n)
-        .max();
+    let largest_n = quoted_n(check);
     let perturbation = if perturbed {
-        check
-            .operators
-            .iter()
-            .map(|r| r.case.layout.perturbation)
-            .fold(0.0, f64::max)
+        max_perturbation(check)
     } else {
         0.0
     };
@@ -362,7 +353,7 @@ fn convergence_figure(check: &DivergenceCheck, perturbed: bool, along: Along) ->
             && l.perturbation == perturbation
             && match along {
                 Along::N => l.h_over_dx == QUOTED_H_OVER_DX,
-                Along::HOverDx => Some(l.n) == largest_n,
+                Along::HOverDx => l.n == largest_n,
             }
     };
     let mut panels = Vec::new();
@@ -391,7 +382,7 @@ fn convergence_figure(check: &DivergenceCheck, perturbed: bool, along: Along) ->
         },
         match along {
             Along::N => format!("N at h/dx = {QUOTED_H_OVER_DX}"),
-            Along::HOverDx => format!("h/dx at N = {}", largest_n.unwrap_or(0)),
+            Along::HOverDx => format!("h/dx at N = {largest_n}"),
         },
     );
     Figure {
