@@ -55,8 +55,10 @@ mod particles;
 pub mod periodic;
 mod pressure;
 pub mod probes;
+pub mod relaxation;
 mod scene;
 mod solver;
+pub mod survival;
 mod viscosity;
 
 pub use boundary::ReflectingBox;

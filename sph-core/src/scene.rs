@@ -28,6 +28,7 @@ use crate::geometry::{Blob, Geometry};
 use crate::lattice::block_points;
 use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
 use crate::probes::{Probe, ProbeError, validate_probes};
+use crate::relaxation::{RelaxPhase, Relaxation};
 use crate::solver::bytes_per_particle;
 use crate::{Kind, Particles, Vector, lattice_mass, lattice_neighbours};
 use rand::{Rng, SeedableRng};
@@ -97,6 +98,10 @@ pub struct Scene {
     /// t = 0), so at most once per step.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probe_interval: Option<f64>,
+    /// A relaxation phase before the run proper (a `[relax]` table with optional `time` and
+    /// `damping`, see [`relaxation`](crate::relaxation)); default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub relax: Option<Relaxation>,
 }
 
 /// Probe samples over a run when the scene gives no `probe_interval`.
@@ -354,6 +359,11 @@ impl Scene {
         if let Some(interval) = self.probe_interval {
             positive("probe_interval", interval)?;
         }
+        if let Some(relax) = &self.relax {
+            relax
+                .validate()
+                .map_err(|(name, value, fix)| field(name, value, fix))?;
+        }
         self.params.validate(self.dim)?;
         self.params.check_spacing(self.spacing, self.dim)?;
         self.validate_geometry()?;
@@ -363,6 +373,13 @@ impl Scene {
             2 => self.check_mass::<glam::DVec2>(),
             _ => self.check_mass::<glam::DVec3>(),
         }
+    }
+
+    /// The relaxation phase the scene asks for (`[relax]`), resolved with its defaults.
+    pub fn relaxation(&self) -> Option<RelaxPhase> {
+        self.relax
+            .as_ref()
+            .map(|relaxation| RelaxPhase::new(self, relaxation))
     }
 
     /// The time between probe samples (s): `probe_interval`, or `end_time /`

@@ -308,6 +308,14 @@ impl<V: Vector> Solver<V> {
         self.time
     }
 
+    /// Starts the clock again at step 0, time 0 (the run proper after a relaxation phase,
+    /// [`crate::relaxation`]); the stored forces are marked stale.
+    pub fn restart_clock(&mut self) {
+        self.step = 0;
+        self.time = 0.0;
+        self.forces_current = false;
+    }
+
     /// Marks the stored forces as stale, after the particles were changed from outside.
     pub fn invalidate(&mut self) {
         self.forces_current = false;

@@ -324,6 +324,7 @@ impl ColumnCase {
             initial_density: InitialDensity::Hydrostatic,
             probes: Vec::new(),
             probe_interval: None,
+            relax: None,
         }
     }
 

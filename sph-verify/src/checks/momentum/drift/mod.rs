@@ -738,6 +738,7 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
         initial_density: Default::default(),
         probes: Vec::new(),
         probe_interval: None,
+        relax: None,
     };
     scene.validate().map_err(|e| e.to_string())?;
     let mut particles = scene.build::<V>().map_err(|e| e.to_string())?;
