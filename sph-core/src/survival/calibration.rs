@@ -71,6 +71,9 @@ pub struct Settled {
     pub max_speed: f64,
     /// Steps of the whole run, relaxation included.
     pub steps: u64,
+    /// Fluid particles outside the tank's inner box at the end (through a wall), over all
+    /// fluid particles: a sound speed too low for the walls to hold the column.
+    pub escaped_fraction: f64,
 }
 
 impl Settled {
@@ -240,9 +243,29 @@ fn settle_in<V: Vector>(
             window.sample(&particles);
         }
     }
-    window
+    let settled = window
         .settled(mass, relaxed.steps + solver.steps())
-        .ok_or(CalibrationError::NoInterior { mass })
+        .ok_or(CalibrationError::NoInterior { mass })?;
+    Ok(Settled {
+        escaped_fraction: escaped_fraction(&column, &particles),
+        ..settled
+    })
+}
+
+/// The fraction of the fluid particles outside the tank's inner box (below its floor or
+/// beyond a side wall; the top is open).
+fn escaped_fraction<V: Vector>(column: &Scene, particles: &Particles<V>) -> f64 {
+    let tank = column.geometry.tank().unwrap_or_default();
+    let outside = |x: V| {
+        (0..V::DIM).any(|a| {
+            let c = x.component(a);
+            c < 0.0 || (a != 1 && c > tank[a])
+        })
+    };
+    let escaped = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid && outside(particles.position[i]))
+        .count();
+    escaped as f64 / particles.fluid_count() as f64
 }
 
 /// The calibrated mass of `scene` (see the module documentation); `on_run` is called after
@@ -406,6 +429,7 @@ impl Window {
             initial_height: self.height,
             max_speed: self.max_speed,
             steps,
+            escaped_fraction: 0.0,
         })
     }
 }
