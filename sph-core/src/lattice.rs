@@ -2,6 +2,7 @@
 //! reference for lattice mass and the kernel check.
 
 use crate::Vector;
+use sph_kernels::Kernel;
 
 /// Calls `f` with every lattice point `dx * (i_0, .., i_{D-1})` with every `i_a` in
 /// `-reach..=reach`: the neighbourhood of the lattice point at the origin.
@@ -39,6 +40,44 @@ pub fn block_points<V: Vector>(
                 (i as f64 + 0.5) * dx
             })
     })
+}
+
+/// Lattice points per axis on each side of the origin that can lie within `k`'s support.
+fn reach<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> usize {
+    (k.support() / dx).ceil() as usize
+}
+
+/// The lattice sum `sum_j V W(r_ij)` (V = dx^D, self included) around a point of an ideal
+/// lattice of spacing `dx`: ideally 1; a particle of mass `rho0 dx^D` there has this density
+/// over rho0.
+pub fn lattice_sum<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> f64 {
+    let volume = dx.powi(V::DIM as i32);
+    let mut sum = 0.0;
+    for_each_point_around_origin::<V>(reach(k, dx), dx, |x_j| sum += volume * k.w(x_j.length()));
+    sum
+}
+
+/// The lattice gradient moment `sum_j V (x_j - x_i)_x (grad_i W_ij)_x` of `k` on a lattice of
+/// spacing `dx` (ideally 1): on a lattice, an SPH gradient of a linear field is this times
+/// the true gradient.
+pub fn gradient_moment<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> f64 {
+    let volume = dx.powi(V::DIM as i32);
+    let mut moment = 0.0;
+    for_each_point_around_origin::<V>(reach(k, dx), dx, |x_j| {
+        let r_ij = -x_j; // x_i = 0
+        moment += volume * x_j.component(0) * k.grad_w(r_ij).component(0);
+    });
+    moment
+}
+
+/// The lattice neighbours of a point, `0 < r < h`, for support radius `h` and spacing `dx`.
+pub fn neighbour_count<V: Vector>(h: f64, dx: f64) -> usize {
+    let mut count = 0;
+    for_each_point_around_origin::<V>((h / dx).ceil() as usize, dx, |x_j| {
+        let r = x_j.length();
+        count += usize::from(r > 0.0 && r < h);
+    });
+    count
 }
 
 #[cfg(test)]

@@ -231,7 +231,8 @@ pub enum ParamError {
     /// The self contribution m W(0) exceeds rho0 (the notes' bound).
     #[error(
         "mass m = {mass:?} gives a self contribution m W(0) = {self_density:.4e} above rho0 = {rho0:?} \
-         (ratio {ratio:.3}): lower the mass or raise h (h/dx)"
+         (ratio {ratio:.3}): lower the mass below {max_mass:.4e}, or raise h from {h:?} to at \
+         least {min_h:.4e} (W(0) falls as h^-D)"
     )]
     SelfContribution {
         /// The particle mass.
@@ -242,6 +243,15 @@ pub enum ParamError {
         rho0: f64,
         /// m W(0)/rho0.
         ratio: f64,
+        /// The support radius.
+        h: f64,
+        /// The smallest support radius at which this mass satisfies the bound, rounded up in
+        /// its fourth significant digit: `h ratio^(1/D)`, since every kernel's W(0) is a
+        /// constant over h^D.
+        min_h: f64,
+        /// The largest mass that satisfies the bound at this h, `rho0 / W(0)`, rounded down in
+        /// its fourth significant digit.
+        max_mass: f64,
     },
     /// The reflecting box is empty or its restitution is outside [0, 1].
     #[error("reflecting_box.{field} = {value:?}: {fix}")]
@@ -499,17 +509,38 @@ impl Params {
     /// kernel (poly6 for `poly6-only` and `muller`).
     pub fn check_self_contribution<V: Vector>(&self, mass: f64) -> Result<(), ParamError> {
         positive("mass", mass)?;
-        let w0 = self.kernel_set.visit::<V, _>(self.h, DensityAtZero);
-        let self_density = mass * w0;
+        let self_density = mass * self.density_kernel_at_zero::<V>();
         if self_density > self.rho0 {
+            let ratio = self_density / self.rho0;
             return Err(ParamError::SelfContribution {
                 mass,
                 self_density,
                 rho0: self.rho0,
-                ratio: self_density / self.rho0,
+                ratio,
+                h: self.h,
+                min_h: round_significant(self.h * ratio.powf(1.0 / V::DIM as f64), f64::ceil),
+                max_mass: round_significant(mass / ratio, f64::floor),
             });
         }
         Ok(())
+    }
+
+    /// W(0) of the density kernel (poly6 for `poly6-only` and `muller`) at support radius h:
+    /// `m W(0)` is a particle's own contribution to its summed density.
+    pub fn density_kernel_at_zero<V: Vector>(&self) -> f64 {
+        self.kernel_set.visit::<V, _>(self.h, DensityAtZero)
+    }
+
+    /// The lattice mass of these h, rho0 and kernel set at spacing `dx` ([`lattice_mass`] with
+    /// the density kernel).
+    pub fn lattice_mass<V: Vector>(&self, dx: f64) -> f64 {
+        self.kernel_set.visit::<V, _>(
+            self.h,
+            LatticeMass {
+                rho0: self.rho0,
+                dx,
+            },
+        )
     }
 
     /// Checks h against the particle spacing dx in a `dim`-dimensional scene:
@@ -540,6 +571,26 @@ pub fn lattice_neighbours(ratio: f64, dim: usize) -> f64 {
     match dim {
         2 => PI * ratio * ratio,
         _ => 4.0 / 3.0 * PI * ratio.powi(3),
+    }
+}
+
+/// `value` rounded in its fourth significant digit by `round` (`f64::ceil` up, `f64::floor`
+/// down), so that a suggested value printed with four digits still satisfies the bound.
+fn round_significant(value: f64, round: fn(f64) -> f64) -> f64 {
+    let unit = 10f64.powi(value.abs().log10().floor() as i32 - 3);
+    round(value / unit) * unit
+}
+
+/// The lattice mass of a kernel set's density kernel.
+struct LatticeMass {
+    rho0: f64,
+    dx: f64,
+}
+
+impl<V: Vector> sph_kernels::KernelSetVisitor<V> for LatticeMass {
+    type Output = f64;
+    fn visit<S: sph_kernels::KernelSet<V>>(self, set: S) -> f64 {
+        lattice_mass(&set.density(), self.rho0, self.dx)
     }
 }
 

@@ -42,7 +42,8 @@
 //! let params = scene.run_params();
 //! let mut solver = Solver::new(&params)?;
 //! let phase = scene.relaxation().expect("the scene has a [relax] table");
-//! assert_eq!(phase.rate, std::f64::consts::PI * 20.0 / 0.4); // pi c / H
+//! let pi_c_over_h = std::f64::consts::PI * 20.0 / 0.4;
+//! assert!((phase.rate - pi_c_over_h).abs() < 1e-12 * pi_c_over_h); // pi c / H, to round-off
 //! let report = phase.run(&mut solver, &mut particles, |_, _| {})?;
 //! assert!(report.time >= 0.1 && report.final_kinetic_energy < report.peak_kinetic_energy);
 //! assert_eq!(solver.time(), 0.0); // the run proper starts its clock at zero

@@ -30,11 +30,10 @@ use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
 use crate::probes::{Probe, ProbeError, validate_probes};
 use crate::relaxation::{RelaxPhase, Relaxation};
 use crate::solver::bytes_per_particle;
-use crate::{Kind, Particles, Vector, lattice_mass, lattice_neighbours};
+use crate::{Kind, Particles, Vector, lattice_neighbours};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use sph_kernels::{KernelSet, KernelSetVisitor};
 use std::path::{Path, PathBuf};
 
 /// The particle mass.
@@ -51,7 +50,7 @@ pub enum Mass {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MassRule {
-    /// [`lattice_mass`] with the density kernel.
+    /// [`lattice_mass`](crate::lattice_mass) with the density kernel.
     Lattice,
 }
 
@@ -573,13 +572,7 @@ impl Scene {
     pub fn mass_value<V: Vector>(&self) -> f64 {
         match self.mass {
             Mass::Value(m) => m,
-            Mass::Named(MassRule::Lattice) => self.params.kernel_set.visit::<V, _>(
-                self.params.h,
-                LatticeMass {
-                    rho0: self.params.rho0,
-                    dx: self.spacing,
-                },
-            ),
+            Mass::Named(MassRule::Lattice) => self.params.lattice_mass::<V>(self.spacing),
         }
     }
 
@@ -732,18 +725,6 @@ impl From<ParamError> for SceneError {
     /// A parameter error, reported under `[params]` in one line (not also as its cause).
     fn from(error: ParamError) -> Self {
         SceneError::Param(error)
-    }
-}
-
-struct LatticeMass {
-    rho0: f64,
-    dx: f64,
-}
-
-impl<V: Vector> KernelSetVisitor<V> for LatticeMass {
-    type Output = f64;
-    fn visit<S: KernelSet<V>>(self, set: S) -> f64 {
-        lattice_mass(&set.density(), self.rho0, self.dx)
     }
 }
 

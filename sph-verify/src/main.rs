@@ -146,6 +146,12 @@ fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
         s.wall_time,
         s.ms_per_step
     );
+    if s.relax_steps > 0 {
+        println!(
+            "relaxed for {:.3} s ({} steps) before t = 0: kinetic energy at its end {:.2e} of its peak",
+            s.relax_time, s.relax_steps, s.relax_kinetic_ratio
+        );
+    }
     println!(
         "output: {} (open frames/frame.pvd in ParaView)",
         output.folder.display()

@@ -1,4 +1,5 @@
-//! `sph-verify simulate SCENE.toml`: runs a user's scene, writing VTK frames with a ParaView
+//! `sph-verify simulate SCENE.toml`: runs a user's scene (after its relaxation phase, if it has
+//! a `[relax]` table: [`sph_core::relaxation`]), writing VTK frames with a ParaView
 //! series file, the probes' time series (if the scene lists `[[probes]]`), the final state as
 //! CSV, and a run summary into a [`RunFolder`], which first removes the previous run's files
 //! there (and only those).
@@ -62,12 +63,19 @@ pub struct RunSummary {
     pub max_speed: f64,
     /// Frames written.
     pub frames: usize,
-    /// Wall-clock time (s).
+    /// Wall-clock time, relaxation included (s).
     pub wall_time: f64,
-    /// Wall-clock time per step (ms).
+    /// Wall-clock time per step, relaxation steps included (ms).
     pub ms_per_step: f64,
     /// Probes sampled (written to `probes.csv` if any).
     pub probes: usize,
+    /// Steps of the relaxation phase before the run (0 without `[relax]`).
+    pub relax_steps: u64,
+    /// Time relaxed (s; 0 without `[relax]`).
+    pub relax_time: f64,
+    /// The fluid's kinetic energy at the end of the relaxation over its peak during it (0
+    /// without `[relax]`).
+    pub relax_kinetic_ratio: f64,
 }
 
 /// Where a run writes.
@@ -135,17 +143,24 @@ fn run<V: Vector>(
     let mut series = folder.frame_series()?;
     let frame_interval = scene.end_time / frames as f64;
     let estimate = scene.estimate();
-    progress.set_message(&format!(
-        "{:.0} particles, ~{:.0} steps",
-        estimate.particles(),
-        estimate.steps
-    ));
 
+    let relaxed = match scene.relaxation() {
+        Some(phase) => {
+            progress.set_message(&format!("relaxing for {:.3e} s", phase.time));
+            Some(phase.run(&mut solver, &mut particles, |_, _| {})?)
+        }
+        None => None,
+    };
     let mut probes = ProbeLog::new(scene, params, folder.probes_csv())?;
     solver.compute_forces(&mut particles, params);
     series.write_frame(&particles, 0.0)?;
     probes.sample_if_due(&particles, 0.0);
     probes.write()?;
+    progress.set_message(&format!(
+        "{:.0} particles, ~{:.0} steps",
+        estimate.particles(),
+        estimate.steps
+    ));
     let mut stats = Stats::default();
     let mut next_frame = frame_interval;
     let ticks = 1000;
@@ -177,8 +192,14 @@ fn run<V: Vector>(
         max_speed: stats.max_speed,
         frames: series.len(),
         wall_time,
-        ms_per_step: 1e3 * wall_time / solver.steps().max(1) as f64,
+        ms_per_step: 1e3 * wall_time
+            / (solver.steps() + relaxed.map_or(0, |r| r.steps)).max(1) as f64,
         probes: scene.probes.len(),
+        relax_steps: relaxed.map_or(0, |r| r.steps),
+        relax_time: relaxed.map_or(0.0, |r| r.time),
+        relax_kinetic_ratio: relaxed.map_or(0.0, |r| {
+            r.final_kinetic_energy / r.peak_kinetic_energy.max(f64::MIN_POSITIVE)
+        }),
     };
     write_summary(&folder.summary_csv(), &summary)?;
     Ok(summary)

@@ -10,7 +10,8 @@
 //!    fluid velocities are scaled by `exp(-gamma dt)` with `gamma = pi c / H`. The slowest
 //!    acoustic mode of the column (a quarter wave: closed bottom, free top) has
 //!    `omega = pi c / (2 H)`, so gamma = 2 omega damps it critically and every faster mode at
-//!    least at the rate omega: the energy falls by `e^-pi` per crossing. Damping does not move
+//!    least at the rate omega: the energy falls by `e^-pi` per crossing (the rate and the
+//!    damping of the engine's relaxation phase, `sph_core::relaxation`). Damping does not move
 //!    the equilibrium, only the way to it.
 //! 2. **Free** for [`FREE_CROSSINGS`] crossings with nothing but the scheme's own artificial
 //!    viscosity; the last [`WINDOW_CROSSINGS`] of them are the averaging window, sampled every
@@ -95,11 +96,12 @@ mod report;
 pub use report::write_hydrostatic_report;
 
 use super::{Check, Size, run_part};
-use crate::checks::kernels::gradient_moment;
 use crate::progress::Progress;
 use crate::report::{Report, ReportError};
 use rayon::prelude::*;
 use sph_core::geometry;
+use sph_core::lattice::gradient_moment;
+use sph_core::relaxation::damp;
 use sph_core::{
     DensityDiffusion, DensityFormulation, Eos, Geometry, InitialDensity, Integrator, Kind, Mass,
     MassRule, Params, Particles, PressureForm, Scene, Solver, TimeStep, Viscosity, lattice_mass,
@@ -801,12 +803,7 @@ impl<V: Vector> Runner<V> {
             }
             window.peak_height = window.peak_height.max(self.highest_fluid());
             if report.time < damp_until {
-                let factor = (-gamma * report.dt).exp();
-                for (v, kind) in self.particles.velocity.iter_mut().zip(&self.particles.kind) {
-                    if *kind == Kind::Fluid {
-                        *v *= factor;
-                    }
-                }
+                damp(&mut self.particles, gamma, report.dt);
                 solver.invalidate();
             } else if report.time >= window_from {
                 let half = usize::from(report.time >= halfway);

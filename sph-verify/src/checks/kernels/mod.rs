@@ -4,7 +4,7 @@
 //! differences of `W`; (c) on an ideal lattice of spacing dx: the interior sum `sum_j V W_ij`,
 //! the gradient moment `sum_j V (x_j - x_i) (x) grad_i W_ij` (the difference-form SPH
 //! gradient of f = x, ideally the identity), the neighbour count and the self-contribution
-//! ratio `V W(0)` (= m W(0)/rho0 at lattice mass).
+//! ratio `V W(0)` (= m W(0)/rho0 at the mass rho0 dx^D).
 
 mod report;
 
@@ -15,7 +15,7 @@ use crate::progress::Progress;
 use crate::quadrature::{first_derivative, gauss_legendre, integrate, second_derivative};
 use crate::report::{Report, ReportError};
 use serde::Serialize;
-use sph_core::lattice::for_each_point_around_origin;
+use sph_core::lattice::{gradient_moment, lattice_sum, neighbour_count};
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, Vector};
 use std::f64::consts::PI;
@@ -109,7 +109,8 @@ pub struct LatticeFigures {
     pub gradient_moment: f64,
     /// Neighbours with 0 < r < h.
     pub neighbours: usize,
-    /// `V W(0)`: the self contribution relative to rho0 at lattice mass.
+    /// `V W(0)`: the self contribution `m W(0)` relative to rho0 at the mass `rho0 dx^D`
+    /// (at the lattice mass it is this over `lattice_sum`).
     pub self_ratio: f64,
 }
 
@@ -262,40 +263,13 @@ pub fn lattice_figures<V: Vector, K: Kernel<V>>(
     dx: f64,
     name: KernelName,
 ) -> LatticeFigures {
-    let volume = dx.powi(V::DIM as i32);
-    let (mut sum, mut neighbours) = (0.0, 0);
-    for_each_point_around_origin::<V>(reach(k, dx), dx, |x_j| {
-        let r = x_j.length();
-        sum += volume * k.w(r);
-        if r > 0.0 && r < k.support() {
-            neighbours += 1;
-        }
-    });
     LatticeFigures {
         kernel: name,
         dim: V::DIM,
         h_over_dx: k.support() / dx,
-        lattice_sum: sum,
+        lattice_sum: lattice_sum(k, dx),
         gradient_moment: gradient_moment(k, dx),
-        neighbours,
-        self_ratio: volume * k.w(0.0),
+        neighbours: neighbour_count::<V>(k.support(), dx),
+        self_ratio: dx.powi(V::DIM as i32) * k.w(0.0),
     }
-}
-
-/// The lattice gradient moment `sum_j V (x_j - x_i)_x (grad_i W_ij)_x` of `k` on a lattice of
-/// spacing `dx` (ideally 1): on a lattice, an SPH gradient of a linear field is this times
-/// the true gradient.
-pub fn gradient_moment<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> f64 {
-    let volume = dx.powi(V::DIM as i32);
-    let mut moment = 0.0;
-    for_each_point_around_origin::<V>(reach(k, dx), dx, |x_j| {
-        let r_ij = -x_j; // x_i = 0
-        moment += volume * x_j.component(0) * k.grad_w(r_ij).component(0);
-    });
-    moment
-}
-
-/// Lattice points per axis on each side that can lie within the support.
-fn reach<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> usize {
-    (k.support() / dx).ceil() as usize
 }
