@@ -12,5 +12,6 @@ mod integration {
     mod periodic_solver;
     mod physics;
     mod probes;
+    mod relaxation;
     mod scene;
 }

@@ -34,6 +34,9 @@ use sph_kernels::glam::{DVec2, DVec3};
 pub struct SettlingOptions {
     /// Damped relaxation (default 7, as [`crate::relaxation::DEFAULT_RELAX_CROSSINGS`]).
     pub relax_crossings: f64,
+    /// The relaxation's damping rate (1/s); default (`None`) `pi c / H`, and `Some(0.0)` runs
+    /// the same time undamped.
+    pub relax_damping: Option<f64>,
     /// Free phase before the window (default 2).
     pub gap_crossings: f64,
     /// Averaging window (default 4, one period of the slowest acoustic mode).
@@ -44,6 +47,7 @@ impl Default for SettlingOptions {
     fn default() -> Self {
         Self {
             relax_crossings: crate::relaxation::DEFAULT_RELAX_CROSSINGS,
+            relax_damping: None,
             gap_crossings: 2.0,
             window_crossings: 4.0,
         }
@@ -222,7 +226,7 @@ fn settle_in<V: Vector>(
         end_time: (options.gap_crossings + options.window_crossings) * crossing,
         relax: Some(Relaxation {
             time: Some(options.relax_crossings * crossing),
-            damping: None,
+            damping: options.relax_damping,
         }),
         ..settling_column(scene)?
     };

@@ -390,8 +390,19 @@ fn a_mass_above_the_self_contribution_bound_is_rejected() {
                 self_density,
                 rho0,
                 ratio,
+                h,
+                min_h,
+                max_mass,
             }) => {
-                assert_eq!((mass, rho0), (above, RHO0), "{message}");
+                assert_eq!((mass, rho0, h), (above, RHO0, H), "{message}");
+                // The suggested h and the suggested mass load (the h of the error itself,
+                // the control, did not).
+                let at_min_h = with_top(base, &format!("mass = {above:?}"))
+                    .replace(&format!("h = {H:?}"), &format!("h = {min_h:?}"));
+                assert!(at_min_h.contains(&format!("h = {min_h:?}")), "{at_min_h}");
+                accepted(&at_min_h);
+                accepted(&with_top(base, &format!("mass = {max_mass:?}")));
+                assert!(min_h > H && max_mass < above, "{min_h} {max_mass}");
                 let expected = above * w0;
                 assert!(
                     (self_density - expected).abs() < 1e-9 * expected,
@@ -408,7 +419,8 @@ fn a_mass_above_the_self_contribution_bound_is_rejected() {
                 "mass m = ",
                 "m W(0)",
                 "rho0 = 1000",
-                "lower the mass or raise h",
+                "lower the mass below",
+                "or raise h from 0.04 to at least",
             ],
         );
     }
