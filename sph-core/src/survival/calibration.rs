@@ -149,7 +149,7 @@ pub enum CalibrationError {
         /// The mass.
         mass: f64,
         /// The step error.
-        source: StepError,
+        source: Box<StepError>,
     },
     /// The window held no interior particle (a column thinner than 2 h, or thrown apart).
     #[error(
@@ -232,7 +232,10 @@ fn settle_in<V: Vector>(
     };
     let mut particles = column.build::<V>()?;
     let params = column.run_params();
-    let failed = |source| CalibrationError::Run { mass, source };
+    let failed = |source| CalibrationError::Run {
+        mass,
+        source: Box::new(source),
+    };
     let mut solver = Solver::<V>::new(&params).map_err(failed)?;
     let relaxed = match column.relaxation() {
         Some(phase) => phase.run(&mut solver, &mut particles, |_, _| {}),
