@@ -14,4 +14,5 @@ mod integration {
     mod registry;
     mod report;
     mod simulate;
+    mod survival;
 }

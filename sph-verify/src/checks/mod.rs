@@ -13,6 +13,7 @@ pub mod dynamics;
 pub mod hydrostatic;
 pub mod kernels;
 pub mod momentum;
+pub mod survival;
 
 use crate::progress::Progress;
 use crate::report::{Report, ReportError};
@@ -28,6 +29,7 @@ pub static CHECKS: &[&dyn Check] = &[
     &divergence::DivergenceTest,
     &density::Density,
     &dynamics::Dynamics,
+    &survival::Survival,
 ];
 
 /// How large a run: `--quick` or the report's default.

@@ -1,0 +1,339 @@
+//! Calibration: `survival_calibration.csv`, `survival_calibration_iterates.csv`, the bar
+//! chart of the lattice mass's errors against the calibrated mass's, and the summary rows.
+
+use super::{Metric, SettledFigures, pressure_scale, range_text};
+use crate::checks::survival::calibration::{
+    CalibrationOutcome, CalibrationRun, CalibrationStudy, SECTION, TOLERANCE,
+};
+use crate::checks::survival::{ESCAPE_LIMIT, SoundSpeed};
+use crate::plot::{Bar, BarFigure, BarGroup, BarPanel};
+use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use serde::Serialize;
+use sph_core::survival::calibration::Settled;
+use sph_kernels::KernelSetName;
+use std::path::PathBuf;
+
+/// One row of `survival_calibration.csv`.
+#[derive(Debug, Serialize)]
+struct CalibrationRow {
+    kernel_set: KernelSetName,
+    sound_speed_rule: &'static str,
+    sound_speed: f64,
+    tolerance: f64,
+    outcome: &'static str,
+    failure: String,
+    iterations: usize,
+    lattice_mass: f64,
+    calibrated_mass: Option<f64>,
+    calibrated_over_lattice: Option<f64>,
+    lattice_density_error: Option<f64>,
+    calibrated_density_error: Option<f64>,
+    lattice_pressure_error: Option<f64>,
+    calibrated_pressure_error: Option<f64>,
+    lattice_mean_pressure_over_rho0_g_h: Option<f64>,
+    calibrated_mean_pressure_over_rho0_g_h: Option<f64>,
+    lattice_height_over_h: Option<f64>,
+    calibrated_height_over_h: Option<f64>,
+    lattice_escaped_fraction: Option<f64>,
+    calibrated_escaped_fraction: Option<f64>,
+    last_mass_over_lattice: Option<f64>,
+    last_density_error: Option<f64>,
+}
+
+fn calibration_row(study: &CalibrationStudy, run: &CalibrationRun) -> CalibrationRow {
+    let (lattice, calibrated, last) = (run.lattice(), run.calibrated(), run.iterates.last());
+    let both = |f: fn(&Settled) -> f64| (lattice.map(f), calibrated.map(f));
+    let (lattice_density_error, calibrated_density_error) = both(Settled::density_error);
+    let (lattice_pressure_error, calibrated_pressure_error) = both(|s| s.pressure_error);
+    let (lattice_mean_pressure, calibrated_mean_pressure) =
+        both(|s| s.mean_pressure / pressure_scale(s));
+    let (lattice_height, calibrated_height) = both(|s| s.settled_height / s.initial_height);
+    let (lattice_escaped, calibrated_escaped) = both(|s| s.escaped_fraction);
+    CalibrationRow {
+        kernel_set: run.kernel_set,
+        sound_speed_rule: run.sound_speed.as_str(),
+        sound_speed: run.sound_speed.value(&study.column),
+        tolerance: TOLERANCE,
+        outcome: run.outcome.as_str(),
+        failure: match &run.outcome {
+            CalibrationOutcome::Failed(reason) => reason.clone(),
+            _ => String::new(),
+        },
+        iterations: run.iterates.len(),
+        lattice_mass: run.lattice_mass,
+        calibrated_mass: calibrated.map(|s| s.mass),
+        calibrated_over_lattice: calibrated.map(|s| s.mass / run.lattice_mass),
+        lattice_density_error,
+        calibrated_density_error,
+        lattice_pressure_error,
+        calibrated_pressure_error,
+        lattice_mean_pressure_over_rho0_g_h: lattice_mean_pressure,
+        calibrated_mean_pressure_over_rho0_g_h: calibrated_mean_pressure,
+        lattice_height_over_h: lattice_height,
+        calibrated_height_over_h: calibrated_height,
+        lattice_escaped_fraction: lattice_escaped,
+        calibrated_escaped_fraction: calibrated_escaped,
+        last_mass_over_lattice: last.map(|s| s.mass / run.lattice_mass),
+        last_density_error: last.map(Settled::density_error),
+    }
+}
+
+/// The first columns of `survival_calibration_iterates.csv`, before the iterate's
+/// [`SettledFigures`].
+#[derive(Debug, Serialize)]
+struct IterateRow {
+    kernel_set: KernelSetName,
+    sound_speed_rule: &'static str,
+    iterate: usize,
+    mass: f64,
+    mass_over_lattice: f64,
+    density_error: f64,
+}
+
+/// Writes `results/survival_calibration.csv`, `survival_calibration_iterates.csv`,
+/// `plots/survival_calibration.{png,svg}` and the summary rows.
+pub fn write_calibration(
+    report: &Report,
+    study: &CalibrationStudy,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let iterates = study.runs.iter().flat_map(|run| {
+        run.iterates.iter().enumerate().map(|(k, s)| {
+            let row = IterateRow {
+                kernel_set: run.kernel_set,
+                sound_speed_rule: run.sound_speed.as_str(),
+                iterate: k,
+                mass: s.mass,
+                mass_over_lattice: s.mass / run.lattice_mass,
+                density_error: s.density_error(),
+            };
+            (row, SettledFigures::of_settled(s))
+        })
+    });
+    let mut files = vec![
+        report.write_csv(
+            "survival_calibration.csv",
+            study.runs.iter().map(|r| calibration_row(study, r)),
+        )?,
+        report.write_csv("survival_calibration_iterates.csv", iterates)?,
+    ];
+    files.extend(report.save_figure("survival_calibration", &figure(study))?);
+    files.push(report.update_summary(SECTION, &summary_rows(study))?);
+    Ok(files)
+}
+
+/// Palette indices of the lattice mass's and the calibrated mass's bars, and of a calibrated
+/// mass whose fluid escaped through the walls.
+const LATTICE: usize = 0;
+const CALIBRATED: usize = 2;
+const ESCAPED: usize = 3;
+
+/// Per sound speed, |density error| and pressure error of the lattice mass and the
+/// calibrated mass, per kernel set (a cross where there is none).
+fn figure(study: &CalibrationStudy) -> BarFigure {
+    let metrics = [
+        Metric::new("|rho_mean / rho0 - 1|", |s: &Settled| {
+            s.density_error().abs()
+        })
+        .with_reference(TOLERANCE, format!("tolerance {TOLERANCE}")),
+        Metric::new("pressure error / (rho0 g H)", |s: &Settled| {
+            s.pressure_error
+        }),
+    ];
+    let mut panels = Vec::new();
+    for metric in &metrics {
+        let label = metric.label;
+        for speed in SoundSpeed::ALL {
+            let groups = study
+                .runs
+                .iter()
+                .filter(|r| r.sound_speed == speed)
+                .map(|run| BarGroup {
+                    label: run.kernel_set.to_string(),
+                    bars: vec![
+                        Some(Bar {
+                            value: run.lattice().map(&metric.value),
+                            colour: LATTICE,
+                        }),
+                        Some(Bar {
+                            value: run.calibrated().map(&metric.value),
+                            colour: if run.walls_held() {
+                                CALIBRATED
+                            } else {
+                                ESCAPED
+                            },
+                        }),
+                    ],
+                })
+                .collect();
+            panels.push(BarPanel {
+                title: format!("{label}, c = {}", speed.as_str()),
+                x_label: "kernel set".into(),
+                y_label: label.into(),
+                groups,
+                legend: vec![
+                    ("lattice mass".into(), LATTICE),
+                    ("calibrated mass".into(), CALIBRATED),
+                    ("calibrated, fluid escaped".into(), ESCAPED),
+                ],
+                missing_label: "none (failed or not converged)".into(),
+                reference: metric.reference.clone(),
+            });
+        }
+    }
+    BarFigure {
+        title: format!(
+            "Calibrated mass (secant on settling runs, tolerance {TOLERANCE}) against the lattice \
+             mass, 1-litre column (H/dx = {})",
+            study.column.resolution
+        ),
+        panels,
+        columns: 3,
+    }
+}
+
+/// One calibration in a summary: its outcome, mass ratio and runs.
+fn outcome_text(run: &CalibrationRun) -> String {
+    let last = run.iterates.last();
+    match (&run.outcome, run.calibrated()) {
+        (CalibrationOutcome::Converged, Some(s)) => format!(
+            "{} converged at {:.4} m_lat in {} runs (error {:+.4}{})",
+            run.kernel_set,
+            s.mass / run.lattice_mass,
+            run.iterates.len(),
+            s.density_error(),
+            if run.walls_held() {
+                String::new()
+            } else {
+                format!(
+                    ", but {:.0} % of the fluid escaped through the walls",
+                    100.0 * s.escaped_fraction
+                )
+            }
+        ),
+        (outcome, _) => format!(
+            "{} {} after {} runs{}",
+            run.kernel_set,
+            match outcome {
+                CalibrationOutcome::Failed(reason) => super::failure_kind(reason),
+                other => other.as_str().into(),
+            },
+            run.iterates.len(),
+            last.map_or(String::new(), |s| format!(
+                " (last {:.3} m_lat, error {:+.4})",
+                s.mass / run.lattice_mass,
+                s.density_error()
+            ))
+        ),
+    }
+}
+
+fn summary_rows(study: &CalibrationStudy) -> Vec<SummaryRow> {
+    let mut rows: Vec<SummaryRow> = SoundSpeed::ALL
+        .into_iter()
+        .map(|speed| {
+            let text: Vec<String> = study
+                .runs
+                .iter()
+                .filter(|r| r.sound_speed == speed)
+                .map(outcome_text)
+                .collect();
+            SummaryRow::new(
+                SECTION,
+                format!(
+                    "calibrated mass / lattice mass, c = {} (secant from the lattice mass, \
+                     tolerance {TOLERANCE})",
+                    speed.as_str()
+                ),
+                text.join("; "),
+                format!("|rho_mean/rho0 - 1| <= {TOLERANCE} within the allowed runs"),
+                Verdict::Finding,
+            )
+        })
+        .collect();
+    rows.push(claim_row(study));
+    rows
+}
+
+/// The notes' cure: the calibrated mass brings the mean density to rho0 and p fluctuates
+/// around zero.
+fn claim_row(study: &CalibrationStudy) -> SummaryRow {
+    let converged: Vec<&CalibrationRun> = study
+        .runs
+        .iter()
+        .filter(|r| r.calibrated().is_some())
+        .collect();
+    let held: Vec<&CalibrationRun> = converged
+        .iter()
+        .copied()
+        .filter(|r| r.walls_held())
+        .collect();
+    let moved = held.iter().filter(|r| r.iterates.len() > 1).count();
+    let pressure = |runs: &[&CalibrationRun], pick: fn(&CalibrationRun) -> Option<&Settled>| {
+        range_text(
+            runs.iter()
+                .filter_map(|r| pick(r))
+                .map(|s| s.mean_pressure / pressure_scale(s)),
+            3,
+        )
+    };
+    let errors = |speed: SoundSpeed| {
+        let of: Vec<&CalibrationRun> = study
+            .runs
+            .iter()
+            .filter(|r| r.sound_speed == speed)
+            .collect();
+        format!(
+            "c = {}: density error lattice {} / calibrated {}, pressure error lattice {} / \
+             calibrated {}",
+            speed.as_str(),
+            range_text(
+                of.iter()
+                    .filter_map(|r| r.lattice())
+                    .map(Settled::density_error),
+                4
+            ),
+            range_text(
+                of.iter()
+                    .filter_map(|r| r.calibrated())
+                    .map(Settled::density_error),
+                4
+            ),
+            range_text(
+                of.iter()
+                    .filter_map(|r| r.lattice())
+                    .map(|s| s.pressure_error),
+                3
+            ),
+            range_text(
+                of.iter()
+                    .filter_map(|r| r.calibrated())
+                    .map(|s| s.pressure_error),
+                3
+            ),
+        )
+    };
+    SummaryRow::new(
+        SECTION,
+        "notes: lowering the mass to the calibrated one brings the mean density to rho0 and p \
+         fluctuates around zero"
+            .into(),
+        format!(
+            "{} of {} calibrations converged, {} with the walls holding the fluid, {moved} of \
+             those away from the lattice mass; interior mean p / (rho0 g H) at the calibrated \
+             mass {} (walls holding: {}); {}; {}",
+            converged.len(),
+            study.runs.len(),
+            held.len(),
+            pressure(&converged, CalibrationRun::calibrated),
+            pressure(&held, CalibrationRun::calibrated),
+            errors(SoundSpeed::Notes),
+            errors(SoundSpeed::TenRootGh),
+        ),
+        format!(
+            "supported if the calibrations converge away from the lattice mass, with the walls \
+             holding (at most {:.0} % escaped), to a mean pressure near 0",
+            100.0 * ESCAPE_LIMIT
+        ),
+        Verdict::Finding,
+    )
+}

@@ -1,0 +1,233 @@
+//! Density against mass: `survival_mass_curve.csv`, the curves with the lattice and
+//! calibrated masses marked, and the summary rows.
+
+use super::{distinct_sets, range_text, set_colour, settling_row};
+use crate::checks::survival::SoundSpeed;
+use crate::checks::survival::calibration::CalibrationStudy;
+use crate::checks::survival::mass_curve::{Linearity, MassCurve, SECTION, SOUND_SPEEDS, linearity};
+use crate::plot::{Figure, Panel, Series};
+use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use serde::Serialize;
+use sph_kernels::KernelSetName;
+use std::path::PathBuf;
+
+/// The last column of `survival_mass_curve.csv`.
+#[derive(Debug, Serialize)]
+struct Proportional {
+    /// The lattice mass's density times the mass ratio: density proportional to mass.
+    proportional_density_ratio: f64,
+}
+
+/// Writes `results/survival_mass_curve.csv`, `plots/survival_mass_curve.{png,svg}` (with the
+/// calibrated masses of `calibration`, where it converged) and the summary rows.
+pub fn write_mass_curve(
+    report: &Report,
+    study: &MassCurve,
+    calibration: Option<&CalibrationStudy>,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let rows = study.runs.iter().map(|run| {
+        let at_lattice = study
+            .curve(run.case.kernel_set, run.case.sound_speed)
+            .find(|r| r.case.mass_factor == 1.0)
+            .and_then(|r| r.result.as_ref().ok())
+            .map_or(f64::NAN, |s| s.mean_density_ratio);
+        let (row, figures) = settling_row(&study.column, run);
+        let proportional = Proportional {
+            proportional_density_ratio: at_lattice * run.case.mass_factor,
+        };
+        (row, figures, proportional)
+    });
+    let mut files = vec![report.write_csv("survival_mass_curve.csv", rows)?];
+    files.extend(report.save_figure("survival_mass_curve", &figure(study, calibration))?);
+    files.push(report.update_summary(SECTION, &summary_rows(study))?);
+    Ok(files)
+}
+
+/// The palette index of the lattice mass's mark (purple).
+const LATTICE_MARK: usize = 5;
+
+/// Per sound speed, the density and the height against the mass, per kernel set, with the
+/// lattice mass and each converged calibration's mass marked by vertical lines.
+fn figure(study: &MassCurve, calibration: Option<&CalibrationStudy>) -> Figure {
+    let sets = distinct_sets(study.runs.iter().map(|r| r.case.kernel_set));
+    let mut panels = Vec::new();
+    for speed in SOUND_SPEEDS {
+        for (quantity, pick) in [
+            ("mean density rho / rho0", 1usize),
+            ("settled height H_s / H", 2),
+        ] {
+            let value = |p: &(f64, f64, f64)| if pick == 1 { p.1 } else { p.2 };
+            let mut series: Vec<Series> = sets
+                .iter()
+                .map(|&set| Series {
+                    label: set.to_string(),
+                    points: study
+                        .points(set, speed)
+                        .iter()
+                        .map(|p| (p.0, value(p)))
+                        .collect(),
+                    colour: set_colour(set),
+                })
+                .collect();
+            let values = series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+            let (lo, hi) = if pick == 1 {
+                (lo.min(1.0), hi)
+            } else {
+                (lo, hi)
+            };
+            let pad = 0.05 * (hi - lo).max(1e-6);
+            // Room above the curves for the legend (a line per set and per mark).
+            let span = (lo - pad, hi + (hi - lo).max(1e-6));
+            let mark = |label: String, x: f64, colour| Series {
+                label,
+                points: vec![(x, span.0), (x, span.1)],
+                colour,
+            };
+            series.push(mark("lattice mass".into(), 1.0, LATTICE_MARK));
+            for &set in &sets {
+                let calibrated = calibration.and_then(|c| c.of(set, speed)).and_then(|run| {
+                    Some((run.calibrated()?.mass / run.lattice_mass, run.walls_held()))
+                });
+                if let Some((ratio, held)) = calibrated {
+                    let escaped = if held { "" } else { ", fluid escaped" };
+                    series.push(mark(
+                        format!("{set} calibrated ({ratio:.3}{escaped})"),
+                        ratio,
+                        set_colour(set),
+                    ));
+                }
+            }
+            panels.push(Panel {
+                title: format!("{quantity}, c = {}", speed.as_str()),
+                x_label: "mass / lattice mass".into(),
+                y_label: quantity.into(),
+                series,
+                y_range: Some(span.0..span.1),
+                reference: (pick == 1).then(|| (1.0, "rho0".into())),
+                markers: true,
+            });
+        }
+    }
+    Figure {
+        title: format!(
+            "Density and height against mass (1 l, H/dx = {}, linear EOS); vertical: lattice \
+             and calibrated masses",
+            study.column.resolution
+        ),
+        panels,
+        columns: 2,
+    }
+}
+
+fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
+    let sets = distinct_sets(study.runs.iter().map(|r| r.case.kernel_set));
+    let lo = study
+        .runs
+        .iter()
+        .map(|r| r.case.mass_factor)
+        .fold(f64::INFINITY, f64::min);
+    let hi = study
+        .runs
+        .iter()
+        .map(|r| r.case.mass_factor)
+        .fold(0.0, f64::max);
+    let mut rows = Vec::new();
+    for speed in SOUND_SPEEDS {
+        let per_set: Vec<(KernelSetName, Linearity, f64, usize)> = sets
+            .iter()
+            .map(|&set| {
+                let points = study.points(set, speed);
+                let density: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1)).collect();
+                let height: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.2)).collect();
+                (
+                    set,
+                    linearity(&density),
+                    linearity(&height).elasticity,
+                    points.len(),
+                )
+            })
+            .collect();
+        let text: Vec<String> = per_set
+            .iter()
+            .map(|(set, l, height, n)| {
+                format!("{set} {:.3} (height {height:.2}; {n} runs)", l.elasticity)
+            })
+            .collect();
+        rows.push(SummaryRow::new(
+            SECTION,
+            format!(
+                "elasticity d ln rho / d ln m of the settled mean density over {lo:.2} to {hi:.2} \
+                 of the lattice mass, c = {} (least squares; failed runs left out)",
+                speed.as_str()
+            ),
+            text.join("; "),
+            "1: density proportional to mass (positions fixed); 0: the mass changes only the \
+             volume (the height's elasticity 1)"
+                .into(),
+            Verdict::Finding,
+        ));
+        rows.push(SummaryRow::new(
+            SECTION,
+            format!(
+                "notes: the dependence of density on mass is non-linear, c = {}",
+                speed.as_str()
+            ),
+            format!(
+                "largest deviation from proportionality |rho / (rho_lat m/m_lat) - 1|: {}; \
+                 largest distance of a point from the least-squares line of rho/rho0 against \
+                 m: {}",
+                range_text(per_set.iter().map(|p| p.1.proportionality_deviation), 3),
+                range_text(per_set.iter().map(|p| p.1.line_residual), 4),
+            ),
+            "non-proportional if the deviation is far above the density's run-to-run noise \
+             (a few 1e-4 at 10 sqrt(gH)); curved if the line residual is"
+                .into(),
+            Verdict::Finding,
+        ));
+    }
+    rows.push(lowering_row(study, &sets, lo, hi));
+    rows
+}
+
+/// The notes' cure: lowering the mass lowers the settled density towards rho0.
+fn lowering_row(study: &MassCurve, sets: &[KernelSetName], lo: f64, hi: f64) -> SummaryRow {
+    let change = |speed: SoundSpeed, pick: fn(&(f64, f64, f64)) -> f64| {
+        range_text(
+            sets.iter().filter_map(|&set| {
+                let points = study.points(set, speed);
+                let first = points.iter().find(|p| p.0 == lo)?;
+                let last = points.iter().find(|p| p.0 == hi)?;
+                Some(pick(last) - pick(first))
+            }),
+            4,
+        )
+    };
+    let text: Vec<String> = SOUND_SPEEDS
+        .into_iter()
+        .map(|speed| {
+            format!(
+                "c = {}: rho/rho0 changes by {}, H_s/H by {}",
+                speed.as_str(),
+                change(speed, |p| p.1),
+                change(speed, |p| p.2)
+            )
+        })
+        .collect();
+    SummaryRow::new(
+        SECTION,
+        format!(
+            "notes: lowering the mass brings the mean density towards rho0 (from {lo:.2} to \
+             {hi:.2} of the lattice mass)"
+        ),
+        text.join("; "),
+        format!(
+            "proportionality would change rho/rho0 by about {:.2}; the density of a column at \
+             rest is set by its EOS and weight, rho0 (1 + g H_s/(2 c^2))",
+            hi - lo
+        ),
+        Verdict::Finding,
+    )
+}
