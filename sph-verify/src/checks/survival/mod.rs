@@ -237,8 +237,9 @@ impl LitreColumn {
     }
 
     /// The scene: the hydrostatic check's column at this height with `kernel_set`, sound
-    /// speed `sound_speed` and equation of state `eos` (form A, alpha = [`ALPHA`](super::hydrostatic::ALPHA), summation
-    /// density, the lattice mass, h = [`H_OVER_DX`] dx, walls one h above the water).
+    /// speed `sound_speed` and equation of state `eos` (form A, the artificial viscosity's
+    /// [`ALPHA`](super::hydrostatic::ALPHA), summation density, the lattice mass,
+    /// h = [`H_OVER_DX`] dx, walls one h above the water).
     pub fn scene(&self, kernel_set: KernelSetName, sound_speed: f64, eos: Eos) -> Scene {
         let case = ColumnCase {
             dim: 2,

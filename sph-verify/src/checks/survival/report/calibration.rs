@@ -254,8 +254,15 @@ fn summary_rows(study: &CalibrationStudy) -> Vec<SummaryRow> {
     rows
 }
 
+/// A calibrated run's interior time-mean pressure within this fraction of `rho0 g H`
+/// fluctuates around zero (a fifth of the hydrostatic mean 0.5).
+const NEAR_ZERO: f64 = 0.1;
+
 /// The notes' cure: the calibrated mass brings the mean density to rho0 and p fluctuates
-/// around zero.
+/// around zero. A calibration supports it if it converged with the walls holding and its
+/// interior mean pressure is within [`NEAR_ZERO`] of zero; the claim holds if every
+/// calibration at the sound speeds where the walls hold the lattice column (3 m/s and
+/// 10 sqrt(gH)) supports it, partly if some do.
 fn claim_row(study: &CalibrationStudy) -> SummaryRow {
     let converged: Vec<&CalibrationRun> = study
         .runs
@@ -312,15 +319,34 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
             ),
         )
     };
+    let supports = |run: &CalibrationRun| {
+        run.walls_held()
+            && run
+                .calibrated()
+                .is_some_and(|s| (s.mean_pressure / pressure_scale(s)).abs() <= NEAR_ZERO)
+    };
+    let holding: Vec<&CalibrationRun> = study
+        .runs
+        .iter()
+        .filter(|r| r.sound_speed != SoundSpeed::Notes)
+        .collect();
+    let supporting = holding.iter().filter(|run| supports(run)).count();
+    let verdict = match supporting {
+        0 => "not supported",
+        n if n == holding.len() => "holds",
+        _ => "partly",
+    };
     SummaryRow::new(
         SECTION,
         "notes: lowering the mass to the calibrated one brings the mean density to rho0 and p \
          fluctuates around zero"
             .into(),
         format!(
-            "{} of {} calibrations converged, {} with the walls holding the fluid, {moved} of \
+            "{verdict} ({supporting} of {} calibrations at 3 m/s and 10 sqrt(gH) support it): \
+             {} of {} calibrations converged, {} with the walls holding the fluid, {moved} of \
              those away from the lattice mass; interior mean p / (rho0 g H) at the calibrated \
              mass {} (walls holding: {}); {}; {}",
+            holding.len(),
             converged.len(),
             study.runs.len(),
             held.len(),
@@ -330,8 +356,8 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
             errors(SoundSpeed::TenRootGh),
         ),
         format!(
-            "supported if the calibrations converge away from the lattice mass, with the walls \
-             holding (at most {:.0} % escaped), to a mean pressure near 0",
+            "a calibration supports it if it converged with the walls holding (at most {:.0} % \
+             escaped) and |mean p| <= {NEAR_ZERO} rho0 g H",
             100.0 * ESCAPE_LIMIT
         ),
         Verdict::Finding,

@@ -6,7 +6,7 @@ use crate::checks::survival::SoundSpeed;
 use crate::checks::survival::calibration::CalibrationStudy;
 use crate::checks::survival::mass_curve::{Linearity, MassCurve, SECTION, SOUND_SPEEDS, linearity};
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Report, ReportError, SummaryRow, Verdict, min_nan};
 use serde::Serialize;
 use sph_kernels::KernelSetName;
 use std::path::PathBuf;
@@ -176,15 +176,23 @@ fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
                 speed.as_str()
             ),
             format!(
-                "largest deviation from proportionality |rho / (rho_lat m/m_lat) - 1|: {}; \
+                "{}: largest deviation from proportionality |rho / (rho_lat m/m_lat) - 1|: {}; \
                  largest distance of a point from the least-squares line of rho/rho0 against \
                  m: {}",
+                if min_nan(per_set.iter().map(|p| p.1.proportionality_deviation)) > NON_PROPORTIONAL
+                {
+                    "holds, not proportional"
+                } else {
+                    "not supported"
+                },
                 range_text(per_set.iter().map(|p| p.1.proportionality_deviation), 3),
                 range_text(per_set.iter().map(|p| p.1.line_residual), 4),
             ),
-            "non-proportional if the deviation is far above the density's run-to-run noise \
-             (a few 1e-4 at 10 sqrt(gH)); curved if the line residual is"
-                .into(),
+            format!(
+                "holds if every set deviates from proportionality by more than \
+                 {NON_PROPORTIONAL} (the density's run-to-run noise is a few 1e-4 at 10 \
+                 sqrt(gH)); curved where the line residual is above that noise"
+            ),
             Verdict::Finding,
         ));
     }
@@ -192,19 +200,29 @@ fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
     rows
 }
 
-/// The notes' cure: lowering the mass lowers the settled density towards rho0.
+/// A curve deviating from proportionality by more than this is not proportional: 20 times
+/// the largest run-to-run noise of the settled density (a few 1e-4 at 10 sqrt(g H), 1e-3 at
+/// 3 m/s, where the fluid rearranges more).
+const NON_PROPORTIONAL: f64 = 0.02;
+
+/// The notes' cure: lowering the mass lowers the settled density towards rho0. It holds if
+/// every curve's density falls from the heaviest to the lightest mass by at least half of
+/// what proportionality would give.
 fn lowering_row(study: &MassCurve, sets: &[KernelSetName], lo: f64, hi: f64) -> SummaryRow {
-    let change = |speed: SoundSpeed, pick: fn(&(f64, f64, f64)) -> f64| {
-        range_text(
-            sets.iter().filter_map(|&set| {
+    let changes = |speed: SoundSpeed, pick: fn(&(f64, f64, f64)) -> f64| -> Vec<f64> {
+        sets.iter()
+            .filter_map(|&set| {
                 let points = study.points(set, speed);
                 let first = points.iter().find(|p| p.0 == lo)?;
                 let last = points.iter().find(|p| p.0 == hi)?;
                 Some(pick(last) - pick(first))
-            }),
-            4,
-        )
+            })
+            .collect()
     };
+    let change = |speed, pick| range_text(changes(speed, pick), 4);
+    let holds = SOUND_SPEEDS
+        .into_iter()
+        .all(|speed| min_nan(changes(speed, |p| p.1)) >= 0.5 * (hi - lo));
     let text: Vec<String> = SOUND_SPEEDS
         .into_iter()
         .map(|speed| {
@@ -222,10 +240,19 @@ fn lowering_row(study: &MassCurve, sets: &[KernelSetName], lo: f64, hi: f64) -> 
             "notes: lowering the mass brings the mean density towards rho0 (from {lo:.2} to \
              {hi:.2} of the lattice mass)"
         ),
-        text.join("; "),
         format!(
-            "proportionality would change rho/rho0 by about {:.2}; the density of a column at \
-             rest is set by its EOS and weight, rho0 (1 + g H_s/(2 c^2))",
+            "{}: {}",
+            if holds {
+                "holds"
+            } else {
+                "does not hold, the mass changes the volume"
+            },
+            text.join("; ")
+        ),
+        format!(
+            "holds if rho/rho0 changes by at least half of proportionality's {:.2}; a column at \
+             rest has the density of its EOS and weight, rho0 (1 + g H_s/(2 c^2)), whatever the \
+             mass",
             hi - lo
         ),
         Verdict::Finding,

@@ -259,7 +259,12 @@ fn claim_row(study: &Rescaling) -> SummaryRow {
         format!(
             "count kept (c by sqrt(s)): largest |difference| {kept:.1e}; the control with c \
              unscaled: density error off by at least {control_min:.1e}; spacing kept: largest \
-             |difference| {spacing:.3} (resolution)"
+             |difference| {} (resolution)",
+            if spacing.is_nan() {
+                "none (a run failed)".to_string()
+            } else {
+                format!("{spacing:.3}")
+            }
         ),
         format!("holds if count kept agrees within {ROUND_OFF:e} while the control does not"),
         Verdict::from_pass(kept <= ROUND_OFF && control_min > ROUND_OFF),

@@ -7,7 +7,7 @@ use crate::checks::survival::self_contribution::{
 };
 use crate::checks::survival::{LitreColumn, Outcome};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel, Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan};
+use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
 use serde::Serialize;
 use sph_kernels::KernelSetName;
 use std::path::PathBuf;
@@ -329,9 +329,19 @@ fn closed_form_crossing(kernel_set: KernelSetName) -> f64 {
     c.sqrt()
 }
 
-/// The notes' bound: what happens inside and outside it.
+/// The notes' bound: what happens inside and outside it. It holds if the water outside the
+/// bound is denser than any inside it (or fails): past the bound it cannot reach rho0.
 fn bound_claim_row(study: &SelfContribution) -> SummaryRow {
     let column = &study.column;
+    let density = |side: Side| {
+        study
+            .runs
+            .iter()
+            .filter(move |r| r.case.side == side)
+            .filter_map(|r| r.result.as_ref().ok())
+            .map(|s| s.mean_density_ratio)
+    };
+    let holds = min_nan(density(Side::Outside)) > max_nan(density(Side::Inside));
     let side_text = |side: Side| {
         let runs: Vec<&BoundRun> = study.runs.iter().filter(|r| r.case.side == side).collect();
         let states: Vec<&BoundState> = runs.iter().filter_map(|r| r.result.as_ref().ok()).collect();
@@ -364,9 +374,14 @@ fn bound_claim_row(study: &SelfContribution) -> SummaryRow {
         "notes: m W(0) must not exceed rho0 (m = rho0 dx^2, h/dx 5 % above and below the \
          crossing, c = 10 sqrt(gH))"
             .into(),
-        format!("{}; {}", side_text(Side::Inside), side_text(Side::Outside)),
-        "past the bound no particle's density can fall below m W(0) > rho0: the pressure is \
-         positive everywhere"
+        format!(
+            "{}: {}; {}",
+            if holds { "holds" } else { "not supported" },
+            side_text(Side::Inside),
+            side_text(Side::Outside)
+        ),
+        "holds if the water outside is denser than any inside: past the bound no particle's \
+         density can fall below m W(0) > rho0, so the pressure is positive everywhere"
             .into(),
         Verdict::Finding,
     )

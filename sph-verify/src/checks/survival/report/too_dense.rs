@@ -7,7 +7,7 @@ use crate::checks::survival::too_dense::{
     SECTION, TooDense, exact_interior_density_ratio, exact_interior_pressure,
 };
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::params::STANDARD_GRAVITY;
 use std::path::PathBuf;
@@ -166,79 +166,101 @@ fn settled(
         .filter_map(|r| r.result.as_ref().ok())
 }
 
-/// The notes' claim: with c = 1 m/s the fluid settles too dense.
+/// The notes' claim: with c = 1 m/s the fluid settles too dense. It holds if every run at
+/// 1 m/s measured a density excess at least twice the largest at `10 sqrt(g H)`.
 fn claim_row(study: &TooDense) -> SummaryRow {
     let column = &study.column;
-    let excess_over_exact = |speed: SoundSpeed| {
+    let excess = |speed: SoundSpeed| settled(study, speed).map(|s| s.mean_density_ratio - 1.0);
+    let over_exact = |speed: SoundSpeed| {
         let exact = exact_interior_density_ratio(column, speed.value(column)) - 1.0;
-        range_text(
-            settled(study, speed).map(|s| (s.mean_density_ratio - 1.0) / exact),
-            2,
-        )
+        range_text(excess(speed).map(|e| e / exact), 2)
     };
-    let notes: Vec<&crate::checks::survival::SettlingRun> = study
+    let notes = study
         .runs
         .iter()
-        .filter(|r| r.case.sound_speed == SoundSpeed::Notes)
-        .collect();
-    let failed = notes.iter().filter(|r| r.result.is_err()).count();
-    let escaped = match range_text(
-        notes
-            .iter()
-            .filter_map(|r| r.result.as_ref().ok())
-            .map(|s| 100.0 * s.escaped_fraction),
+        .filter(|r| r.case.sound_speed == SoundSpeed::Notes);
+    let failed = notes.clone().filter(|r| r.result.is_err()).count();
+    let escaped = range_text(
+        settled(study, SoundSpeed::Notes).map(|s| 100.0 * s.escaped_fraction),
         0,
-    ) {
-        range if failed < notes.len() => format!(", the others lose {range} % of the fluid"),
-        _ => String::new(),
+    );
+    let measured = notes.count() - failed;
+    let verdict = match measured {
+        0 => "not measurable",
+        _ if failed == 0
+            && min_nan(excess(SoundSpeed::Notes))
+                > 2.0 * max_nan(excess(SoundSpeed::TenRootGh)) =>
+        {
+            "holds"
+        }
+        _ => "not supported",
+    };
+    let at_notes = match measured {
+        0 => format!("all {failed} runs end with no interior particles (the fluid ran out)"),
+        _ => format!(
+            "{failed} runs end with no interior particles, the others lose {escaped} % of the \
+             fluid through the floor and what is left is too dense by {} (rho/rho0 - 1)",
+            range_text(excess(SoundSpeed::Notes), 3)
+        ),
     };
     SummaryRow::new(
         SECTION,
         "notes: with c = 1 m/s the fluid settles too dense".into(),
         format!(
-            "at 1 m/s (below the free-fall speed sqrt(2 g H) = {:.2} m/s) {failed} of {} runs \
-             end with no interior particles (the fluid went through the floor walls){escaped}; \
-             settled density excess rho/rho0 - 1 over the exact column's: 3 m/s {}, 10 \
+            "{verdict}: at 1 m/s (below the free-fall speed sqrt(2 g H) = {:.2} m/s) {at_notes}, \
+             against {} at 10 sqrt(gH); measured excess over the exact column's: 3 m/s {}, 10 \
              sqrt(gH) {}",
             column.free_fall_speed(),
-            notes.len(),
-            excess_over_exact(SoundSpeed::Three),
-            excess_over_exact(SoundSpeed::TenRootGh),
+            range_text(excess(SoundSpeed::TenRootGh), 4),
+            over_exact(SoundSpeed::Three),
+            over_exact(SoundSpeed::TenRootGh),
         ),
-        "too dense by the column's own compression, about g H/(2 c^2) (78 % at 1 m/s, 8.7 % at \
-         3 m/s, 0.5 % at 10 sqrt(gH)): an excess over the exact column near 1 supports it"
+        "holds if the excess at 1 m/s is at least twice that at 10 sqrt(gH); the exact \
+         column's excess is its compression, about g H/(2 c^2): 78 % at 1 m/s, 8.7 % at 3 m/s, \
+         0.5 % at 10 sqrt(gH)"
             .into(),
         Verdict::Finding,
     )
 }
 
-/// Does the interior's pressure fluctuate around zero with the lattice mass?
+/// Does the interior's pressure fluctuate around zero with the lattice mass (its time-mean
+/// within [`NEAR_ZERO`] of `rho0 g H` at the two sound speeds where the walls hold)?
 fn pressure_row(study: &TooDense) -> SummaryRow {
     let column = &study.column;
-    let text = |speed: SoundSpeed| {
-        format!(
-            "{} {} (exact {:.3})",
-            speed.as_str(),
-            range_text(
-                settled(study, speed).map(|s| s.mean_pressure / column.pressure_scale()),
-                3
-            ),
-            exact_interior_pressure(column, speed.value(column))
-        )
+    let speeds = [SoundSpeed::Three, SoundSpeed::TenRootGh];
+    let means = |speed: SoundSpeed| {
+        settled(study, speed).map(|s| s.mean_pressure / column.pressure_scale())
     };
+    let text: Vec<String> = speeds
+        .into_iter()
+        .map(|speed| {
+            format!(
+                "{} {} (exact {:.3})",
+                speed.as_str(),
+                range_text(means(speed), 3),
+                exact_interior_pressure(column, speed.value(column))
+            )
+        })
+        .collect();
+    let largest = max_nan(speeds.into_iter().flat_map(means).map(f64::abs));
     SummaryRow::new(
         SECTION,
         "interior time-mean pressure / (rho0 g H) with the lattice mass: does p fluctuate around \
          zero?"
             .into(),
         format!(
-            "{}; {}",
-            text(SoundSpeed::Three),
-            text(SoundSpeed::TenRootGh)
+            "{}: {}",
+            if largest <= NEAR_ZERO { "yes" } else { "no" },
+            text.join("; ")
         ),
-        "zero would be the notes' goal; a column at rest must hold its weight, so its interior \
-         mean is about 0.5 (the hydrostatic rho0 g (H - y) averaged over the height)"
-            .into(),
+        format!(
+            "yes if within {NEAR_ZERO} of zero; a column at rest holds its weight, so its \
+             interior mean is about 0.5 (rho0 g (H - y) averaged over the height)"
+        ),
         Verdict::Finding,
     )
 }
+
+/// A time-mean pressure within this fraction of `rho0 g H` counts as fluctuating around
+/// zero: a fifth of the hydrostatic mean 0.5.
+const NEAR_ZERO: f64 = 0.1;
