@@ -150,6 +150,12 @@ fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
                 )
             })
             .collect();
+        // The curves that have a deviation: a settled run at the lattice mass and another.
+        let measured = per_set
+            .iter()
+            .filter(|p| p.3 >= 2)
+            .map(|p| p.1.proportionality_deviation)
+            .filter(|d| d.is_finite());
         let text: Vec<String> = per_set
             .iter()
             .map(|(set, l, height, n)| {
@@ -179,18 +185,17 @@ fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
                 "{}: largest deviation from proportionality |rho / (rho_lat m/m_lat) - 1|: {}; \
                  largest distance of a point from the least-squares line of rho/rho0 against \
                  m: {}",
-                if min_nan(per_set.iter().map(|p| p.1.proportionality_deviation)) > NON_PROPORTIONAL
-                {
-                    "holds, not proportional"
-                } else {
-                    "not supported"
+                match min_nan(measured.clone()) {
+                    _ if measured.clone().count() == 0 => "not measurable",
+                    d if d > NON_PROPORTIONAL => "holds, not proportional",
+                    _ => "not supported",
                 },
                 range_text(per_set.iter().map(|p| p.1.proportionality_deviation), 3),
                 range_text(per_set.iter().map(|p| p.1.line_residual), 4),
             ),
             format!(
-                "holds if every set deviates from proportionality by more than \
-                 {NON_PROPORTIONAL} (the density's run-to-run noise is a few 1e-4 at 10 \
+                "holds if every set that settled at the lattice mass deviates from \
+                 proportionality by more than {NON_PROPORTIONAL} (the density's run-to-run noise is a few 1e-4 at 10 \
                  sqrt(gH)); curved where the line residual is above that noise"
             ),
             Verdict::Finding,

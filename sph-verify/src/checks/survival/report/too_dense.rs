@@ -198,8 +198,12 @@ fn claim_row(study: &TooDense) -> SummaryRow {
     let at_notes = match measured {
         0 => format!("all {failed} runs end with no interior particles (the fluid ran out)"),
         _ => format!(
-            "{failed} runs end with no interior particles, the others lose {escaped} % of the \
-             fluid through the floor and what is left is too dense by {} (rho/rho0 - 1)",
+            "{}lose {escaped} % of the fluid through the floor and what is left is too dense \
+             by {} (rho/rho0 - 1)",
+            match failed {
+                0 => "the runs ".to_string(),
+                _ => format!("{failed} runs end with no interior particles, the others "),
+            },
             range_text(excess(SoundSpeed::Notes), 3)
         ),
     };
