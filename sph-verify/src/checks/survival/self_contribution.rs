@@ -37,7 +37,7 @@ use sph_core::params::MIN_SUPPORT_RATIO;
 use sph_core::relaxation::Relaxation;
 use sph_core::survival::calibration::SettlingOptions;
 use sph_core::survival::smoothing::{smoothing_at, volume_mass_crossing};
-use sph_core::{Eos, Kind, Mass, MassRule, Particles, Scene, Solver, Vector};
+use sph_core::{Eos, Kind, Mass, MassRule, Particles, Scene, Solver};
 use sph_kernels::KernelSetName;
 
 /// The study's section of the summary.
@@ -247,13 +247,59 @@ pub fn run_bound(column: &LitreColumn, case: &BoundCase, options: &SettlingOptio
 }
 
 /// The settling run of `scene` without the engine's checks of h against the spacing and of
-/// the self contribution: built with a legal h and mass, then given the scene's.
-/// `self_density` is `m W(0)`, the density of a particle without neighbours.
+/// the self contribution (see [`build_unchecked`]). `self_density` is `m W(0)`, the density
+/// of a particle without neighbours.
 fn settle_unchecked(
     scene: &Scene,
     options: &SettlingOptions,
     self_density: f64,
 ) -> Result<BoundState, String> {
+    let mut particles = build_unchecked(scene)?;
+    let params = scene.run_params();
+    let mut solver = Solver::<DVec2>::new(&params).map_err(|e| e.to_string())?;
+    let relaxed = match scene.relaxation() {
+        Some(phase) => phase.run(&mut solver, &mut particles, |_, _| {}),
+        None => unreachable!("the bound runs' scenes have a [relax] table"),
+    }
+    .map_err(|e| e.to_string())?;
+    let crossing = scene.geometry.fluid_height() / scene.params.sound_speed;
+    let mut window = WindowMeans::default();
+    while solver.time() < scene.end_time {
+        let report = solver
+            .step(&mut particles, &params)
+            .map_err(|e| e.to_string())?;
+        if report.time >= options.gap_crossings * crossing {
+            window.sample(&particles);
+        }
+    }
+    let fluid_count = particles.fluid_count() as f64;
+    let share = |keep: &dyn Fn(usize) -> bool| {
+        fluid(&particles).filter(|&i| keep(i)).count() as f64 / fluid_count
+    };
+    let width = scene.geometry.tank().map_or(f64::NAN, |tank| tank[0]);
+    let samples = window.samples as f64;
+    Ok(BoundState {
+        mean_density_ratio: window.density / (RHO0 * samples),
+        mean_pressure: window.pressure / samples,
+        max_speed: window.max_speed,
+        escaped_fraction: share(&|i| {
+            let x = particles.position[i];
+            x.y < 0.0 || x.x < 0.0 || x.x > width
+        }),
+        top_height: fluid(&particles)
+            .map(|i| particles.position[i].y)
+            .fold(f64::NEG_INFINITY, f64::max)
+            / scene.geometry.fluid_height(),
+        isolated_fraction: share(&|i| particles.density[i] <= self_density * (1.0 + 1e-12)),
+        steps: relaxed.steps + solver.steps(),
+    })
+}
+
+/// The particles of `scene` without the engine's checks of h and of the self contribution:
+/// built with h = max(h, [`MIN_SUPPORT_RATIO`] dx) and the lattice mass (the positions
+/// depend only on the spacing and the wall layers, which the scene sets), then every
+/// particle, wall or fluid, given the scene's mass.
+fn build_unchecked(scene: &Scene) -> Result<Particles<DVec2>, String> {
     let legal = Scene {
         mass: Mass::Named(MassRule::Lattice),
         params: sph_core::Params {
@@ -265,59 +311,31 @@ fn settle_unchecked(
     let mut particles = legal.build::<DVec2>().map_err(|e| e.to_string())?;
     let mass = scene.mass_value::<DVec2>();
     particles.mass.iter_mut().for_each(|m| *m = mass);
-    let params = scene.run_params();
-    let mut solver = Solver::<DVec2>::new(&params).map_err(|e| e.to_string())?;
-    let relaxed = match scene.relaxation() {
-        Some(phase) => phase.run(&mut solver, &mut particles, |_, _| {}),
-        None => unreachable!("the bound runs' scenes have a [relax] table"),
-    }
-    .map_err(|e| e.to_string())?;
-    let crossing = scene.geometry.fluid_height() / scene.params.sound_speed;
-    let window_from = options.gap_crossings * crossing;
-    let fluid_count = particles.fluid_count() as f64;
-    let (mut density_sum, mut pressure_sum, mut samples) = (0.0, 0.0, 0usize);
-    let mut max_speed = 0.0_f64;
-    while solver.time() < scene.end_time {
-        let report = solver
-            .step(&mut particles, &params)
-            .map_err(|e| e.to_string())?;
-        if report.time >= window_from {
-            let fluid = fluid(&particles);
-            density_sum +=
-                fluid.clone().map(|i| particles.density[i]).sum::<f64>() / (RHO0 * fluid_count);
-            pressure_sum += fluid.clone().map(|i| particles.pressure[i]).sum::<f64>() / fluid_count;
-            samples += 1;
-            max_speed = fluid.fold(max_speed, |v, i| v.max(particles.velocity[i].length()));
+    Ok(particles)
+}
+
+/// Sums over the window of the fluid's mean density and pressure, and its largest speed.
+#[derive(Debug, Default)]
+struct WindowMeans {
+    density: f64,
+    pressure: f64,
+    max_speed: f64,
+    samples: usize,
+}
+
+impl WindowMeans {
+    fn sample(&mut self, particles: &Particles<DVec2>) {
+        let count = particles.fluid_count() as f64;
+        for i in fluid(particles) {
+            self.density += particles.density[i] / count;
+            self.pressure += particles.pressure[i] / count;
+            self.max_speed = self.max_speed.max(particles.velocity[i].length());
         }
+        self.samples += 1;
     }
-    let share = |keep: &dyn Fn(usize) -> bool| {
-        fluid(&particles).filter(|&i| keep(i)).count() as f64 / fluid_count
-    };
-    let width = column_width(scene);
-    let height = scene.geometry.fluid_height();
-    Ok(BoundState {
-        mean_density_ratio: density_sum / samples as f64,
-        mean_pressure: pressure_sum / samples as f64,
-        max_speed,
-        escaped_fraction: share(&|i| {
-            let x = particles.position[i];
-            x.y < 0.0 || x.x < 0.0 || x.x > width
-        }),
-        top_height: fluid(&particles)
-            .map(|i| particles.position[i].component(1))
-            .fold(f64::NEG_INFINITY, f64::max)
-            / height,
-        isolated_fraction: share(&|i| particles.density[i] <= self_density * (1.0 + 1e-12)),
-        steps: relaxed.steps + solver.steps(),
-    })
 }
 
 /// The indices of the fluid particles.
 fn fluid<V>(particles: &Particles<V>) -> impl Iterator<Item = usize> + Clone + '_ {
     (0..particles.kind.len()).filter(|&i| particles.kind[i] == Kind::Fluid)
-}
-
-/// The tank's inner width (m).
-fn column_width(scene: &Scene) -> f64 {
-    scene.geometry.tank().map_or(f64::NAN, |tank| tank[0])
 }
