@@ -1,6 +1,7 @@
 //! Integration tests of sph-core, one binary with a module per concept.
 
 mod integration {
+    mod advice;
     mod blow_up;
     mod continuity;
     mod determinism;

@@ -6,6 +6,7 @@
 //! holds what the writers share (the output folder, the summary), [`plot`] draws. The tests in
 //! `tests/` call the checks' functions at smaller sizes.
 
+pub mod advise;
 pub mod checks;
 pub mod plot;
 pub mod progress;

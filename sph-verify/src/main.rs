@@ -2,7 +2,13 @@
 
 use anyhow::Context;
 use clap::{Args, FromArgMatches};
+use sph_core::kernels::KernelSetName;
+use sph_core::survival::advice::{self, AdviceRequest, Shape};
+use sph_core::survival::calibration::CalibrationOptions;
 use sph_core::{Scene, SceneError};
+use sph_verify::advise::{
+    advice_table, calibration_progress, command_line, scene_file, time_steps,
+};
 use sph_verify::checks::{CHECKS, Size};
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
@@ -42,13 +48,87 @@ struct SimulateArgs {
     overwrite: bool,
 }
 
+/// Prints a complete, validated parameter set for a volume of water (spacing, h, mass with its
+/// calibration, sound speed and the density variation it implies, the time-step bounds, the
+/// run's size and measured cost) and can write it as a scene file that `simulate` runs.
+///
+/// Both shapes hold a block b wide and 2b high (b deep in 3D), V = 2 b^3: a column fills a
+/// tank of its own width (height H = (4 V)^(1/3)); a dam break is the block (a = b) against
+/// the end wall of a tank 4a long and 2.5a high, with pressure probes on the far wall. A 2D
+/// scene is a slice of the volume b deep. The scene uses form A, the clamped linear equation
+/// of state and artificial viscosity (alpha 0.05); a column relaxes before its run.
+#[derive(Debug, Args)]
+struct AdviseArgs {
+    /// Volume of water (litres, > 0).
+    #[arg(long, value_name = "LITRES", allow_negative_numbers = true)]
+    volume: f64,
+    /// Fluid particles wanted: the block is the whole lattice of m x 2m (x m) particles
+    /// nearest this count; at least enough for a block 3 h wide (72 in 2D and 432 in 3D at
+    /// h = 2 dx).
+    #[arg(long, value_name = "N")]
+    particles: usize,
+    /// Dimension: 2 (a slice) or 3.
+    #[arg(long, default_value_t = advice::DEFAULT_DIM, value_parser = dimension())]
+    dim: usize,
+    /// Kernel set (density / pressure / viscosity kernels).
+    #[arg(long, value_name = "NAME", default_value_t = advice::DEFAULT_KERNEL_SET,
+          value_parser = kernel_set())]
+    kernel_set: KernelSetName,
+    /// Sound speed c (m/s) [default: sqrt(2 g H / ETA), the speed for the target density
+    /// variation]; one that implies a density variation (sqrt(2 g H)/c)^2 above 10 % is
+    /// refused.
+    #[arg(long, value_name = "C", allow_negative_numbers = true)]
+    sound_speed: Option<f64>,
+    /// Shape of the water.
+    #[arg(long, default_value_t = Shape::Column, value_parser = shape())]
+    shape: Shape,
+    /// Support radius h over the particle spacing (1.2 to 20).
+    #[arg(long, value_name = "R", default_value_t = advice::DEFAULT_H_OVER_DX,
+          allow_negative_numbers = true)]
+    h_over_dx: f64,
+    /// Target relative density variation ETA = (sqrt(2 g H)/c)^2, which sets the sound speed
+    /// when --sound-speed is not given (above 0, at most 0.1).
+    #[arg(long, value_name = "ETA", default_value_t = advice::DEFAULT_DENSITY_VARIATION,
+          allow_negative_numbers = true)]
+    density_variation: f64,
+    /// Keep the lattice mass: skip the calibration, whose settling runs take seconds to
+    /// minutes (it lowers or raises the mass until the settled interior's mean density is
+    /// within 0.5 % of rho0).
+    #[arg(long)]
+    no_calibrate: bool,
+    /// Write the parameter set as a scene file (atomically), for `sph-verify simulate`.
+    #[arg(long, value_name = "SCENE.toml")]
+    write: Option<PathBuf>,
+}
+
+/// `--dim`: 2 or 3.
+fn dimension() -> impl clap::builder::TypedValueParser<Value = usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(2..=3)
+}
+
+/// `--kernel-set`: one of the kernel sets' names.
+fn kernel_set() -> impl clap::builder::TypedValueParser<Value = KernelSetName> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(KernelSetName::ALL.map(KernelSetName::as_str))
+        .try_map(|name| name.parse::<KernelSetName>())
+}
+
+/// `--shape`: column or dam-break.
+fn shape() -> impl clap::builder::TypedValueParser<Value = Shape> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Shape::ALL.map(Shape::as_str))
+        .try_map(|name| name.parse::<Shape>())
+}
+
 /// The subcommand that runs every check, in registry order (also the default).
 const ALL: &str = "all";
 /// The subcommand that runs a scene file.
 const SIMULATE: &str = "simulate";
+/// The subcommand that advises a parameter set.
+const ADVISE: &str = "advise";
 
-/// The command line: `all`, a subcommand per registered check, `simulate`, and the global
-/// options.
+/// The command line: `all`, a subcommand per registered check, `simulate`, `advise`, and the
+/// global options.
 fn command() -> clap::Command {
     let checks = CHECKS
         .iter()
@@ -56,7 +136,8 @@ fn command() -> clap::Command {
     let subcommands = clap::Command::new(env!("CARGO_PKG_NAME"))
         .subcommand(clap::Command::new(ALL).about("Every check, in order"))
         .subcommands(checks)
-        .subcommand(SimulateArgs::augment_args(clap::Command::new(SIMULATE)));
+        .subcommand(SimulateArgs::augment_args(clap::Command::new(SIMULATE)))
+        .subcommand(AdviseArgs::augment_args(clap::Command::new(ADVISE)));
     // The global options after the subcommands, so that a subcommand's help lists its own
     // options first (clap numbers subcommands and options in the order they are added).
     Cli::augment_args(subcommands)
@@ -83,6 +164,7 @@ fn main() -> anyhow::Result<()> {
     let cli = Cli::from_arg_matches(&matches)?;
     match matches.subcommand() {
         Some((SIMULATE, args)) => simulate(&SimulateArgs::from_arg_matches(args)?, cli.out),
+        Some((ADVISE, args)) => advise(&AdviseArgs::from_arg_matches(args)?),
         chosen => run_checks(chosen.map_or(ALL, |(name, _)| name), cli),
     }
 }
@@ -150,5 +232,35 @@ fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
         "output: {} (open frames/frame.pvd in ParaView)",
         output.folder.display()
     );
+    Ok(())
+}
+
+/// Prints the advice for `args` (and writes its scene file with `--write`).
+fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
+    let request = AdviceRequest {
+        volume_litres: args.volume,
+        particles: args.particles,
+        dim: args.dim,
+        kernel_set: args.kernel_set,
+        sound_speed: args.sound_speed,
+        shape: args.shape,
+        h_over_dx: args.h_over_dx,
+        density_variation: args.density_variation,
+        calibration: (!args.no_calibrate).then(CalibrationOptions::default),
+    };
+    let (progress, on_run) = calibration_progress(request.calibration.as_ref());
+    let advice = advice::advise(&request, on_run);
+    progress.finish();
+    let advice = advice?;
+    let timing = time_steps(advice.scene()).context("timing the scene's first steps")?;
+    print!("{}", advice_table(&advice, timing.as_ref()));
+    if let Some(path) = &args.write {
+        sph_verify::advise::write_scene(path, &scene_file(&advice, &command_line(&request)))?;
+        println!(
+            "scene: {} (run: sph-verify simulate {})",
+            path.display(),
+            path.display()
+        );
+    }
     Ok(())
 }

@@ -1,6 +1,7 @@
 //! Integration tests of sph-verify: the checks at test sizes, with their negative controls.
 
 mod integration {
+    mod advise;
     mod density;
     mod divergence;
     mod drift;

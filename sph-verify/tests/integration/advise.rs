@@ -1,0 +1,283 @@
+//! `sph-verify advise`: the compiled binary prints the parameter table, writes a scene that
+//! loads back equal to the API's and that `simulate` runs unchanged, whose first step keeps
+//! within the advised bounds (with a control scene that does not); one calibrated case; bad
+//! arguments exit non-zero naming the option.
+
+use sph_core::glam::DVec2;
+use sph_core::survival::advice::{Advice, AdviceRequest, Shape, advise};
+use sph_core::{Mass, Scene, Solver, StepReport};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn sph_verify(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sph-verify"))
+        .args(args)
+        .output()
+        .expect("the sph-verify binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn run(args: &[&str]) -> Output {
+    let args: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+    sph_verify(&args)
+}
+
+fn assert_success(output: &Output) {
+    assert!(
+        output.status.success(),
+        "exit {:?}\nstdout: {}\nstderr: {}",
+        output.status,
+        text(&output.stdout),
+        text(&output.stderr)
+    );
+}
+
+/// `advise ARGS --write PATH`, which must succeed; its stdout.
+fn advise_and_write(args: &[&str], path: &Path) -> String {
+    let path = path.to_str().expect("a UTF-8 temporary path");
+    let mut all = vec!["advise"];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--write", path]);
+    let output = run(&all);
+    assert_success(&output);
+    text(&output.stdout)
+}
+
+/// The API's advice for the same request, uncalibrated.
+fn api_advice(particles: usize, shape: Shape) -> Advice {
+    let request = AdviceRequest {
+        shape,
+        calibration: None,
+        ..AdviceRequest::new(1.0, particles)
+    };
+    advise(&request, |_| {}).unwrap()
+}
+
+/// The first step of `scene`'s run.
+fn first_step(scene: &Scene) -> StepReport {
+    let mut particles = scene.build::<DVec2>().unwrap();
+    let params = scene.run_params();
+    Solver::<DVec2>::new(&params)
+        .unwrap()
+        .step(&mut particles, &params)
+        .unwrap()
+}
+
+/// Whether `dt` lies within the advised bounds: at least the smallest bound at the free-fall
+/// speed, at most the smallest at rest (the step's cap), to round-off (1e-12 relative: the
+/// bounds are a few products and quotients).
+fn within_bounds(dt: f64, advice: &Advice) -> bool {
+    let (at_rest, _) = advice.steps.at_rest.smallest();
+    dt >= advice.steps.dt * (1.0 - 1e-12) && dt <= at_rest * (1.0 + 1e-12)
+}
+
+#[test]
+fn advise_writes_a_scene_that_loads_back_runs_and_keeps_its_first_step_within_the_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    for (shape, name) in [(Shape::Column, "column"), (Shape::DamBreak, "dam-break")] {
+        let path = dir.path().join(format!("{name}.toml"));
+        let stdout = advise_and_write(
+            &[
+                "--volume",
+                "1",
+                "--particles",
+                "200",
+                "--shape",
+                name,
+                "--no-calibrate",
+            ],
+            &path,
+        );
+        for row in [
+            "spacing dx",
+            "support radius h",
+            "neighbours",
+            "lattice",
+            "0.8 rho0 dx^D",
+        ] {
+            assert!(
+                stdout.contains(row),
+                "{name}: the table has {row:?}:\n{stdout}"
+            );
+        }
+        for row in [
+            "density variation",
+            "CFL 0.2 h/(c + v)",
+            "viscous",
+            "force",
+            "run time",
+        ] {
+            assert!(
+                stdout.contains(row),
+                "{name}: the table has {row:?}:\n{stdout}"
+            );
+        }
+        assert!(stdout.contains("not run (--no-calibrate)"), "{stdout}");
+        let scene = Scene::from_file(&path).unwrap();
+        let advice = api_advice(200, shape);
+        assert_eq!(
+            &scene,
+            advice.scene(),
+            "{name}: the file is the API's scene"
+        );
+
+        // Its bounds hold at the first step, which `advise` also printed.
+        let first = first_step(&scene);
+        assert!(
+            within_bounds(first.dt, &advice),
+            "{name}: first dt {:e} outside [{:e}, {:e}]",
+            first.dt,
+            advice.steps.dt,
+            advice.steps.at_rest.smallest().0
+        );
+        let (engine_bound, _) = first.bounds.smallest();
+        assert!(first.dt <= engine_bound, "{name}: the engine's own bound");
+        assert!(stdout.contains("(measured)"), "{stdout}");
+
+        // `simulate` runs the file unchanged (N = 200: about 1,000 steps for the column and
+        // 2,500 for the dam break, well under a second each).
+        let out = dir.path().join(format!("{name}-run"));
+        let output = run(&[
+            "simulate",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_success(&output);
+        assert!(out.join("summary.csv").is_file() && out.join("final.csv").is_file());
+        assert_eq!(out.join("probes.csv").is_file(), shape == Shape::DamBreak);
+    }
+}
+
+#[test]
+fn a_first_step_outside_the_advised_bounds_is_detected() {
+    // Control: a scene at half the advised sound speed takes a first step twice the advised
+    // bound at rest, which `within_bounds` must reject.
+    let advice = api_advice(200, Shape::Column);
+    let slow = advise(
+        &AdviceRequest {
+            sound_speed: Some(advice.sound_speed / 2.0),
+            ..advice.request
+        },
+        |_| {},
+    )
+    .unwrap();
+    let first = first_step(slow.scene());
+    assert!(!within_bounds(first.dt, &advice), "dt {:e}", first.dt);
+    assert!(within_bounds(first.dt, &slow));
+}
+
+#[test]
+fn a_calibrated_advice_writes_its_calibrated_mass() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("calibrated.toml");
+    // One calibration of a 10 x 20 column: a few settling runs of about 650 steps.
+    let stdout = advise_and_write(&["--volume", "1", "--particles", "200"], &path);
+    for row in ["calibration", "calibrated", "rho/rho0", "escaped"] {
+        assert!(stdout.contains(row), "the table has {row:?}:\n{stdout}");
+    }
+    let scene = Scene::from_file(&path).unwrap();
+    let Mass::Value(mass) = scene.mass else {
+        panic!("a calibrated scene has a mass value, got {:?}", scene.mass)
+    };
+    let lattice = api_advice(200, Shape::Column).scene().mass_value::<DVec2>();
+    assert!(
+        mass > 0.0 && mass != lattice,
+        "calibrated {mass}, lattice {lattice}"
+    );
+    assert!(
+        text(&std::fs::read(&path).unwrap()).starts_with("# Written by `sph-verify advise"),
+        "the file says where it came from"
+    );
+}
+
+#[test]
+fn bad_arguments_exit_non_zero_naming_the_option() {
+    for (args, option) in [
+        (vec!["--volume", "-1", "--particles", "200"], "--volume"),
+        (vec!["--volume", "0", "--particles", "200"], "--volume"),
+        (vec!["--volume", "NaN", "--particles", "200"], "--volume"),
+        (vec!["--volume", "lots", "--particles", "200"], "--volume"),
+        (vec!["--volume", "1", "--particles", "20"], "--particles"),
+        (vec!["--volume", "1", "--particles", "-5"], "--particles"),
+        (vec!["--volume", "1"], "--particles"),
+        (
+            vec!["--volume", "1", "--particles", "200", "--dim", "4"],
+            "--dim",
+        ),
+        (
+            vec!["--volume", "1", "--particles", "200", "--sound-speed", "1"],
+            "--sound-speed",
+        ),
+        (
+            vec!["--volume", "1", "--particles", "200", "--sound-speed", "-2"],
+            "--sound-speed",
+        ),
+        (
+            vec!["--volume", "1", "--particles", "200", "--h-over-dx", "0.5"],
+            "--h-over-dx",
+        ),
+        (
+            vec![
+                "--volume",
+                "1",
+                "--particles",
+                "200",
+                "--density-variation",
+                "0.5",
+            ],
+            "--density-variation",
+        ),
+        (
+            vec!["--volume", "1", "--particles", "200", "--shape", "cube"],
+            "--shape",
+        ),
+        (
+            vec![
+                "--volume",
+                "1",
+                "--particles",
+                "200",
+                "--kernel-set",
+                "gauss",
+            ],
+            "--kernel-set",
+        ),
+    ] {
+        let mut all = vec!["advise", "--no-calibrate"];
+        all.extend_from_slice(&args);
+        let output = run(&all);
+        let stderr = text(&output.stderr);
+        assert!(!output.status.success(), "{args:?} must fail");
+        assert!(
+            stderr.contains(option),
+            "{args:?}: stderr names {option}: {stderr}"
+        );
+    }
+}
+
+#[test]
+fn help_explains_every_option() {
+    let output = run(&["advise", "--help"]);
+    assert_success(&output);
+    let help = text(&output.stdout);
+    for option in [
+        "--volume",
+        "--particles",
+        "--dim",
+        "--kernel-set",
+        "--sound-speed",
+        "--shape",
+        "--h-over-dx",
+        "--density-variation",
+        "--no-calibrate",
+        "--write",
+        "dam-break",
+        "wendland-c2",
+    ] {
+        assert!(help.contains(option), "help mentions {option}:\n{help}");
+    }
+}
