@@ -12,7 +12,6 @@ use sph_core::glam::{DVec2, DVec3};
 use sph_core::io::{OutputError, write_atomically};
 use sph_core::survival::advice::{Advice, AdviceRequest, Shape};
 use sph_core::survival::calibration::{CalibrationOptions, Settled};
-use sph_core::survival::mass::MassShortcut;
 use sph_core::{BoundKind, Scene, SceneError, Solver, StepBounds, StepError, StepReport, Vector};
 use std::fmt::{self, Write as _};
 use std::path::Path;
@@ -25,6 +24,12 @@ pub const TIMING_BUDGET: f64 = 2.0;
 /// The most particles (fluid and wall) a scene may have for its steps to be timed: about 70
 /// ms a step at the engine's 350 ns per particle and step.
 pub const TIMING_MAX_PARTICLES: f64 = 2e5;
+
+/// How much lower than with the lattice mass the calibrated water may settle (as a fraction of
+/// its height) before the table notes it: 1 %, four times the lattice mass's own compression
+/// at the default 1 % density variation (a column's mean compression is `g H / (2 c^2)`, a
+/// quarter of `(sqrt(2 g H)/c)^2`).
+pub const VOLUME_NOTE: f64 = 0.01;
 
 /// The first steps of a scene, timed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,7 +113,8 @@ pub fn calibration_progress(
     (progress, on_run)
 }
 
-/// `x` to four significant digits: plainly from 1e-3 to 1e5, in scientific notation else.
+/// `x` to four significant digits without trailing zeros: plainly from 1e-3 to 1e5, in
+/// scientific notation else (padded to a width like a string, so it lines up in columns).
 struct Sig(f64);
 
 impl fmt::Display for Sig {
@@ -118,12 +124,18 @@ impl fmt::Display for Sig {
             return write!(f, "{x}");
         }
         let magnitude = x.abs().log10().floor();
-        if (-3.0..5.0).contains(&magnitude) {
+        let text = if (-3.0..5.0).contains(&magnitude) {
             let decimals = (3.0 - magnitude).max(0.0) as usize;
-            write!(f, "{x:.decimals$}")
+            format!("{x:.decimals$}")
         } else {
-            write!(f, "{x:.3e}")
-        }
+            format!("{x:.3e}")
+        };
+        let (mantissa, exponent) = text.split_at(text.find('e').unwrap_or(text.len()));
+        let mantissa = match mantissa.contains('.') {
+            true => mantissa.trim_end_matches('0').trim_end_matches('.'),
+            false => mantissa,
+        };
+        f.pad(&format!("{mantissa}{exponent}"))
     }
 }
 
@@ -165,36 +177,46 @@ fn row(out: &mut String, label: &str, text: impl fmt::Display) {
     let _ = writeln!(out, "  {label:<18} {text}");
 }
 
+/// The shape in words.
+fn shape_name(shape: Shape) -> &'static str {
+    match shape {
+        Shape::Column => "column",
+        Shape::DamBreak => "dam break",
+    }
+}
+
 fn geometry_section(advice: &Advice) -> String {
     let (g, request) = (&advice.geometry, &advice.request);
     let mut out = format!(
         "{} l of water as a {}D {}, {} fluid particles asked for\n",
         Sig(request.volume_litres),
         request.dim,
-        request.shape,
+        shape_name(request.shape),
         request.particles
     );
-    let litres = 1e3 * g.volume();
-    let depth = match request.dim {
+    let litres = Sig(1e3 * g.volume());
+    let size = match request.dim {
         2 => format!(
-            " (a 2D slice {} m deep: area x depth = {} l)",
-            Sig(g.depth),
-            Sig(litres)
+            "{} m {{}} x {} m high, a 2D slice {} m deep (area x depth = {litres} l)",
+            Sig(g.width),
+            Sig(g.height),
+            Sig(g.depth)
         ),
-        _ => format!(" x {} m deep ({} l)", Sig(g.depth), Sig(litres)),
+        _ => format!(
+            "{} m {{}} x {} m high x {} m deep ({litres} l)",
+            Sig(g.width),
+            Sig(g.height),
+            Sig(g.depth)
+        ),
     };
-    let (width_name, height_rule) = match request.shape {
+    let (wide, rule) = match request.shape {
         Shape::Column => ("wide", "H = (4 V)^(1/3)"),
         Shape::DamBreak => ("wide (a)", "H = 2a, a = (V/2)^(1/3)"),
     };
     row(
         &mut out,
         "fluid",
-        format!(
-            "{} m {width_name} x {} m high ({height_rule}){depth}",
-            Sig(g.width),
-            Sig(g.height)
-        ),
+        format!("{}; {rule}", size.replacen("{}", wide, 1)),
     );
     let tank: Vec<String> = g.tank.iter().map(|&t| Sig(t).to_string()).collect();
     row(
@@ -268,14 +290,9 @@ fn mass_section(advice: &Advice) -> String {
     };
     let mut out = format!("mass ({unit})\n");
     for estimate in &advice.masses {
-        let rule = match estimate.rule {
-            MassShortcut::Lattice => "lattice",
-            MassShortcut::Volume => "rho0 dx^D",
-            MassShortcut::ReducedVolume => "0.8 rho0 dx^D",
-        };
         row(
             &mut out,
-            rule,
+            estimate.rule.as_str(),
             format!(
                 "{:<11} {:.4} x lattice, m W(0)/rho0 = {:.4}",
                 Sig(estimate.mass).to_string(),
@@ -295,44 +312,67 @@ fn mass_section(advice: &Advice) -> String {
                     Sig(options.tolerance)
                 ),
             );
-            let _ = writeln!(
-                out,
-                "  {:<18} {:>4} {:>11} {:>9} {:>10} {:>9} {:>8} {:>8} {:>7}",
-                "", "run", "mass", "/lattice", "rho/rho0", "H_s/H", "p error", "escaped", "steps"
-            );
-            for (k, run) in calibration.iterates.iter().enumerate() {
-                let _ = writeln!(
-                    out,
-                    "  {:<18} {:>4} {:>11} {:>9.5} {:>10.6} {:>9.5} {:>8.4} {:>7.1}% {:>7}",
-                    "",
-                    k + 1,
-                    Sig(run.mass).to_string(),
-                    run.mass / lattice,
-                    run.mean_density_ratio,
-                    run.settled_height / run.initial_height,
-                    run.pressure_error,
-                    100.0 * run.escaped_fraction,
-                    run.steps
-                );
-            }
-            let settled = calibration.calibrated();
+            out.push_str(&iterate_table(&calibration.iterates));
+            let (settled, first) = (calibration.calibrated(), &calibration.iterates[0]);
             row(
                 &mut out,
                 "calibrated",
                 format!(
-                    "{} ({:.4} x lattice): rho/rho0 - 1 = {:+.2e} (lattice mass: {:+.2e})",
+                    "{} ({:.4} x lattice): rho/rho0 - 1 = {:+.2e}, H_s/H = {:.4} (lattice \
+                     mass: {:+.2e}, {:.4})",
                     Sig(calibration.mass()),
                     calibration.mass() / lattice,
                     settled.density_error(),
-                    calibration.iterates[0].density_error()
+                    settled.settled_height / settled.initial_height,
+                    first.density_error(),
+                    first.settled_height / first.initial_height
                 ),
             );
+            let sunk = 1.0 - settled.settled_height / first.settled_height;
+            if sunk > VOLUME_NOTE {
+                row(
+                    &mut out,
+                    "note",
+                    format!(
+                        "the calibrated water stands {:.1} % lower than with the lattice mass: \
+                         the mass changed its volume more than its density; a higher \
+                         --sound-speed (lower --density-variation) needs less of either",
+                        100.0 * sunk
+                    ),
+                );
+            }
         }
         _ => row(
             &mut out,
             "calibration",
             "not run (--no-calibrate): the scene uses the lattice mass",
         ),
+    }
+    out
+}
+
+/// The calibration's settling runs, one row each, the mass over the first run's (the lattice
+/// mass, where the iteration starts).
+pub fn iterate_table(iterates: &[Settled]) -> String {
+    let mut out = format!(
+        "  {:<18} {:>4} {:>11} {:>9} {:>10} {:>9} {:>8} {:>8} {:>7}\n",
+        "", "run", "mass", "/lattice", "rho/rho0", "H_s/H", "p error", "escaped", "steps"
+    );
+    let start = iterates.first().map_or(f64::NAN, |run| run.mass);
+    for (k, run) in iterates.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  {:<18} {:>4} {:>11} {:>9.5} {:>10.6} {:>9.5} {:>8.4} {:>7.1}% {:>7}",
+            "",
+            k + 1,
+            Sig(run.mass),
+            run.mass / start,
+            run.mean_density_ratio,
+            run.settled_height / run.initial_height,
+            run.pressure_error,
+            100.0 * run.escaped_fraction,
+            run.steps
+        );
     }
     out
 }
@@ -476,12 +516,16 @@ fn run_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
         steps.relaxation + steps.run_at_rest,
         steps.relaxation + steps.run_in_motion,
     );
+    let relaxing = match steps.relaxation {
+        0.0 => String::new(),
+        relaxing => format!("{relaxing:.0} relaxing, then "),
+    };
     row(
         &mut out,
         "steps",
         format!(
-            "{fewest:.0} to {most:.0} ({:.0} relaxing, then {:.0} at rest to {:.0} at sqrt(2 g H))",
-            steps.relaxation, steps.run_at_rest, steps.run_in_motion
+            "{fewest:.0} to {most:.0} ({relaxing}{:.0} at rest to {:.0} at sqrt(2 g H))",
+            steps.run_at_rest, steps.run_in_motion
         ),
     );
     let cost = match timing {
@@ -512,14 +556,22 @@ pub fn scene_file(advice: &Advice, command: &str) -> String {
         ),
         None => "the lattice mass".to_owned(),
     };
+    let relax = match advice.scene().relax {
+        Some(_) => format!(
+            "# [relax] (its defaults): damped for {} s = {} H/c before the run's t = 0.\n",
+            Sig(advice.relaxation_time()),
+            Sig(advice.relaxation_time() * advice.sound_speed / advice.geometry.height)
+        ),
+        None => String::new(),
+    };
     format!(
         "# Written by `{command}`.\n\
          # {} l as a {}D {}: {} fluid particles, dx = {} m, h = {} m, c = {} m/s \
          (density variation {:.2} %), {mass}.\n\
-         # Run: sph-verify simulate THIS-FILE\n{}",
+         {relax}# Run: sph-verify simulate THIS-FILE\n{}",
         Sig(advice.request.volume_litres),
         advice.request.dim,
-        advice.request.shape,
+        shape_name(advice.request.shape),
         g.fluid_particles,
         Sig(advice.spacing),
         Sig(advice.h),

@@ -3,11 +3,11 @@
 use anyhow::Context;
 use clap::{Args, FromArgMatches};
 use sph_core::kernels::KernelSetName;
-use sph_core::survival::advice::{self, AdviceRequest, Shape};
-use sph_core::survival::calibration::CalibrationOptions;
+use sph_core::survival::advice::{self, AdviceError, AdviceRequest, Shape};
+use sph_core::survival::calibration::{CalibrationError, CalibrationOptions};
 use sph_core::{Scene, SceneError};
 use sph_verify::advise::{
-    advice_table, calibration_progress, command_line, scene_file, time_steps,
+    advice_table, calibration_progress, command_line, iterate_table, scene_file, time_steps,
 };
 use sph_verify::checks::{CHECKS, Size};
 use sph_verify::progress::Progress;
@@ -257,6 +257,13 @@ fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
     let (progress, on_run) = calibration_progress(request.calibration.as_ref());
     let advice = advice::advise(&request, on_run);
     progress.finish();
+    if let Err(AdviceError::Calibration(CalibrationError::NotConverged { iterates, .. })) = &advice
+    {
+        println!(
+            "settling runs of the calibration:\n{}",
+            iterate_table(iterates)
+        );
+    }
     let advice = advice?;
     let timing = time_steps(advice.scene()).context("timing the scene's first steps")?;
     print!("{}", advice_table(&advice, timing.as_ref()));

@@ -315,7 +315,15 @@ pub enum AdviceError {
     Scene(SceneError),
     /// The calibration failed (did not converge, or a settling run blew up).
     #[error("calibrating the mass (leave it out with --no-calibrate): {0}")]
-    Calibration(#[from] CalibrationError),
+    Calibration(CalibrationError),
+}
+
+impl From<CalibrationError> for AdviceError {
+    /// The calibration's error, in one line (its message is part of this one's, not also
+    /// its cause).
+    fn from(error: CalibrationError) -> Self {
+        AdviceError::Calibration(error)
+    }
 }
 
 impl AdviceError {
