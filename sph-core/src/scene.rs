@@ -71,6 +71,12 @@ pub struct Scene {
     /// Particle mass (default: lattice mass).
     #[serde(default)]
     pub mass: Mass,
+    /// The wall particles' mass, if it differs from the fluid's `mass` (default: the same).
+    /// A fluid made lighter than the lattice mass packs closer than the walls' spacing; walls
+    /// of the lattice mass (`wall_mass = "lattice"`) keep the density of a wall at rest, which
+    /// a calibrated mass needs ([`crate::survival::calibration`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_mass: Option<Mass>,
     /// Simulated time (s).
     pub end_time: f64,
     /// Output frames over the run, at least 1 (default 50).
@@ -467,20 +473,35 @@ impl Scene {
         }
     }
 
-    /// The resolved mass against the self-contribution bound, in `V`'s dimension.
+    /// The resolved masses (fluid and walls) against the self-contribution bound, in `V`'s
+    /// dimension.
     fn check_mass<V: Vector>(&self) -> Result<(), SceneError> {
-        let mass = self.mass_value::<V>();
-        if self.mass == Mass::Named(MassRule::Lattice) && !(mass.is_finite() && mass > 0.0) {
-            return Err(field(
-                "mass",
-                "lattice",
-                "the lattice mass of these h, spacing and rho0 is not a positive finite \
-                 number: check their magnitudes (SI units)",
-            ));
+        for (name, rule) in [("mass", self.mass), ("wall_mass", self.wall_rule())] {
+            let mass = self.resolve::<V>(rule);
+            if rule == Mass::Named(MassRule::Lattice) && !(mass.is_finite() && mass > 0.0) {
+                return Err(field(
+                    name,
+                    "lattice",
+                    "the lattice mass of these h, spacing and rho0 is not a positive finite \
+                     number: check their magnitudes (SI units)",
+                ));
+            }
+            self.params
+                .check_self_contribution::<V>(mass)
+                .map_err(SceneError::Mass)?;
         }
-        self.params
-            .check_self_contribution::<V>(mass)
-            .map_err(SceneError::Mass)
+        Ok(())
+    }
+
+    fn wall_rule(&self) -> Mass {
+        self.wall_mass.unwrap_or(self.mass)
+    }
+
+    fn resolve<V: Vector>(&self, rule: Mass) -> f64 {
+        match rule {
+            Mass::Value(m) => m,
+            Mass::Named(MassRule::Lattice) => self.params.lattice_mass::<V>(self.spacing),
+        }
     }
 
     fn validate_geometry(&self) -> Result<(), SceneError> {
@@ -570,10 +591,12 @@ impl Scene {
 
     /// The particle mass this scene resolves to in `V`'s dimension.
     pub fn mass_value<V: Vector>(&self) -> f64 {
-        match self.mass {
-            Mass::Value(m) => m,
-            Mass::Named(MassRule::Lattice) => self.params.lattice_mass::<V>(self.spacing),
-        }
+        self.resolve::<V>(self.mass)
+    }
+
+    /// The wall particles' mass this scene resolves to in `V`'s dimension.
+    pub fn wall_mass_value<V: Vector>(&self) -> f64 {
+        self.resolve::<V>(self.wall_rule())
     }
 
     /// Builds the particles: fluid on a cell-centred lattice, walls on the same lattice
@@ -602,7 +625,7 @@ impl Scene {
         let estimate = self.estimate();
         let mut particles = Particles::with_capacity(estimate.particles().ceil() as usize);
         if let Some(tank) = self.geometry.tank() {
-            self.add_tank::<V>(&mut particles, &tank, mass);
+            self.add_tank::<V>(&mut particles, &tank, self.wall_mass_value::<V>());
         }
         match &self.geometry {
             Geometry::Column(_) | Geometry::DamBreak(_) => {

@@ -14,4 +14,5 @@ mod integration {
     mod probes;
     mod relaxation;
     mod scene;
+    mod survival;
 }

@@ -14,19 +14,38 @@
 //! 3. a window of [`SettlingOptions::window_crossings`] free crossings (one period `4 H / c` of
 //!    the slowest acoustic mode, so its oscillation averages out), sampled after every step.
 //!
+//! The settling column's wall particles keep the scene's `wall_mass`, by default the lattice
+//! mass: lighter fluid particles pack closer than the walls' lattice, and walls as light as
+//! they are would hold only half the density of a wall at rest, which lets the fluid through.
+//!
 //! **Interior**: fluid particles at least h from the side walls and the floor and at least h
 //! below the surface, where the surface is the mean height of the top lattice layer's worth
 //! of fluid particles (the highest `n` of them, `n` the particles in one layer) plus dx/2.
 //! **Settled mean density**: the window's mean of the interior's mean `rho / rho0`.
 //!
 //! [`calibrate_mass`] starts from the scene's mass `m_0` (the lattice mass by default), then
-//! `m_1 = m_0 / (rho_0 mean / rho0)` (density proportional to mass at fixed positions), then
-//! secant steps on `f(m) = rho_mean(m) / rho0 - 1`, each limited to a factor 2, until
-//! `|f| <= tolerance`; every iterate is returned, so that the non-linear curve is visible.
+//! takes the proportional step `m_1 = m_0 (1 + f*) / (rho_mean / rho0)` (density proportional
+//! to mass at fixed positions), then secant steps on `f(m) = rho_mean(m) / rho0 - 1`, each
+//! limited to a factor 2, until `|f| <= tolerance`. The steps aim at `f* = tolerance / 2` on
+//! the side of the start: the smallest change of mass that meets the tolerance, with a
+//! margin for the window's noise. Every iterate is returned, so that the non-linear curve is
+//! visible. A run in which fluid escaped through a wall ends the calibration with
+//! [`CalibrationError::WallsBreached`]: its mean density is not that of a settled column.
+//!
+//! **What to expect.** In a settled column with a free surface the pressure is the weight of
+//! the water above, `p = rho g (H - y)`, so the equation of state fixes the density,
+//! `rho = rho0 (1 + g (H - y) / c^2)`, whatever the particle mass: the mean is
+//! `rho0 (1 + g H / (2 c^2))`. A lighter particle makes the column lighter and so shallower
+//! (its particles pack closer), and the mean density falls only with the column's height.
+//! Lowering the mass to bring the density to rho0 therefore shrinks the water; the sound
+//! speed is what sets the compression. (In a closed box filled to its lid the mass does set
+//! the density.)
 
 use crate::geometry;
 use crate::relaxation::Relaxation;
-use crate::{Geometry, Kind, Mass, Particles, Scene, SceneError, Solver, StepError, Vector};
+use crate::{
+    Geometry, Kind, Mass, MassRule, Particles, Scene, SceneError, Solver, StepError, Vector,
+};
 use sph_kernels::glam::{DVec2, DVec3};
 
 /// The phases of a settling run, in acoustic crossing times `H / c` of the fluid's height.
@@ -160,6 +179,22 @@ pub enum CalibrationError {
         /// The mass.
         mass: f64,
     },
+    /// Fluid escaped through a wall in a settling run: lighter particles pack closer than the
+    /// wall particles' spacing and the walls no longer hold them.
+    #[error(
+        "the walls did not hold the settling column with mass {mass:e}: {:.1} % of the fluid \
+         escaped through them (at mean density {:.4} rho0): the mass cannot be lowered that far \
+         with these walls; raise the sound speed instead (the settled density of a column is \
+         rho0 (1 + g H / (2 c^2)) whatever the mass)",
+        100.0 * iterates.last().map_or(f64::NAN, |s| s.escaped_fraction),
+        iterates.last().map_or(f64::NAN, |s| s.mean_density_ratio)
+    )]
+    WallsBreached {
+        /// The mass of the run that leaked.
+        mass: f64,
+        /// Every settling run, the leaking one last.
+        iterates: Vec<Settled>,
+    },
     /// The iteration did not reach the tolerance.
     #[error(
         "the mass did not converge to |rho_mean/rho0 - 1| <= {tolerance:e} in {} settling runs \
@@ -223,6 +258,7 @@ fn settle_in<V: Vector>(
     let crossing = height / scene.params.sound_speed;
     let column = Scene {
         mass: Mass::Value(mass),
+        wall_mass: Some(scene.wall_mass.unwrap_or(Mass::Named(MassRule::Lattice))),
         end_time: (options.gap_crossings + options.window_crossings) * crossing,
         relax: Some(Relaxation {
             time: Some(options.relax_crossings * crossing),
@@ -292,13 +328,16 @@ pub fn calibrate_mass(
         let run = settle(scene, mass, &options.settling)?;
         on_run(&run);
         iterates.push(run);
+        if run.escaped_fraction > 0.0 {
+            return Err(CalibrationError::WallsBreached { mass, iterates });
+        }
         if run.density_error().abs() <= options.tolerance {
             return Ok(Calibration {
                 start_mass,
                 iterates,
             });
         }
-        mass = next_mass(&iterates);
+        mass = next_mass(&iterates, 0.5 * options.tolerance);
     }
     Err(CalibrationError::NotConverged {
         tolerance: options.tolerance,
@@ -306,18 +345,20 @@ pub fn calibrate_mass(
     })
 }
 
-/// The next mass: a secant step through the last two iterates, or the proportional step
-/// `m / (rho_mean / rho0)` from the last one where there is no usable secant; limited to
-/// a factor 2 either way.
-fn next_mass(iterates: &[Settled]) -> f64 {
+/// The next mass: a secant step through the last two iterates towards the density error
+/// `target` (signed like the first iterate's error), or the proportional step from the last
+/// one where there is no usable secant; limited to a factor 2 either way.
+fn next_mass(iterates: &[Settled], target: f64) -> f64 {
+    let target = target.copysign(iterates[0].density_error());
     let last = iterates[iterates.len() - 1];
-    let proportional = last.mass / last.mean_density_ratio;
+    let miss = last.density_error() - target;
+    let proportional = last.mass * (1.0 + target) / last.mean_density_ratio;
     let step = match iterates.len() {
         1 => proportional,
         n => {
             let before = iterates[n - 2];
             let slope = (last.density_error() - before.density_error()) / (last.mass - before.mass);
-            let secant = last.mass - last.density_error() / slope;
+            let secant = last.mass - miss / slope;
             if secant.is_finite() && secant > 0.0 {
                 secant
             } else {

@@ -327,6 +327,7 @@ impl ColumnCase {
             probes: Vec::new(),
             probe_interval: None,
             relax: None,
+            wall_mass: None,
         }
     }
 

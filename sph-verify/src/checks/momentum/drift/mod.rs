@@ -739,6 +739,7 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
         probes: Vec::new(),
         probe_interval: None,
         relax: None,
+        wall_mass: None,
     };
     scene.validate().map_err(|e| e.to_string())?;
     let mut particles = scene.build::<V>().map_err(|e| e.to_string())?;
