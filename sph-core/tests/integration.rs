@@ -13,5 +13,7 @@ mod integration {
     mod periodic_solver;
     mod physics;
     mod probes;
+    mod relaxation;
     mod scene;
+    mod survival;
 }
