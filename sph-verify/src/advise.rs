@@ -18,7 +18,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Steps [`time_steps`] takes at most.
-pub const TIMING_STEPS: u64 = 20;
+pub const TIMING_STEPS: u64 = 100;
 /// Wall-clock seconds after which [`time_steps`] stops (after at least two steps).
 pub const TIMING_BUDGET: f64 = 2.0;
 /// The most particles (fluid and wall) a scene may have for its steps to be timed: about 70

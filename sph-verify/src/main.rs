@@ -4,7 +4,7 @@ use anyhow::Context;
 use clap::{Args, FromArgMatches};
 use sph_core::kernels::KernelSetName;
 use sph_core::survival::advice::{self, AdviceError, AdviceRequest, Shape};
-use sph_core::survival::calibration::{CalibrationError, CalibrationOptions};
+use sph_core::survival::calibration::CalibrationOptions;
 use sph_core::{Scene, SceneError};
 use sph_verify::advise::{
     advice_table, calibration_progress, command_line, iterate_table, scene_file, time_steps,
@@ -257,12 +257,8 @@ fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
     let (progress, on_run) = calibration_progress(request.calibration.as_ref());
     let advice = advice::advise(&request, on_run);
     progress.finish();
-    if let Err(AdviceError::Calibration(CalibrationError::NotConverged { iterates, .. })) = &advice
-    {
-        println!(
-            "settling runs of the calibration:\n{}",
-            iterate_table(iterates)
-        );
+    if let Some(runs) = advice.as_ref().err().and_then(AdviceError::settling_runs) {
+        println!("settling runs of the calibration:\n{}", iterate_table(runs));
     }
     let advice = advice?;
     let timing = time_steps(advice.scene()).context("timing the scene's first steps")?;

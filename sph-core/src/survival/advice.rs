@@ -27,8 +27,14 @@
 //! - **Lattice figures** ([`smoothing_at`]: neighbours, lattice sum and gradient moment, self
 //!   ratio) and **masses** ([`mass_estimates`]: the lattice mass and the shortcuts).
 //! - **Calibration** (on request): [`calibrate_mass`] on the scene with its lattice mass, with
-//!   every settling run passed to a callback as it ends; its error is passed through.
-//! - **The scene** ([`Advice::scene`]): the calibrated mass (or `"lattice"`), form A, the
+//!   every settling run passed to a callback as it ends; its error is passed through. Expect
+//!   it to change the water's height more than its density (see
+//!   [`calibration`](super::calibration)): measured for 1 l in 2D at 2048 particles, the
+//!   lattice mass settles to `rho/rho0 = 1.0027` at the default c = 10 sqrt(2 g H), inside the
+//!   tolerance at once, while at c = 6 m/s (an 8.6 % variation) 0.76 of the lattice mass was
+//!   needed for `rho/rho0 = 0.9998`, with the column settled at 0.76 of its height.
+//! - **The scene** ([`Advice::scene`]): the calibrated mass with walls of the lattice mass
+//!   (`wall_mass = "lattice"`, as in the settling runs), or `"lattice"` for both; form A, the
 //!   clamped linear EOS ([`ADVISED_EOS`]), artificial viscosity alpha = 0.05, symplectic
 //!   Euler, and
 //!   - a column: a `[relax]` phase of the default
@@ -338,6 +344,18 @@ impl AdviceError {
             AdviceError::Scene(_) | AdviceError::Calibration(_) => None,
         }
     }
+
+    /// The settling runs of a calibration that failed after some (did not converge, or its
+    /// walls were breached), so that the curve it saw can be shown.
+    pub fn settling_runs(&self) -> Option<&[Settled]> {
+        match self {
+            AdviceError::Calibration(
+                CalibrationError::NotConverged { iterates, .. }
+                | CalibrationError::WallsBreached { iterates, .. },
+            ) => Some(iterates),
+            _ => None,
+        }
+    }
 }
 
 /// Where the water is.
@@ -463,6 +481,8 @@ pub fn advise(
         Some(options) => {
             let calibration = calibrate_mass(&scene, options, on_run)?;
             scene.mass = Mass::Value(calibration.mass());
+            // The settling runs kept the walls at the lattice mass.
+            scene.wall_mass = Some(Mass::Named(MassRule::Lattice));
             validate(&scene, request)?;
             Some(calibration)
         }
@@ -664,6 +684,7 @@ fn advised_scene(
         dim: request.dim,
         spacing,
         mass: Mass::Named(MassRule::Lattice),
+        wall_mass: None,
         end_time,
         frames: FRAMES,
         geometry: kind,

@@ -433,6 +433,8 @@ fn a_calibrated_mass_ends_in_the_scene_within_the_tolerance() {
         options.tolerance
     );
     assert_eq!(a.scene().mass, Mass::Value(calibration.mass()));
+    // The settling runs kept the walls at the lattice mass; so does the scene.
+    assert_eq!(a.scene().wall_mass, Some(Mass::Named(MassRule::Lattice)));
     a.scene().validate().unwrap();
     // The iteration starts from the lattice mass.
     let lattice = a.scene().clone();

@@ -5,7 +5,7 @@
 
 use sph_core::glam::DVec2;
 use sph_core::survival::advice::{Advice, AdviceRequest, Shape, advise};
-use sph_core::{Mass, Scene, Solver, StepReport};
+use sph_core::{Mass, MassRule, Scene, Solver, StepReport};
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -171,26 +171,65 @@ fn a_first_step_outside_the_advised_bounds_is_detected() {
 }
 
 #[test]
-fn a_calibrated_advice_writes_its_calibrated_mass() {
+fn a_calibrated_advice_writes_the_apis_calibrated_scene() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("calibrated.toml");
-    // One calibration of a 10 x 20 column: a few settling runs of about 650 steps.
+    // One calibration of a 10 x 20 column at c = 10 sqrt(2 g H): settling runs of about 650
+    // steps, 0.1 s each. (The lattice mass settles to rho/rho0 = 1.0026 there, inside the
+    // 0.5 % tolerance at the first run.)
     let stdout = advise_and_write(&["--volume", "1", "--particles", "200"], &path);
     for row in ["calibration", "calibrated", "rho/rho0", "escaped"] {
         assert!(stdout.contains(row), "the table has {row:?}:\n{stdout}");
     }
     let scene = Scene::from_file(&path).unwrap();
-    let Mass::Value(mass) = scene.mass else {
-        panic!("a calibrated scene has a mass value, got {:?}", scene.mass)
-    };
-    let lattice = api_advice(200, Shape::Column).scene().mass_value::<DVec2>();
+    let request = AdviceRequest::new(1.0, 200);
+    let api = advise(&request, |_| {}).unwrap();
+    // The calibration is deterministic (bit-identical for any thread count): the file holds
+    // exactly the API's calibrated scene.
+    assert_eq!(&scene, api.scene());
+    let calibration = api.calibration.as_ref().unwrap();
+    assert_eq!(scene.mass, Mass::Value(calibration.mass()));
+    assert_eq!(scene.wall_mass, Some(Mass::Named(MassRule::Lattice)));
+    let error = calibration.calibrated().density_error();
     assert!(
-        mass > 0.0 && mass != lattice,
-        "calibrated {mass}, lattice {lattice}"
+        error.abs() <= request.calibration.unwrap().tolerance,
+        "{error:e}"
     );
     assert!(
         text(&std::fs::read(&path).unwrap()).starts_with("# Written by `sph-verify advise"),
         "the file says where it came from"
+    );
+}
+
+#[test]
+fn a_calibration_that_fails_exits_non_zero_after_showing_its_runs() {
+    // At c = 8 m/s a settled column's mean density is rho0 (1 + g H / (2 c^2)) = 1.012 rho0
+    // whatever the mass (see sph_core::survival::calibration): a lighter fluid only stands
+    // lower, so no mass within the walls' reach brings it within 0.5 % of rho0 (measured: the
+    // third run, at half the mass, leaks through the walls; under a second in all).
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("never.toml");
+    let output = run(&[
+        "advise",
+        "--volume",
+        "1",
+        "--particles",
+        "200",
+        "--sound-speed",
+        "8",
+        "--write",
+        path.to_str().unwrap(),
+    ]);
+    let (stdout, stderr) = (text(&output.stdout), text(&output.stderr));
+    assert!(!output.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("settling runs of the calibration"),
+        "{stdout}"
+    );
+    assert!(stderr.contains("--no-calibrate"), "{stderr}");
+    assert!(
+        !path.exists(),
+        "no scene is written for a failed calibration"
     );
 }
 
