@@ -31,8 +31,10 @@
 //!   it to change the water's height more than its density (see
 //!   [`calibration`](super::calibration)): measured for 1 l in 2D at 2048 particles, the
 //!   lattice mass settles to `rho/rho0 = 1.0027` at the default c = 10 sqrt(2 g H), inside the
-//!   tolerance at once, while at c = 6 m/s (an 8.6 % variation) 0.76 of the lattice mass was
-//!   needed for `rho/rho0 = 0.9998`, with the column settled at 0.76 of its height.
+//!   tolerance at once, while at c = 6 m/s (an 8.6 % variation, `rho/rho0 = 1.0228` at the
+//!   lattice mass) eight settling runs down to 0.81 of the lattice mass left `rho/rho0` at
+//!   1.0061 with the column standing at 0.81 of its height, and the calibration did not
+//!   converge.
 //! - **The scene** ([`Advice::scene`]): the calibrated mass with walls of the lattice mass
 //!   (`wall_mass = "lattice"`, as in the settling runs), or `"lattice"` for both; form A, the
 //!   clamped linear EOS ([`ADVISED_EOS`]), artificial viscosity alpha = 0.05, symplectic
@@ -44,8 +46,9 @@
 //!     to show the settled state;
 //!   - a dam break: no relaxation (the experiment's block starts at rest on the lattice, as in
 //!     the example), an end time of [`DAM_BREAK_END_TAU`] `sqrt(a/g)` (the example's 1 s at
-//!     a = 0.4 m: the surge meets the far wall at `tau = t sqrt(g/a)` of about 2.1 and the
-//!     run-up falls back by 5), and the example's four far-wall pressure probes at heights
+//!     a = 0.4 m; the surge meets the far wall at `T = t sqrt(2 g/a)` of about 3, `tau = t
+//!     sqrt(g/a)` of 2.1, so the run covers the impact and the run-up after it), and the
+//!     example's four far-wall pressure probes at heights
 //!     [`FAR_WALL_PROBES`] times `H = 2a` (on the middle plane in 3D).
 //!
 //! A bad request is refused with an error that names the option ([`AdviceOption`]) and says
@@ -309,12 +312,15 @@ pub enum AdviceError {
         target_variation: f64,
     },
     /// The advised scene is above one of the engine's size limits ([`crate::Limits`]).
-    #[error("{option}: {source}")]
+    #[error(
+        "{option} makes the scene too large for the engine's default limits; change {}: {error}",
+        option.flag()
+    )]
     Limit {
         /// The option that sets the size.
         option: AdviceOption,
-        /// The limit's error.
-        source: SceneError,
+        /// The limit's error (the scene's estimate).
+        error: SceneError,
     },
     /// The advised scene is invalid for another reason (a bug in the advice if it happens).
     #[error("the advised scene is invalid: {0}")]
@@ -603,7 +609,8 @@ fn advised_geometry(request: &AdviceRequest) -> Result<AdvisedGeometry, AdviceEr
         height,
         width,
         depth: width,
-        fluid_particles: counts.iter().product(),
+        // Saturating: a count past usize is refused by the particle limit when validated.
+        fluid_particles: counts.iter().fold(1, |n: usize, &c| n.saturating_mul(c)),
         counts,
         tank,
     })
@@ -726,9 +733,6 @@ fn validate(scene: &Scene, request: &AdviceRequest) -> Result<(), AdviceError> {
             SceneError::TooManySteps { .. } => AdviceOption::Particles,
             other => return AdviceError::Scene(other),
         };
-        AdviceError::Limit {
-            option,
-            source: error,
-        }
+        AdviceError::Limit { option, error }
     })
 }
