@@ -795,3 +795,41 @@ fn probes_csv_is_removed_by_a_rerun_and_in_listing_order() {
         &["frames/frame.pvd", "frames/frame_00000.vtk"],
     );
 }
+
+#[test]
+fn a_relax_table_runs_before_t_zero_and_is_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |text: &str, name: &str| {
+        let scene = Scene::from_toml_str(text).unwrap();
+        let output = RunOutput {
+            folder: dir.path().join(name),
+            frames: None,
+            overwrite: false,
+        };
+        let s = run_scene(&scene, &output, &Progress::hidden()).unwrap();
+        let header = std::fs::read_to_string(output.folder.join("summary.csv")).unwrap();
+        assert!(
+            header.starts_with("dim,") && header.contains("relax_steps"),
+            "{header}"
+        );
+        (s, pvd_entries(&output.folder.join("frames/frame.pvd")))
+    };
+    // 0.05 s of relaxation (five times the run), then the run proper from t = 0 to 0.01 s.
+    let (relaxed, frames) = run(&format!("{COLUMN}\n[relax]\ntime = 0.05\n"), "relaxed");
+    assert!(
+        relaxed.relax_steps > 0 && relaxed.relax_time >= 0.05,
+        "{relaxed:?}"
+    );
+    assert!(relaxed.relax_kinetic_ratio > 0.0 && relaxed.relax_kinetic_ratio < 1.0);
+    assert!(relaxed.sim_time >= END_TIME && relaxed.sim_time < END_TIME + 1e-3);
+    assert_eq!(frames.first().map(|f| f.0), Some(0.0));
+    // Control: without the table nothing is relaxed, and the run proper takes as many steps.
+    let (plain, _) = run(COLUMN, "plain");
+    assert_eq!((plain.relax_steps, plain.relax_time), (0, 0.0));
+    assert!(
+        plain.steps.abs_diff(relaxed.steps) <= 2,
+        "{} {}",
+        plain.steps,
+        relaxed.steps
+    );
+}
