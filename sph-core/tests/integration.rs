@@ -1,6 +1,7 @@
 //! Integration tests of sph-core, one binary with a module per concept.
 
 mod integration {
+    mod advice;
     mod blow_up;
     mod continuity;
     mod determinism;
@@ -14,4 +15,5 @@ mod integration {
     mod probes;
     mod relaxation;
     mod scene;
+    mod survival;
 }
