@@ -184,7 +184,7 @@ fn calibration_converges_while_the_lattice_mass_at_a_low_sound_speed_is_far_off(
         "calibrated |rho/rho0 - 1| = {} above the tolerance {TOLERANCE}",
         calibrated.density_error().abs()
     );
-    assert!(run.walls_held(), "{calibrated:?}");
+    assert_eq!(calibrated.escaped_fraction, 0.0, "{calibrated:?}");
     // The notes' claim at a low sound speed. At 1 m/s the two-layer floor does not hold the
     // column (sqrt(2 g H) = 1.76 m/s > c: the fluid runs out and no interior is left at this
     // size), so the lattice mass is measured at 3 m/s, where the walls hold: its error is

@@ -3,10 +3,12 @@
 //! secant iteration over settling runs, tolerance [`TOLERANCE`]) per kernel set and sound
 //! speed, starting from the lattice mass: the calibrated mass over the lattice mass, the
 //! iterations, and the mean density error and hydrostatic pressure error it achieves against
-//! the lattice mass's (the first iterate). A calibration that does not converge, or whose
-//! settling run fails, is an outcome with every iterate it made, not a crash.
+//! the lattice mass's (the first iterate). A calibration that does not converge, whose walls
+//! let fluid through (the calibration's settling columns keep their walls at the lattice
+//! mass, and it stops at the first run in which fluid escapes), or whose settling run fails,
+//! is an outcome with every iterate it made, not a crash.
 
-use super::{ESCAPE_LIMIT, LitreColumn, SettlingCase, SoundSpeed, SurvivalConfig, par_map};
+use super::{LitreColumn, SettlingCase, SoundSpeed, SurvivalConfig, par_map};
 use crate::progress::Progress;
 use sph_core::survival::calibration::{
     CalibrationError, CalibrationOptions, Settled, calibrate_mass,
@@ -26,16 +28,20 @@ pub enum CalibrationOutcome {
     Converged,
     /// The iteration used all its runs (`CalibrationError::NotConverged`).
     NotConverged,
+    /// Fluid escaped through a wall in the last run, which ends the calibration
+    /// (`CalibrationError::WallsBreached`): its density is not that of a settled column.
+    WallsBreached,
     /// A settling run failed or had no interior: the error's message.
     Failed(String),
 }
 
 impl CalibrationOutcome {
-    /// "converged", "not converged" or "failed".
+    /// "converged", "not converged", "walls breached" or "failed".
     pub fn as_str(&self) -> &'static str {
         match self {
             CalibrationOutcome::Converged => "converged",
             CalibrationOutcome::NotConverged => "not converged",
+            CalibrationOutcome::WallsBreached => "walls breached",
             CalibrationOutcome::Failed(_) => "failed",
         }
     }
@@ -69,14 +75,6 @@ impl CalibrationRun {
             CalibrationOutcome::Converged => self.iterates.last(),
             _ => None,
         }
-    }
-
-    /// Whether the walls held the calibrated run's fluid (at most [`ESCAPE_LIMIT`] of it
-    /// escaped): a calibration whose fluid drained through the floor converged on a shallower
-    /// column than the scene's, not on the scene.
-    pub fn walls_held(&self) -> bool {
-        self.calibrated()
-            .is_some_and(|s| s.escaped_fraction <= ESCAPE_LIMIT)
     }
 }
 
@@ -143,6 +141,7 @@ pub fn calibrate(
     let outcome = match result {
         Ok(_) => CalibrationOutcome::Converged,
         Err(CalibrationError::NotConverged { .. }) => CalibrationOutcome::NotConverged,
+        Err(CalibrationError::WallsBreached { .. }) => CalibrationOutcome::WallsBreached,
         Err(other) => CalibrationOutcome::Failed(other.to_string()),
     };
     CalibrationRun {

@@ -12,12 +12,14 @@
 //!
 //! **The runs**: the base column with `m = rho0 dx^D` and h/dx [`MARGIN`] above the crossing
 //! (inside the bound) and [`MARGIN`] below it (outside), at `10 sqrt(g H)`, per kernel set,
-//! so that it is seen what happens past the bound. The engine refuses a scene outside the
-//! bound (`m W(0) > rho0`), and any scene with `h < 1.2 dx` (which the poly6 sets' inside run
-//! has too), so every run, inside or outside, is set up the same way: the scene is built with
+//! so that it is seen what happens past the bound; the walls keep the lattice mass at that
+//! h, as the settling runs' walls do. The engine refuses a scene outside the bound
+//! (`m W(0) > rho0`), and any scene with `h < 1.2 dx` (which the poly6 sets' inside run has
+//! too), so every run, inside or outside, is set up the same way: the scene is built with
 //! h = max(h, 1.2 dx) and the lattice mass (the particles' positions depend on the spacing
 //! and the wall layers only, and both scenes have the same, `ceil(h/dx)` = 2 layers), then
-//! every particle's mass is set to `rho0 dx^D` and the run uses the asked h. Each run records
+//! every fluid particle's mass is set to `rho0 dx^D`, every wall particle's to the lattice
+//! mass at the asked h, and the run uses the asked h. Each run records
 //! whether the engine accepts the scene as asked, and why not. The run is a settling run
 //! (relaxation, free phase, window, as `settle`), measured over the whole fluid: the window's
 //! mean `rho / rho0`, the largest speed, and at the end the fraction that left the tank, the
@@ -116,7 +118,8 @@ impl BoundCase {
     }
 
     /// The scene as asked: the base column at [`SOUND_SPEED`] with the run's h (the walls one
-    /// h above the water), `m = rho0 dx^D` and the settling run's phases.
+    /// h above the water), `m = rho0 dx^D` for the fluid and the lattice mass for the walls
+    /// (as in `settle`), and the settling run's phases.
     pub fn scene(&self, column: &LitreColumn, options: &SettlingOptions) -> Scene {
         let c = SOUND_SPEED.value(column);
         let mut scene = column.scene(self.kernel_set, c, Eos::Linear);
@@ -128,6 +131,8 @@ impl BoundCase {
         }
         let crossing = column.height() / c;
         scene.mass = Mass::Value(self.mass(column));
+        // The walls keep the lattice mass, as the settling runs' walls do.
+        scene.wall_mass = Some(Mass::Named(MassRule::Lattice));
         scene.end_time = (options.gap_crossings + options.window_crossings) * crossing;
         scene.relax = Some(Relaxation {
             time: Some(options.relax_crossings * crossing),
@@ -297,11 +302,13 @@ fn settle_unchecked(
 
 /// The particles of `scene` without the engine's checks of h and of the self contribution:
 /// built with h = max(h, [`MIN_SUPPORT_RATIO`] dx) and the lattice mass (the positions
-/// depend only on the spacing and the wall layers, which the scene sets), then every
-/// particle, wall or fluid, given the scene's mass.
+/// depend only on the spacing and the wall layers, which the scene sets), then every fluid
+/// particle given the scene's mass and every wall particle its wall mass (both at the
+/// scene's h).
 fn build_unchecked(scene: &Scene) -> Result<Particles<DVec2>, String> {
     let legal = Scene {
         mass: Mass::Named(MassRule::Lattice),
+        wall_mass: None,
         params: sph_core::Params {
             h: scene.params.h.max(MIN_SUPPORT_RATIO * scene.spacing),
             ..scene.params
@@ -309,8 +316,13 @@ fn build_unchecked(scene: &Scene) -> Result<Particles<DVec2>, String> {
         ..scene.clone()
     };
     let mut particles = legal.build::<DVec2>().map_err(|e| e.to_string())?;
-    let mass = scene.mass_value::<DVec2>();
-    particles.mass.iter_mut().for_each(|m| *m = mass);
+    let (fluid, wall) = (
+        scene.mass_value::<DVec2>(),
+        scene.wall_mass_value::<DVec2>(),
+    );
+    for (m, kind) in particles.mass.iter_mut().zip(&particles.kind) {
+        *m = if *kind == Kind::Fluid { fluid } else { wall };
+    }
     Ok(particles)
 }
 

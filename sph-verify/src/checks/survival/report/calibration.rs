@@ -2,10 +2,10 @@
 //! chart of the lattice mass's errors against the calibrated mass's, and the summary rows.
 
 use super::{Metric, SettledFigures, pressure_scale, range_text};
+use crate::checks::survival::SoundSpeed;
 use crate::checks::survival::calibration::{
     CalibrationOutcome, CalibrationRun, CalibrationStudy, SECTION, TOLERANCE,
 };
-use crate::checks::survival::{ESCAPE_LIMIT, SoundSpeed};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel};
 use crate::report::{Report, ReportError, SummaryRow, Verdict};
 use serde::Serialize;
@@ -121,11 +121,9 @@ pub fn write_calibration(
     Ok(files)
 }
 
-/// Palette indices of the lattice mass's and the calibrated mass's bars, and of a calibrated
-/// mass whose fluid escaped through the walls.
+/// Palette indices of the lattice mass's and the calibrated mass's bars.
 const LATTICE: usize = 0;
 const CALIBRATED: usize = 2;
-const ESCAPED: usize = 3;
 
 /// Per sound speed, |density error| and pressure error of the lattice mass and the
 /// calibrated mass, per kernel set (a cross where there is none).
@@ -156,11 +154,7 @@ fn figure(study: &CalibrationStudy) -> BarFigure {
                         }),
                         Some(Bar {
                             value: run.calibrated().map(&metric.value),
-                            colour: if run.walls_held() {
-                                CALIBRATED
-                            } else {
-                                ESCAPED
-                            },
+                            colour: CALIBRATED,
                         }),
                     ],
                 })
@@ -173,9 +167,8 @@ fn figure(study: &CalibrationStudy) -> BarFigure {
                 legend: vec![
                     ("lattice mass".into(), LATTICE),
                     ("calibrated mass".into(), CALIBRATED),
-                    ("calibrated, fluid escaped".into(), ESCAPED),
                 ],
-                missing_label: "none (failed or not converged)".into(),
+                missing_label: "none (failed, walls breached or not converged)".into(),
                 reference: metric.reference.clone(),
             });
         }
@@ -196,19 +189,11 @@ fn outcome_text(run: &CalibrationRun) -> String {
     let last = run.iterates.last();
     match (&run.outcome, run.calibrated()) {
         (CalibrationOutcome::Converged, Some(s)) => format!(
-            "{} converged at {:.4} m_lat in {} runs (error {:+.4}{})",
+            "{} converged at {:.4} m_lat in {} runs (error {:+.4})",
             run.kernel_set,
             s.mass / run.lattice_mass,
             run.iterates.len(),
             s.density_error(),
-            if run.walls_held() {
-                String::new()
-            } else {
-                format!(
-                    ", but {:.0} % of the fluid escaped through the walls",
-                    100.0 * s.escaped_fraction
-                )
-            }
         ),
         (outcome, _) => format!(
             "{} {} after {} runs{}",
@@ -219,9 +204,10 @@ fn outcome_text(run: &CalibrationRun) -> String {
             },
             run.iterates.len(),
             last.map_or(String::new(), |s| format!(
-                " (last {:.3} m_lat, error {:+.4})",
+                " (last {:.3} m_lat, error {:+.4}, {:.1} % escaped)",
                 s.mass / run.lattice_mass,
-                s.density_error()
+                s.density_error(),
+                100.0 * s.escaped_fraction
             ))
         ),
     }
@@ -259,8 +245,8 @@ fn summary_rows(study: &CalibrationStudy) -> Vec<SummaryRow> {
 const NEAR_ZERO: f64 = 0.1;
 
 /// The notes' cure: the calibrated mass brings the mean density to rho0 and p fluctuates
-/// around zero. A calibration supports it if it converged with the walls holding and its
-/// interior mean pressure is within [`NEAR_ZERO`] of zero; the claim holds if every
+/// around zero. A calibration supports it if it converged and its interior mean pressure is
+/// within [`NEAR_ZERO`] of zero; the claim holds if every
 /// calibration at the sound speeds where the walls hold the lattice column (3 m/s and
 /// 10 sqrt(gH)) supports it, partly if some do.
 fn claim_row(study: &CalibrationStudy) -> SummaryRow {
@@ -269,12 +255,12 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
         .iter()
         .filter(|r| r.calibrated().is_some())
         .collect();
-    let held: Vec<&CalibrationRun> = converged
+    let moved = converged.iter().filter(|r| r.iterates.len() > 1).count();
+    let breached = study
+        .runs
         .iter()
-        .copied()
-        .filter(|r| r.walls_held())
-        .collect();
-    let moved = held.iter().filter(|r| r.iterates.len() > 1).count();
+        .filter(|r| r.outcome == CalibrationOutcome::WallsBreached)
+        .count();
     let pressure = |runs: &[&CalibrationRun], pick: fn(&CalibrationRun) -> Option<&Settled>| {
         range_text(
             runs.iter()
@@ -320,10 +306,8 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
         )
     };
     let supports = |run: &CalibrationRun| {
-        run.walls_held()
-            && run
-                .calibrated()
-                .is_some_and(|s| (s.mean_pressure / pressure_scale(s)).abs() <= NEAR_ZERO)
+        run.calibrated()
+            .is_some_and(|s| (s.mean_pressure / pressure_scale(s)).abs() <= NEAR_ZERO)
     };
     let holding: Vec<&CalibrationRun> = study
         .runs
@@ -343,22 +327,20 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
             .into(),
         format!(
             "{verdict} ({supporting} of {} calibrations at 3 m/s and 10 sqrt(gH) support it): \
-             {} of {} calibrations converged, {} with the walls holding the fluid, {moved} of \
-             those away from the lattice mass; interior mean p / (rho0 g H) at the calibrated \
-             mass {} (walls holding: {}); {}; {}",
+             {} of {} calibrations converged ({moved} away from the lattice mass), {breached} \
+             stopped because fluid escaped through the walls; interior mean p / (rho0 g H) at \
+             the calibrated mass {}; {}; {}",
             holding.len(),
             converged.len(),
             study.runs.len(),
-            held.len(),
             pressure(&converged, CalibrationRun::calibrated),
-            pressure(&held, CalibrationRun::calibrated),
             errors(SoundSpeed::Notes),
             errors(SoundSpeed::TenRootGh),
         ),
         format!(
-            "a calibration supports it if it converged with the walls holding (at most {:.0} % \
-             escaped) and |mean p| <= {NEAR_ZERO} rho0 g H",
-            100.0 * ESCAPE_LIMIT
+            "a calibration supports it if it converged (no fluid escaped: the calibration \
+             stops at the first run that lets fluid through) with |mean p| <= {NEAR_ZERO} rho0 \
+             g H"
         ),
         Verdict::Finding,
     )

@@ -87,21 +87,30 @@ fn figure(study: &MassCurve, calibration: Option<&CalibrationStudy>) -> Figure {
                 colour,
             };
             series.push(mark("lattice mass".into(), 1.0, LATTICE_MARK));
+            let mut marked = 0;
             for &set in &sets {
-                let calibrated = calibration.and_then(|c| c.of(set, speed)).and_then(|run| {
-                    Some((run.calibrated()?.mass / run.lattice_mass, run.walls_held()))
-                });
-                if let Some((ratio, held)) = calibrated {
-                    let escaped = if held { "" } else { ", fluid escaped" };
+                let calibrated = calibration
+                    .and_then(|c| c.of(set, speed))
+                    .and_then(|run| Some(run.calibrated()?.mass / run.lattice_mass));
+                if let Some(ratio) = calibrated {
+                    marked += 1;
                     series.push(mark(
-                        format!("{set} calibrated ({ratio:.3}{escaped})"),
+                        format!("{set} calibrated ({ratio:.3})"),
                         ratio,
                         set_colour(set),
                     ));
                 }
             }
             panels.push(Panel {
-                title: format!("{quantity}, c = {}", speed.as_str()),
+                title: format!(
+                    "{quantity}, c = {}{}",
+                    speed.as_str(),
+                    if marked == 0 {
+                        " (no calibration converged)"
+                    } else {
+                        ""
+                    }
+                ),
                 x_label: "mass / lattice mass".into(),
                 y_label: quantity.into(),
                 series,
