@@ -26,11 +26,13 @@
 //! [`calibrate_mass`] starts from the scene's mass `m_0` (the lattice mass by default), then
 //! takes the proportional step `m_1 = m_0 (1 + f*) / (rho_mean / rho0)` (density proportional
 //! to mass at fixed positions), then secant steps on `f(m) = rho_mean(m) / rho0 - 1`, each
-//! limited to a factor 2, until `|f| <= tolerance`. The steps aim at `f* = tolerance / 2` on
+//! limited to between half the mass and [`MAX_MASS_RISE`] times it, until
+//! `|f| <= tolerance`. The steps aim at `f* = tolerance / 2` on
 //! the side of the start: the smallest change of mass that meets the tolerance, with a
 //! margin for the window's noise. Every iterate is returned, so that the non-linear curve is
-//! visible. A run in which fluid escaped through a wall ends the calibration with
-//! [`CalibrationError::WallsBreached`]: its mean density is not that of a settled column.
+//! visible. A run in which more than [`CalibrationOptions::max_escaped`] of the fluid escaped
+//! through a wall ends the calibration with [`CalibrationError::WallsBreached`]: its mean
+//! density is not that of a settled column.
 //!
 //! **What to expect.** In a settled column with a free surface the pressure is the weight of
 //! the water above, `p = rho g (H - y)`, so the equation of state fixes the density,
@@ -106,6 +108,16 @@ impl Settled {
     }
 }
 
+/// The default largest fraction of the fluid that may leave the tank in a settling run of
+/// the calibration: 1 %, a few particles of a column of hundreds (a column whose walls let
+/// more through is not a settled column).
+pub const MAX_ESCAPED_FRACTION: f64 = 0.01;
+
+/// The largest factor by which one step may raise the mass: a lattice of `f` times the mass
+/// starts at `f rho0`, and above 1.5 the first step would already count as a blow-up (mean
+/// density error above 0.5); 1.25 keeps it a quarter off.
+pub const MAX_MASS_RISE: f64 = 1.25;
+
 /// The calibration's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CalibrationOptions {
@@ -113,6 +125,10 @@ pub struct CalibrationOptions {
     pub tolerance: f64,
     /// The most settling runs (default 8).
     pub max_runs: usize,
+    /// The largest fraction of the fluid that may escape through the walls in a settling
+    /// run before the calibration stops with [`CalibrationError::WallsBreached`] (default
+    /// [`MAX_ESCAPED_FRACTION`]).
+    pub max_escaped: f64,
     /// The settling runs' phases.
     pub settling: SettlingOptions,
 }
@@ -122,6 +138,7 @@ impl Default for CalibrationOptions {
         Self {
             tolerance: 0.005,
             max_runs: 8,
+            max_escaped: MAX_ESCAPED_FRACTION,
             settling: SettlingOptions::default(),
         }
     }
@@ -328,7 +345,7 @@ pub fn calibrate_mass(
         let run = settle(scene, mass, &options.settling)?;
         on_run(&run);
         iterates.push(run);
-        if run.escaped_fraction > 0.0 {
+        if run.escaped_fraction > options.max_escaped {
             return Err(CalibrationError::WallsBreached { mass, iterates });
         }
         if run.density_error().abs() <= options.tolerance {
@@ -347,7 +364,8 @@ pub fn calibrate_mass(
 
 /// The next mass: a secant step through the last two iterates towards the density error
 /// `target` (signed like the first iterate's error), or the proportional step from the last
-/// one where there is no usable secant; limited to a factor 2 either way.
+/// one where there is no usable secant; limited to between half the last mass and
+/// [`MAX_MASS_RISE`] times it.
 fn next_mass(iterates: &[Settled], target: f64) -> f64 {
     let target = target.copysign(iterates[0].density_error());
     let last = iterates[iterates.len() - 1];
@@ -366,7 +384,7 @@ fn next_mass(iterates: &[Settled], target: f64) -> f64 {
             }
         }
     };
-    step.clamp(0.5 * last.mass, 2.0 * last.mass)
+    step.clamp(0.5 * last.mass, MAX_MASS_RISE * last.mass)
 }
 
 /// The window's sums.

@@ -5,7 +5,8 @@ use sph_core::glam::DVec2;
 use sph_core::kernels::{Kernel, KernelSetName, Poly6};
 use sph_core::lattice::lattice_sum;
 use sph_core::survival::calibration::{
-    CalibrationError, CalibrationOptions, Settled, SettlingOptions, calibrate_mass, settle,
+    CalibrationError, CalibrationOptions, MAX_ESCAPED_FRACTION, Settled, SettlingOptions,
+    calibrate_mass, settle,
 };
 use sph_core::survival::mass::{MassShortcut, mass_estimates};
 use sph_core::survival::rescale::{RescaleError, RescaleMode, rescale};
@@ -302,7 +303,7 @@ fn at_a_low_sound_speed_the_walls_give_way_before_the_density_reaches_rho0() {
         Err(CalibrationError::WallsBreached { mass, iterates }) => {
             let last = iterates.last().unwrap();
             assert_eq!(last.mass, mass);
-            assert!(last.escaped_fraction > 0.0 && mass < lattice_mass());
+            assert!(last.escaped_fraction > MAX_ESCAPED_FRACTION && mass < lattice_mass());
             assert!(
                 iterates[..iterates.len() - 1]
                     .iter()

@@ -108,6 +108,7 @@ pub fn run(config: &SurvivalConfig, progress: &Progress) -> CalibrationStudy {
         tolerance: TOLERANCE,
         max_runs: config.calibration_runs,
         settling: config.settling,
+        ..CalibrationOptions::default()
     };
     progress.set_length((cases.len() * options.max_runs) as u64);
     let runs = par_map(

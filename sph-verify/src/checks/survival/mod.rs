@@ -145,8 +145,8 @@ pub const H_OVER_DX: f64 = 2.0;
 /// Rest density (kg/m^3).
 pub const RHO0: f64 = 1000.0;
 /// A run whose fluid left the tank's inner box by more than this fraction (through a wall)
-/// did not settle in it: the walls did not hold.
-pub const ESCAPE_LIMIT: f64 = 0.01;
+/// did not settle in it: the walls did not hold (the calibration's own limit).
+pub const ESCAPE_LIMIT: f64 = sph_core::survival::calibration::MAX_ESCAPED_FRACTION;
 
 /// What the check runs.
 #[derive(Debug, Clone, PartialEq)]
