@@ -15,7 +15,7 @@ fn column(relax: &str) -> Scene {
 }
 
 /// The column's scene text, with `{relax}` where a `[relax]` table goes.
-const COLUMN: &str = r#"
+pub(super) const COLUMN: &str = r#"
 dim = 2
 spacing = 0.01
 end_time = 0.2

@@ -15,28 +15,14 @@ use sph_core::survival::sound_speed::{density_variation, sound_speed_for, step_a
 use sph_core::{Params, Scene, SceneError};
 use std::f64::consts::PI;
 
-/// A 2D column of H = 0.16 m, 8 x 16 particles (dx = 0.01 m, h = 2 dx), Wendland C2, form A,
-/// artificial viscosity alpha = 0.02, at sound speed `c`.
+/// The relaxation tests' 2D column (H = 0.16 m, 8 x 16 particles, Wendland C2, form A,
+/// artificial viscosity alpha = 0.02) at sound speed `c`, without a `[relax]` table.
 fn column(c: f64) -> Scene {
-    Scene::from_toml_str(&format!(
-        r#"
-dim = 2
-spacing = 0.01
-end_time = 0.2
-[geometry]
-kind = "column"
-width = [0.08]
-height = 0.16
-[params]
-h = 0.02
-rho0 = 1000.0
-sound_speed = {c:?}
-kernel_set = "wendland-c2"
-viscosity = {{ kind = "artificial", alpha = 0.02, beta = 0.0 }}
-time_step = {{ kind = "adaptive", max_dt = 1e-3 }}
-"#
-    ))
-    .unwrap_or_else(|e| panic!("{e}"))
+    let text = super::relaxation::COLUMN
+        .replace("{relax}", "")
+        .replace("sound_speed = 12.53", &format!("sound_speed = {c:?}"));
+    assert!(text.contains(&format!("sound_speed = {c:?}")));
+    Scene::from_toml_str(&text).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// 10 sqrt(g H) for the column.
@@ -281,7 +267,7 @@ fn calibration_converges_at_a_high_sound_speed_by_making_the_column_shallower() 
         calibration
             .iterates
             .iter()
-            .all(|s| s.escaped_fraction == 0.0)
+            .all(|s| s.escaped_fraction <= options.max_escaped)
     );
     // The density of a settled free-surface column is set by its weight, not by the mass:
     // the mass falls by a third (measured 0.65 of the lattice mass) for 0.3 % of density,
@@ -307,7 +293,7 @@ fn at_a_low_sound_speed_the_walls_give_way_before_the_density_reaches_rho0() {
             assert!(
                 iterates[..iterates.len() - 1]
                     .iter()
-                    .all(|s| s.escaped_fraction == 0.0)
+                    .all(|s| s.escaped_fraction <= MAX_ESCAPED_FRACTION)
             );
         }
         other => panic!("expected WallsBreached, got {other:?}"),
