@@ -2,10 +2,10 @@
 //! chart of the lattice mass's errors against the calibrated mass's, and the summary rows.
 
 use super::{Metric, SettledFigures, pressure_scale, range_text};
-use crate::checks::survival::SoundSpeed;
 use crate::checks::survival::calibration::{
     CalibrationOutcome, CalibrationRun, CalibrationStudy, SECTION, TOLERANCE,
 };
+use crate::checks::survival::{ESCAPE_LIMIT, SoundSpeed};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel};
 use crate::report::{Report, ReportError, SummaryRow, Verdict};
 use serde::Serialize;
@@ -338,9 +338,10 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
             errors(SoundSpeed::TenRootGh),
         ),
         format!(
-            "a calibration supports it if it converged (no fluid escaped: the calibration \
-             stops at the first run that lets fluid through) with |mean p| <= {NEAR_ZERO} rho0 \
-             g H"
+            "a calibration supports it if it converged (the calibration stops at the first run \
+             that lets more than {:.0} % of the fluid through the walls) with |mean p| <= \
+             {NEAR_ZERO} rho0 g H",
+            100.0 * ESCAPE_LIMIT
         ),
         Verdict::Finding,
     )
