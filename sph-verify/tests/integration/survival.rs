@@ -6,7 +6,7 @@
 
 use sph_core::glam::DVec2;
 use sph_core::survival::calibration::{
-    CalibrationError, CalibrationOptions, SettlingOptions, calibrate_mass, settle,
+    CalibrationError, CalibrationOptions, SettlingOptions, settle,
 };
 use sph_core::survival::rescale::RescaleMode;
 use sph_core::survival::smoothing::{smoothing_at, volume_mass_crossing};
@@ -172,7 +172,7 @@ fn calibration_converges_while_the_lattice_mass_at_a_low_sound_speed_is_far_off(
     let options = CalibrationOptions {
         tolerance: TOLERANCE,
         max_runs: 4,
-        settling: SettlingOptions::default(),
+        ..CalibrationOptions::default()
     };
     let hidden = Progress::hidden();
     let case = SettlingCase::lattice(KernelSetName::Cubic, SoundSpeed::TenRootGh);
@@ -185,6 +185,7 @@ fn calibration_converges_while_the_lattice_mass_at_a_low_sound_speed_is_far_off(
         calibrated.density_error().abs()
     );
     assert_eq!(calibrated.escaped_fraction, 0.0, "{calibrated:?}");
+    // (A calibration that cannot converge is tested in sph-core's survival tests.)
     // The notes' claim at a low sound speed. At 1 m/s the two-layer floor does not hold the
     // column (sqrt(2 g H) = 1.76 m/s > c: the fluid runs out and no interior is left at this
     // size), so the lattice mass is measured at 3 m/s, where the walls hold: its error is
@@ -212,30 +213,6 @@ fn calibration_converges_while_the_lattice_mass_at_a_low_sound_speed_is_far_off(
         ),
         Err(CalibrationError::NoInterior { .. })
     ));
-}
-
-#[test]
-fn a_calibration_that_cannot_reach_its_tolerance_says_so_with_its_iterates() {
-    let column = LitreColumn::new(LITRE, 12);
-    let scene =
-        SettlingCase::lattice(KernelSetName::WendlandC2, SoundSpeed::TenRootGh).scene(&column);
-    // 1e-4 is far below the column's own compression g H / (2 c^2) = 5e-3.
-    let options = CalibrationOptions {
-        tolerance: 1e-4,
-        max_runs: 1,
-        settling: SettlingOptions::default(),
-    };
-    match calibrate_mass(&scene, &options, |_| {}) {
-        Err(CalibrationError::NotConverged {
-            tolerance,
-            iterates,
-        }) => {
-            assert_eq!(tolerance, 1e-4);
-            assert_eq!(iterates.len(), 1);
-            assert!(iterates[0].density_error().abs() > 1e-4);
-        }
-        other => panic!("expected NotConverged, got {other:?}"),
-    }
 }
 
 /// The base (1 l), count-kept and unscaled-c runs at 10 l of the wendland-c2 column at
