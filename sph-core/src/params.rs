@@ -575,10 +575,21 @@ pub fn lattice_neighbours(ratio: f64, dim: usize) -> f64 {
 }
 
 /// `value` rounded in its fourth significant digit by `round` (`f64::ceil` up, `f64::floor`
-/// down), so that a suggested value printed with four digits still satisfies the bound.
+/// down), so that a suggested value printed with four digits still satisfies the bound; a
+/// value that is zero, not finite, or so small or large that the rounding would leave f64's
+/// range is returned as it is.
 fn round_significant(value: f64, round: fn(f64) -> f64) -> f64 {
+    if !(value.is_finite() && value != 0.0) {
+        return value;
+    }
+    // A finite non-zero f64 has a decimal exponent within -324..=308.
     let unit = 10f64.powi(value.abs().log10().floor() as i32 - 3);
-    round(value / unit) * unit
+    let rounded = round(value / unit) * unit;
+    if rounded.is_finite() && rounded != 0.0 {
+        rounded
+    } else {
+        value
+    }
 }
 
 /// The lattice mass of a kernel set's density kernel.
@@ -636,5 +647,31 @@ fn finite(field: &'static str, value: f64) -> Result<(), ParamError> {
         Ok(())
     } else {
         Err(ParamError::NotFinite { field, value })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round_significant;
+
+    #[test]
+    fn rounding_in_the_fourth_digit_goes_the_asked_way_and_leaves_the_extremes_alone() {
+        // Up and down in the fourth digit, to the round-off of the product by the unit.
+        let up = round_significant(0.040000002, f64::ceil);
+        assert!(up > 0.040000002 && (up - 0.04001).abs() < 1e-17, "{up:e}");
+        let down = round_significant(1.2566370626, f64::floor);
+        assert!(
+            down < 1.2566370626 && (down - 1.256).abs() < 1e-15,
+            "{down:e}"
+        );
+        // Found by the scene fuzz test: a self contribution of zero, infinity or a subnormal
+        // once overflowed the exponent; they come back unchanged.
+        for value in [0.0, f64::INFINITY, f64::NAN, 5e-324, f64::MAX] {
+            let rounded = round_significant(value, f64::ceil);
+            assert!(
+                rounded == value || (rounded.is_nan() && value.is_nan()),
+                "{value:e}"
+            );
+        }
     }
 }
