@@ -203,10 +203,13 @@ fn a_calibrated_advice_writes_the_apis_calibrated_scene() {
 
 #[test]
 fn a_calibration_that_fails_exits_non_zero_after_showing_its_runs() {
-    // At c = 8 m/s a settled column's mean density is rho0 (1 + g H / (2 c^2)) = 1.012 rho0
-    // whatever the mass (see sph_core::survival::calibration): a lighter fluid only stands
-    // lower, so no mass within the walls' reach brings it within 0.5 % of rho0 (measured: the
-    // third run, at half the mass, leaks through the walls; under a second in all).
+    // At c = 5.6 m/s (near the lowest c advise accepts, a 10 % density variation) a settled
+    // column's mean density is about rho0 (1 + g H / (2 c^2)) = 1.025 rho0 whatever the
+    // mass (see sph_core::survival::calibration): a lighter fluid mostly stands lower. The
+    // secant asks for half the mass, which packs the fluid through the walls (measured: the
+    // third run, at 0.49 of the lattice mass, lets 2.0 % of the fluid escape, above the 1 %
+    // the calibration allows; under a second in all). At 8 m/s the same run let 1 % through
+    // and the calibration then went on to converge.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("never.toml");
     let output = run(&[
@@ -216,7 +219,7 @@ fn a_calibration_that_fails_exits_non_zero_after_showing_its_runs() {
         "--particles",
         "200",
         "--sound-speed",
-        "8",
+        "5.6",
         "--write",
         path.to_str().unwrap(),
     ]);
