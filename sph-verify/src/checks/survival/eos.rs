@@ -42,12 +42,6 @@ pub fn cases(config: &SurvivalConfig) -> Vec<SettlingCase> {
 pub fn run(config: &SurvivalConfig, known: &[SettlingRun], progress: &Progress) -> EosStudy {
     EosStudy {
         column: config.column,
-        runs: settle_cases(
-            &config.column,
-            &cases(config),
-            known,
-            &config.settling,
-            progress,
-        ),
+        runs: settle_cases(config, &cases(config), known, progress),
     }
 }

@@ -84,13 +84,7 @@ pub fn cases(config: &SurvivalConfig) -> Vec<SettlingCase> {
 pub fn run(config: &SurvivalConfig, known: &[SettlingRun], progress: &Progress) -> MassCurve {
     MassCurve {
         column: config.column,
-        runs: settle_cases(
-            &config.column,
-            &cases(config),
-            known,
-            &config.settling,
-            progress,
-        ),
+        runs: settle_cases(config, &cases(config), known, progress),
     }
 }
 

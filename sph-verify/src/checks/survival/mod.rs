@@ -388,16 +388,16 @@ pub struct SettlingRun {
     pub result: Result<Settled, String>,
 }
 
-/// Every case's settling run of `column`, in the cases' order: those in `known` (runs of
+/// Every case's settling run of `config`'s column with its settling options, in the cases' order: those in `known` (runs of
 /// another study: a run is deterministic, so a known run of the same case is the same run)
 /// as they are, the others run in parallel (see [`par_map`]), moving `progress` by one each.
 pub fn settle_cases(
-    column: &LitreColumn,
+    config: &SurvivalConfig,
     cases: &[SettlingCase],
     known: &[SettlingRun],
-    options: &SettlingOptions,
     progress: &Progress,
 ) -> Vec<SettlingRun> {
+    let (column, options) = (&config.column, &config.settling);
     let known_run = |case: &SettlingCase| known.iter().find(|r| r.case == *case);
     let new: Vec<SettlingCase> = cases
         .iter()

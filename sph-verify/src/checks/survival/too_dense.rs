@@ -50,13 +50,7 @@ pub fn cases(config: &SurvivalConfig) -> Vec<SettlingCase> {
 pub fn run(config: &SurvivalConfig, progress: &Progress) -> TooDense {
     TooDense {
         column: config.column,
-        runs: settle_cases(
-            &config.column,
-            &cases(config),
-            &[],
-            &config.settling,
-            progress,
-        ),
+        runs: settle_cases(config, &cases(config), &[], progress),
     }
 }
 
