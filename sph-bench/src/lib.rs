@@ -46,3 +46,53 @@ pub fn column_scene(dim: usize, n: usize) -> sph_core::Scene {
     );
     sph_core::Scene::from_toml_str(&text).unwrap_or_else(|e| panic!("benchmark scene: {e}"))
 }
+
+/// Fluid particles per side of the benchmark block in 2D: 8,100, 65,536 and 524,176 fluid
+/// particles (the issue's 8k, 64k and 512k).
+pub const BLOCK_SIDES_2D: [usize; 3] = [90, 256, 724];
+/// Fluid particles per side of the benchmark block in 3D: 8,000, 64,000 and 512,000.
+pub const BLOCK_SIDES_3D: [usize; 3] = [20, 40, 80];
+
+/// The benchmark block: an `n^D` lattice of fluid (spacing dx = 0.02 m, h = 2 dx) against the
+/// x = 0 wall of a tank of inner size `(2, 1.5, 1) n dx` (salva-bench's box, so that the peers
+/// run the same scene), with two layers of wall particles, the cubic set, form A, artificial
+/// viscosity (alpha = 0.05), the clamped linear EOS and `c = 10 sqrt(2 g H)` with H = n dx
+/// (about 1 % density variation in the collapse). Adaptive step at the CFL bound.
+///
+/// ```
+/// use sph_core::glam::DVec3;
+/// let particles = sph_bench::block_scene(3, 4).build::<DVec3>()?;
+/// assert_eq!(particles.fluid_count(), 64);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn block_scene(dim: usize, n: usize) -> sph_core::Scene {
+    let dx = 0.02;
+    let side = n as f64 * dx;
+    let sound_speed = 10.0 * (2.0 * 9.81 * side).sqrt();
+    let fluid = vec![side; dim];
+    let tank: Vec<f64> = [2.0, 1.5, 1.0][..dim].iter().map(|f| f * side).collect();
+    let text = format!(
+        r#"
+        dim = {dim}
+        spacing = {dx}
+        end_time = 1.0
+        [geometry]
+        kind = "dam-break"
+        fluid = {fluid:?}
+        tank = {tank:?}
+        wall_layers = 2
+        [params]
+        h = {h}
+        rho0 = 1000.0
+        sound_speed = {sound_speed}
+        kernel_set = "cubic"
+        pressure_form = "density-weighted"
+        gravity = 9.81
+        eos = {{ kind = "linear-clamped" }}
+        viscosity = {{ kind = "artificial", alpha = 0.05, beta = 0.0 }}
+        time_step = {{ kind = "adaptive", max_dt = 1.0 }}
+        "#,
+        h = 2.0 * dx,
+    );
+    sph_core::Scene::from_toml_str(&text).unwrap_or_else(|e| panic!("benchmark block: {e}"))
+}
