@@ -96,3 +96,38 @@ pub fn block_scene(dim: usize, n: usize) -> sph_core::Scene {
     );
     sph_core::Scene::from_toml_str(&text).unwrap_or_else(|e| panic!("benchmark block: {e}"))
 }
+
+/// The thread counts every scaling benchmark runs at.
+pub const THREADS: [usize; 2] = [1, 2];
+
+/// The criterion function id of a benchmark variant, `{variant}-{dim}d-{threads}t`, under a
+/// group named after the concept (`neighbour_build`, `density_pass`, `step`, ...) and with
+/// the fluid particle count as the parameter: the convention `bench-report` reads back with
+/// [`parse_function_id`].
+///
+/// ```
+/// let id = sph_bench::function_id("wendland-c2", 3, 2);
+/// assert_eq!(id, "wendland-c2-3d-2t");
+/// assert_eq!(sph_bench::parse_function_id(&id), Some(("wendland-c2".into(), 3, 2)));
+/// assert_eq!(sph_bench::parse_function_id("parallel"), None);
+/// ```
+pub fn function_id(variant: &str, dim: usize, threads: usize) -> String {
+    format!("{variant}-{dim}d-{threads}t")
+}
+
+/// The variant, dimension and thread count of a [`function_id`], or `None` for another form.
+pub fn parse_function_id(id: &str) -> Option<(String, usize, usize)> {
+    let mut parts = id.rsplitn(3, '-');
+    let threads = parts.next()?.strip_suffix('t')?.parse().ok()?;
+    let dim = parts.next()?.strip_suffix('d')?.parse().ok()?;
+    let variant = parts.next().filter(|v| !v.is_empty())?;
+    Some((variant.to_owned(), dim, threads))
+}
+
+/// A rayon pool of `threads` threads, for running a benchmark at a fixed thread count.
+pub fn thread_pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap_or_else(|e| panic!("a pool of {threads} threads: {e}"))
+}
