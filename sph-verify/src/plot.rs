@@ -249,6 +249,20 @@ fn draw_panel<DB: DrawingBackend>(
         .y_desc(&panel.y_label)
         .label_style((FONT_FAMILY, 13))
         .draw()?;
+    draw_curves(&mut chart, panel, &x_range)
+}
+
+/// The reference line, the curves (and their markers) and the legend of `panel` on a chart
+/// whose axes are drawn, with `x_range` the x range the reference line spans.
+fn draw_curves<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    panel: &Panel,
+    x_range: &Range<f64>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
     if let Some((value, label)) = &panel.reference {
         let line = [(x_range.start, *value), (x_range.end, *value)];
         chart
@@ -278,6 +292,99 @@ fn draw_panel<DB: DrawingBackend>(
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
         .draw()
+}
+
+/// A [`Panel`] on logarithmic x and y axes (base 10), for quantities that span decades, such
+/// as a cost against a particle count. Points with a coordinate that is not a positive
+/// finite number are left out of the drawing and of the axis ranges; `y_range`, if set,
+/// must be positive. The axes are labelled with the values themselves (`1e4`, `2e4`, ...),
+/// so the axis labels need not say "log".
+#[derive(Debug, Clone, Default)]
+pub struct LogLogPanel {
+    /// The curves, labels, reference line and markers, as on a linear panel.
+    pub panel: Panel,
+}
+
+/// Log-log panels on a grid under a title.
+pub type LogLogFigure = PanelGrid<LogLogPanel>;
+
+impl Chart for LogLogPanel {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let panel = Panel {
+            series: self.panel.series.iter().map(positive_points).collect(),
+            ..self.panel.clone()
+        };
+        let (x_range, y_range) = log_ranges(&panel);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, (FONT_FAMILY, 17))
+            .margin(12)
+            .x_label_area_size(38)
+            .y_label_area_size(62)
+            .build_cartesian_2d(x_range.clone().log_scale(), y_range.log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc(&panel.x_label)
+            .y_desc(&panel.y_label)
+            .x_label_formatter(&|x| log_axis_label(*x))
+            .y_label_formatter(&|y| log_axis_label(*y))
+            .label_style((FONT_FAMILY, 13))
+            .draw()?;
+        draw_curves(&mut chart, &panel, &x_range)
+    }
+}
+
+/// The series without its points that cannot be drawn on log axes.
+fn positive_points(series: &Series) -> Series {
+    let positive = |v: f64| v > 0.0 && v.is_finite();
+    Series {
+        points: series
+            .points
+            .iter()
+            .copied()
+            .filter(|&(x, y)| positive(x) && positive(y))
+            .collect(),
+        ..series.clone()
+    }
+}
+
+/// The data's x and y ranges (y: the panel's range if set), widened by a factor 1.1 each
+/// way so that the end points do not sit on the frame; the points must be positive.
+fn log_ranges(panel: &Panel) -> (Range<f64>, Range<f64>) {
+    let points = || panel.series.iter().flat_map(|s| s.points.iter().copied());
+    let x = widened(points().map(|(x, _)| x));
+    let y = panel.y_range.clone().unwrap_or_else(|| {
+        let reference = panel.reference.iter().map(|r| r.0).filter(|&v| v > 0.0);
+        widened(points().map(|(_, y)| y).chain(reference))
+    });
+    (x, y)
+}
+
+/// The range of positive `values` widened by a factor 1.1 each way (1..10 for none).
+fn widened(values: impl Iterator<Item = f64>) -> Range<f64> {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if lo.is_finite() {
+        (lo / 1.1)..(hi * 1.1)
+    } else {
+        1.0..10.0
+    }
+}
+
+/// An axis label of a log axis: `1e4` for a power of ten, else the value with up to three
+/// significant digits in the same notation (`2e4`, `2.5e4`), plain below 1000 (`200`, `0.5`).
+fn log_axis_label(value: f64) -> String {
+    if value.abs() < 1e3 && value.abs() >= 1e-2 {
+        format!("{}", (value * 1e3).round() / 1e3)
+    } else {
+        let text = format!("{value:.2e}");
+        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        format!("{mantissa}e{exponent}")
+    }
 }
 
 /// The data's x range and the panel's y range (or the data's, padded by 5 %).
