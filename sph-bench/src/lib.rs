@@ -1,4 +1,12 @@
-//! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare.
+//! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare, and the passes and
+//! peers the benchmarks time.
+
+mod block_points;
+pub mod kd_tree;
+pub mod limit_pass;
+pub mod pairs;
+
+pub use block_points::BlockPoints;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
