@@ -2,9 +2,12 @@
 //! peers the benchmarks time.
 
 mod block_points;
+pub mod density_error;
 pub mod kd_tree;
 pub mod limit_pass;
 pub mod pairs;
+#[cfg(feature = "peers")]
+pub mod salva;
 
 pub use block_points::BlockPoints;
 
