@@ -16,7 +16,7 @@
 //! at 64k and 512k that is one step per sample. The whole file takes about 4 minutes.
 //!
 //! Run: `cargo bench -p sph-bench --features peers --bench peers`, then
-//! `cargo run --release -p sph-bench --bin bench-report`.
+//! `cargo run --release -p sph-bench --features report --bin bench-report`.
 
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput};
 use criterion::{criterion_group, criterion_main};

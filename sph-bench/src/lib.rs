@@ -1,11 +1,13 @@
-//! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare, and the passes and
-//! peers the benchmarks time.
+//! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare, the passes and
+//! peers the benchmarks time, and the bench report's parts.
 
 mod block_points;
+pub mod collapse;
 pub mod density_error;
 pub mod kd_tree;
 pub mod limit_pass;
 pub mod pairs;
+pub mod report;
 #[cfg(feature = "peers")]
 pub mod salva;
 
@@ -14,6 +16,15 @@ pub use block_points::BlockPoints;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sph_core::Vector;
+use std::path::{Path, PathBuf};
+
+/// `relative` inside the workspace's root folder (the default of the binaries' `data/` and
+/// of criterion's `target/criterion`), wherever the binary is started from.
+pub fn workspace_path(relative: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map_or_else(|| PathBuf::from(relative), |root| root.join(relative))
+}
 
 /// The seed of every benchmark input.
 pub const SEED: u64 = 0x5eed_5eed;

@@ -5,6 +5,7 @@
 use image::codecs::png::PngEncoder;
 use image::{ColorType, ImageEncoder};
 use plotters::coord::Shift;
+use plotters::coord::combinators::{LogCoord, WithKeyPoints};
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 use sph_core::io::{OutputError, write_atomically};
@@ -323,7 +324,7 @@ impl Chart for LogLogPanel {
             .margin(12)
             .x_label_area_size(38)
             .y_label_area_size(62)
-            .build_cartesian_2d(x_range.clone().log_scale(), y_range.log_scale())?;
+            .build_cartesian_2d(log_axis(&x_range), log_axis(&y_range))?;
         chart
             .configure_mesh()
             .x_desc(&panel.x_label)
@@ -372,6 +373,32 @@ fn widened(values: impl Iterator<Item = f64>) -> Range<f64> {
     } else {
         1.0..10.0
     }
+}
+
+/// A log axis over `range` labelled at 1, 2 and 5 times the powers of ten inside it (at every
+/// integer multiple if that gives less than three labels), with light grid lines at every
+/// integer multiple (plotters' own log ticks leave the part below
+/// the first power of ten unlabelled and crowd the labels above it).
+fn log_axis(range: &Range<f64>) -> WithKeyPoints<LogCoord<f64>> {
+    let multiples = |factors: &[f64]| -> Vec<f64> {
+        let (first, last) = (range.start.log10().floor(), range.end.log10().ceil());
+        let decades = (first as i32)..=(last as i32);
+        decades
+            .flat_map(|k| factors.iter().map(move |f| f * 10_f64.powi(k)))
+            .filter(|v| range.contains(v))
+            .collect()
+    };
+    let every: Vec<f64> = (1..10).map(f64::from).collect();
+    let mut labelled = multiples(&[1.0, 2.0, 5.0]);
+    if labelled.len() < 3 {
+        // Less than a decade: label every integer multiple.
+        labelled = multiples(&every);
+    }
+    range
+        .clone()
+        .log_scale()
+        .with_key_points(labelled)
+        .with_light_points(multiples(&every))
 }
 
 /// An axis label of a log axis: `1e4` for a power of ten, else the value with up to three
@@ -847,4 +874,26 @@ fn draw_measured_panel<DB: DrawingBackend>(
             SeriesLabelPosition::UpperRight
         })
         .draw()
+}
+
+#[cfg(test)]
+mod log_axis_tests {
+    use super::*;
+    use plotters::coord::ranged1d::BoldPoints;
+
+    #[test]
+    fn log_axis_labels_read_as_numbers() {
+        let labels: Vec<String> = [1e4, 2e4, 2.5e4, 5e5, 200.0, 0.5, 1e-3]
+            .into_iter()
+            .map(log_axis_label)
+            .collect();
+        assert_eq!(labels, ["1e4", "2e4", "2.5e4", "5e5", "200", "0.5", "1e-3"]);
+    }
+
+    #[test]
+    fn log_axis_ticks_are_one_two_five_or_every_multiple_in_a_short_range() {
+        let bold = |range: Range<f64>| log_axis(&range).key_points(BoldPoints(100));
+        assert_eq!(bold(7e3..6e5), [1e4, 2e4, 5e4, 1e5, 2e5, 5e5]);
+        assert_eq!(bold(25.0..95.0), [30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0]);
+    }
 }
