@@ -49,6 +49,7 @@ pub mod forces;
 pub mod geometry;
 pub mod io;
 pub mod lattice;
+pub mod neighbour_list;
 pub mod neighbours;
 pub mod params;
 mod particles;
@@ -76,4 +77,4 @@ pub use solver::{BlowUpHint, BlowUpQuantity, Solver, StepError, StepReport, byte
 pub use sph_kernels as kernels;
 pub use sph_kernels::Vector;
 pub use sph_kernels::glam;
-pub use viscosity::{Viscosity, ViscousPair};
+pub use viscosity::{PairViscosity, Viscosity, ViscousPair};

@@ -1,5 +1,5 @@
-//! Uniform-grid neighbour search with cell size h, the kernel's support radius (W = 0 for
-//! r >= h).
+//! Uniform-grid neighbour search with cells of h/2, half the kernel's support radius h
+//! (W = 0 for r >= h).
 //!
 //! # What a query returns
 //!
@@ -18,7 +18,7 @@
 //!
 //! # How it works
 //!
-//! Cell coordinates are k_a = floor(x_a / h) on each axis a, taken from the origin rather
+//! Cell coordinates are k_a = floor(2 x_a / h) on each axis a, taken from the origin rather
 //! than from a corner of the bounding box, so one far-away particle costs the others no
 //! precision. Each [`NeighbourGrid::build`]
 //! takes the bounding box of the current positions (so particles that moved anywhere are
@@ -27,15 +27,15 @@
 //! `sorted`, delimited by the flat offsets `cell_start`. A copy of the positions in that
 //! order is kept, so a query walks contiguous memory.
 //!
-//! A query for x visits, on each axis, the cells from k(x_a - h) to k(x_a + h): 3 cells (one
-//! more or fewer where rounding lands on a cell face), 3^D in all. Floor and rounding are
+//! A query for x visits, on each axis, the cells from k(x_a - h) to k(x_a + h): 5 cells (one
+//! more or fewer where rounding lands on a cell face), 5^D in all. Floor and rounding are
 //! monotone, so every x_j with |x_a - x_{j,a}| < h on every axis (which r^2 < h^2, as
 //! computed, implies) lies in that range: the range, not "cell of x plus or minus one", is
 //! what keeps the search exact to the last bit.
 //!
 //! Two layouts, chosen at each build:
 //! - **dense** (the normal case): one bucket per cell of the bounding box, key = linear cell
-//!   index; the three cells of a row along x are adjacent, so a query scans 3^(D-1)
+//!   index; the five cells of a row along x are adjacent, so a query scans 5^(D-1)
 //!   contiguous ranges.
 //! - **hashed**, when the bounding box has more cells than
 //!   `max_cells_per_particle * max(n, 512)` (default 8 per particle; one particle far away
@@ -43,8 +43,8 @@
 //!   keyed by the exact cell coordinates. Memory and build time stay O(n) whatever the spread.
 //!
 //! Cell coordinates are clamped to +-2^50, which is monotone, so it keeps every true neighbour;
-//! only particles beyond 2^50 h from the origin (where the spacing of f64 values is already
-//! h/4) share edge cells, and are then searched more slowly.
+//! only particles beyond 2^49 h from the origin (where the spacing of f64 values is already
+//! h/8) share edge cells, and are then searched more slowly.
 //!
 //! # Periodic domains
 //!
@@ -98,6 +98,10 @@ use std::ops::Range;
 /// Cell coordinates are clamped to +-`MAX_CELL_COORD` (about 1.1e15): monotone, so no
 /// neighbour is lost, and small enough that f64 resolves a cell everywhere inside.
 const MAX_CELL_COORD: i64 = 1 << 50;
+/// Cells per support radius on each axis: cells of h/2, so that a query scans the 5^D
+/// cells around a point (volume (5/2)^D h^D) rather than 3^D cells of h (3^D h^D). In 3D
+/// that is 3.7 candidates per neighbour instead of 6.4 (the sphere is 4.19 h^3).
+pub const CELLS_PER_SUPPORT: usize = 2;
 /// Default cell budget of the dense layout, in cells per particle.
 const DEFAULT_MAX_CELLS_PER_PARTICLE: usize = 8;
 /// The dense budget is computed for at least this many particles, so small clouds in a
@@ -145,8 +149,8 @@ pub struct NeighbourGrid<V> {
     h: f64,
     /// h * h, the exclusive bound on r^2.
     h2: f64,
-    /// 1 / h.
-    inv_h: f64,
+    /// 1 / cell size = [`CELLS_PER_SUPPORT`] / h.
+    inv_cell: f64,
     /// Dense-layout budget, in cells per particle.
     max_cells_per_particle: usize,
     /// Inclusive cell-coordinate bounds of the finite positions of the last build.
@@ -222,14 +226,14 @@ impl<V: Vector> NeighbourGrid<V> {
 
     /// An empty grid for support radius `h` (m), or [`GridError::InvalidSupport`].
     pub fn try_new(h: f64) -> Result<Self, GridError> {
-        let inv_h = 1.0 / h;
-        if !(h.is_finite() && h > 0.0 && inv_h.is_finite()) {
+        let inv_cell = CELLS_PER_SUPPORT as f64 / h;
+        if !(h.is_finite() && h > 0.0 && inv_cell.is_finite()) {
             return Err(GridError::InvalidSupport { h });
         }
         Ok(Self {
             h,
             h2: h * h,
-            inv_h,
+            inv_cell,
             max_cells_per_particle: DEFAULT_MAX_CELLS_PER_PARTICLE,
             bounds: CellBox::EMPTY,
             layout: Layout::Dense { strides: [0; 3] },
@@ -313,6 +317,16 @@ impl<V: Vector> NeighbourGrid<V> {
     /// in memory; after permuting and building again, the order is the identity.
     pub fn sort_order(&self) -> &[usize] {
         &self.sorted
+    }
+
+    /// The positions of the last build in particle order (wrapped into the periodic box, if
+    /// any), written into `out`: what the queries measure separations from.
+    pub fn positions_into(&self, out: &mut Vec<V>) {
+        out.resize(self.rank.len(), V::ZERO);
+        out.par_iter_mut()
+            .zip(self.rank.par_iter())
+            .with_min_len(PAR_MIN_LEN)
+            .for_each(|(x, &k)| *x = self.sorted_pos[k]);
     }
 
     /// The particles of the last build whose position is not finite, in increasing order
@@ -428,7 +442,7 @@ impl<V: Vector> NeighbourGrid<V> {
             let include = |b: Aabb, &x: &V| b.include(place(&periodic, x));
             positions.iter().fold(Aabb::empty(), include)
         };
-        self.bounds = bbox.cells(self.inv_h, V::DIM);
+        self.bounds = bbox.cells(self.inv_cell, V::DIM);
         let budget = self
             .max_cells_per_particle
             .saturating_mul(positions.len().max(MIN_BUDGET_PARTICLES));
@@ -446,13 +460,13 @@ impl<V: Vector> NeighbourGrid<V> {
 
     /// Dense layout: key = 1 + linear cell index (0 for non-finite positions).
     fn dense_keys(&mut self, positions: &[V], strides: [usize; 3], parallel: bool) {
-        let (inv_h, lo, periodic) = (self.inv_h, self.bounds.lo, self.periodic);
+        let (inv_cell, lo, periodic) = (self.inv_cell, self.bounds.lo, self.periodic);
         let key = move |x: V| {
             let x = place(&periodic, x);
             if !x.is_finite() {
                 return NON_FINITE_BUCKET;
             }
-            let k = cell_of(x, inv_h);
+            let k = cell_of(x, inv_cell);
             let offset = |a: usize| (k[a] - lo[a]) as usize * strides[a];
             1 + offset(0) + offset(1) + offset(2)
         };
@@ -483,7 +497,12 @@ impl<V: Vector> NeighbourGrid<V> {
         for (k, &x) in self.keys.iter_mut().zip(positions) {
             let x = place(&self.periodic, x);
             *k = if x.is_finite() {
-                insert(&mut self.table, mask, cell_of(x, self.inv_h), &mut buckets)
+                insert(
+                    &mut self.table,
+                    mask,
+                    cell_of(x, self.inv_cell),
+                    &mut buckets,
+                )
             } else {
                 NON_FINITE_BUCKET
             };
@@ -525,8 +544,8 @@ impl<V: Vector> NeighbourGrid<V> {
         };
         for axis in 0..V::DIM {
             let c = x.component(axis);
-            let lo = cell_coord(c - self.h, self.inv_h).max(self.bounds.lo[axis]);
-            let hi = cell_coord(c + self.h, self.inv_h).min(self.bounds.hi[axis]);
+            let lo = cell_coord(c - self.h, self.inv_cell).max(self.bounds.lo[axis]);
+            let hi = cell_coord(c + self.h, self.inv_cell).min(self.bounds.hi[axis]);
             if lo > hi {
                 return None;
             }
@@ -661,19 +680,19 @@ fn place<V: Vector>(periodic: &Option<PeriodicBox<V>>, x: V) -> V {
 /// The floor is taken by truncation and a correction, exact for the clamped value, and
 /// cheaper than `f64::floor`, a library call on baseline x86-64.
 #[inline]
-fn cell_coord(c: f64, inv_h: f64) -> i64 {
+fn cell_coord(c: f64, inv_cell: f64) -> i64 {
     const LIMIT: f64 = MAX_CELL_COORD as f64;
-    let scaled = (c * inv_h).clamp(-LIMIT, LIMIT);
+    let scaled = (c * inv_cell).clamp(-LIMIT, LIMIT);
     let truncated = scaled as i64;
     truncated - i64::from(truncated as f64 > scaled)
 }
 
 /// Cell coordinates of a finite position; axes beyond `V::DIM` are 0.
 #[inline]
-fn cell_of<V: Vector>(x: V, inv_h: f64) -> [i64; 3] {
+fn cell_of<V: Vector>(x: V, inv_cell: f64) -> [i64; 3] {
     let mut k = [0; 3];
     for (axis, k) in k.iter_mut().enumerate().take(V::DIM) {
-        *k = cell_coord(x.component(axis), inv_h);
+        *k = cell_coord(x.component(axis), inv_cell);
     }
     k
 }
@@ -712,12 +731,18 @@ impl Aabb {
 
     /// The cells of the box's corners (monotone, so they bound every particle's cell) on the
     /// first `dim` axes, 0..=0 on the others.
-    fn cells(&self, inv_h: f64, dim: usize) -> CellBox {
+    fn cells(&self, inv_cell: f64, dim: usize) -> CellBox {
         if self.min[0] > self.max[0] {
             return CellBox::EMPTY;
         }
         let corner = |c: [f64; 3]| {
-            std::array::from_fn(|a| if a < dim { cell_coord(c[a], inv_h) } else { 0 })
+            std::array::from_fn(|a| {
+                if a < dim {
+                    cell_coord(c[a], inv_cell)
+                } else {
+                    0
+                }
+            })
         };
         CellBox {
             lo: corner(self.min),

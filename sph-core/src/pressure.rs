@@ -64,15 +64,95 @@ impl PressureForm {
         !matches!(self, PressureForm::NonConservative)
     }
 
-    /// The coefficient C_ij in `a_i = -sum_j m_j C_ij gradW_ij`.
+    /// The coefficient C_ij in `a_i = -sum_j m_j C_ij gradW_ij`, evaluated as the force pass
+    /// does (through [`PairPressure`]).
     #[inline]
     pub fn coefficient(self, p_i: f64, rho_i: f64, p_j: f64, rho_j: f64) -> f64 {
-        match self {
-            PressureForm::DensityWeighted => p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j),
-            PressureForm::MeanPressure => (p_i + p_j) / (2.0 * rho_i * rho_j),
-            PressureForm::PressureSum => (p_i + p_j) / (rho_i * rho_j),
-            PressureForm::NonConservative => p_j / (rho_i * rho_j),
+        fn pair<P: PairPressure>(form: P, p_i: f64, rho_i: f64, p_j: f64, rho_j: f64) -> f64 {
+            form.coefficient(
+                form.factor(p_i, rho_i),
+                1.0 / rho_i,
+                form.factor(p_j, rho_j),
+                1.0 / rho_j,
+            )
         }
+        match self {
+            PressureForm::DensityWeighted => pair(DensityWeightedPair, p_i, rho_i, p_j, rho_j),
+            PressureForm::MeanPressure => pair(MeanPressurePair, p_i, rho_i, p_j, rho_j),
+            PressureForm::PressureSum => pair(PressureSumPair, p_i, rho_i, p_j, rho_j),
+            PressureForm::NonConservative => pair(NonConservativePair, p_i, rho_i, p_j, rho_j),
+        }
+    }
+}
+
+/// One pressure form as the force pass evaluates it: a per-particle factor `F(p, rho)`, computed
+/// once per particle and step, and the pair coefficient `C_ij` from the factors and `1/rho` of
+/// both particles, so that a pair costs multiplications and no division. One type per form,
+/// so the pair loop is compiled once per form with no branch on it.
+pub trait PairPressure: Copy + Send + Sync + 'static {
+    /// The per-particle factor.
+    fn factor(self, p: f64, rho: f64) -> f64;
+    /// `C_ij` from `F_i`, `1/rho_i`, `F_j`, `1/rho_j`.
+    fn coefficient(self, f_i: f64, inv_rho_i: f64, f_j: f64, inv_rho_j: f64) -> f64;
+}
+
+/// Form A: `F = p/rho^2`, `C_ij = F_i + F_j`.
+#[derive(Debug, Clone, Copy)]
+pub struct DensityWeightedPair;
+
+impl PairPressure for DensityWeightedPair {
+    #[inline]
+    fn factor(self, p: f64, rho: f64) -> f64 {
+        p / (rho * rho)
+    }
+    #[inline]
+    fn coefficient(self, f_i: f64, _: f64, f_j: f64, _: f64) -> f64 {
+        f_i + f_j
+    }
+}
+
+/// The notes' form B: `F = p`, `C_ij = (p_i + p_j) (1/rho_i)(1/rho_j) / 2`.
+#[derive(Debug, Clone, Copy)]
+pub struct MeanPressurePair;
+
+impl PairPressure for MeanPressurePair {
+    #[inline]
+    fn factor(self, p: f64, _: f64) -> f64 {
+        p
+    }
+    #[inline]
+    fn coefficient(self, p_i: f64, inv_rho_i: f64, p_j: f64, inv_rho_j: f64) -> f64 {
+        0.5 * ((p_i + p_j) * (inv_rho_i * inv_rho_j))
+    }
+}
+
+/// Form B without the 1/2: `F = p`, `C_ij = (p_i + p_j) (1/rho_i)(1/rho_j)`.
+#[derive(Debug, Clone, Copy)]
+pub struct PressureSumPair;
+
+impl PairPressure for PressureSumPair {
+    #[inline]
+    fn factor(self, p: f64, _: f64) -> f64 {
+        p
+    }
+    #[inline]
+    fn coefficient(self, p_i: f64, inv_rho_i: f64, p_j: f64, inv_rho_j: f64) -> f64 {
+        (p_i + p_j) * (inv_rho_i * inv_rho_j)
+    }
+}
+
+/// The non-conservative control: `F = p/rho`, `C_ij = F_j / rho_i`.
+#[derive(Debug, Clone, Copy)]
+pub struct NonConservativePair;
+
+impl PairPressure for NonConservativePair {
+    #[inline]
+    fn factor(self, p: f64, rho: f64) -> f64 {
+        p / rho
+    }
+    #[inline]
+    fn coefficient(self, _: f64, inv_rho_i: f64, f_j: f64, _: f64) -> f64 {
+        f_j * inv_rho_i
     }
 }
 

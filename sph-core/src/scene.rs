@@ -135,7 +135,7 @@ fn default_frames() -> usize {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Limits {
-    /// Fluid + wall particles, default 1e7 (about 2.2 GB in 2D, 2.6 GB in 3D by
+    /// Fluid + wall particles, default 1e7 (about 3.6 GB in 2D, 5.4 GB in 3D by
     /// [`bytes_per_particle`]; a step of 1e7 particles takes seconds on two cores).
     pub max_particles: f64,
     /// Neighbours per particle, default 1000 (h up to 17.8 dx in 2D, 6.2 dx in 3D; SPH

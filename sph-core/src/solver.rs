@@ -12,7 +12,7 @@
 //! is what it was, bit for bit.
 
 use crate::continuity::{ContinuityForm, DensityFormulation, advance_density, density_rate_pass};
-use crate::forces::Forces;
+use crate::forces::{ForcePasses, Forces};
 use crate::neighbours::{GridError, NeighbourGrid};
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
 use crate::periodic::PeriodicBox;
@@ -24,14 +24,20 @@ use sph_kernels::{KernelSet, KernelSetVisitor};
 /// of a scene: its arrays in [`Particles`] (three vectors of D f64, three f64, a kind, a u32
 /// id), the permutation scratch (a vector, an f64, two flags, an id), the neighbour grid's
 /// per-particle arrays (key, sorted index, rank, a sorted position) and its cell table (the
-/// dense layout keeps up to 8 cells of 8 bytes per particle), and the wall scratch: 219 bytes
-/// in 2D, 259 in 3D.
+/// dense layout keeps up to 8 cells of 8 bytes per particle), the neighbour lists (two
+/// position copies, a slot end and a flag, and a u32 per listed neighbour: about 13 in 2D and
+/// 34 in 3D at h = 2 dx, in buffers that growth by doubling leaves 1 to 2 times full, counted
+/// as 1.5) and the force scratch (pressure factor, 1/rho, the wall state): 358 bytes in 2D,
+/// 540 in 3D.
 pub const fn bytes_per_particle(dim: usize) -> usize {
     let vector = 8 * dim;
     let particles = 3 * vector + 3 * 8 + 1 + 4;
     let permute = vector + 8 + 2 + 4;
     let grid = 3 * 8 + vector + 8 * 8;
-    particles + permute + grid + 8
+    let listed = if dim == 2 { 13 } else { 34 };
+    let lists = 2 * vector + 4 + 1 + 4 * listed * 3 / 2;
+    let forces = 2 * 8 + 16;
+    particles + permute + grid + lists + forces
 }
 
 /// A step that could not be taken.
@@ -245,7 +251,7 @@ pub struct StepReport {
 pub struct Solver<V> {
     grid: NeighbourGrid<V>,
     scratch: PermuteScratch<V>,
-    wall_scratch: Vec<f64>,
+    passes: ForcePasses<V>,
     /// `d rho/dt` of every particle (continuity density).
     density_rate: Vec<f64>,
     /// The densities at the start of a density update that is iterated.
@@ -262,7 +268,7 @@ impl<V: Vector> Solver<V> {
         Ok(Self {
             grid: NeighbourGrid::new(params.h),
             scratch: PermuteScratch::default(),
-            wall_scratch: Vec::new(),
+            passes: ForcePasses::default(),
             density_rate: Vec::new(),
             density_start: Vec::new(),
             step: 0,
@@ -345,11 +351,11 @@ impl<V: Vector> Solver<V> {
         if density_dt != 0.0 {
             self.advance_density_to_end(particles, params, density_dt);
         }
+        self.passes.find_neighbours(&self.grid, particles);
         let forces = Forces {
-            grid: &self.grid,
+            passes: &mut self.passes,
             particles,
             params,
-            wall_scratch: &mut self.wall_scratch,
         };
         params.kernel_set.visit::<V, _>(params.h, forces);
         self.forces_current = true;

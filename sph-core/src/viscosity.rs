@@ -86,12 +86,99 @@ impl Default for Viscosity {
 pub struct ViscousPair<V> {
     /// r_ij = x_i - x_j.
     pub r_ij: V,
+    /// r_ij . r_ij.
+    pub r2: f64,
+    /// |r_ij|.
+    pub r: f64,
     /// v_ij = v_i - v_j.
     pub v_ij: V,
     /// rho_i, rho_j.
     pub rho: (f64, f64),
+    /// 1/rho_i, 1/rho_j.
+    pub inv_rho: (f64, f64),
     /// m_j.
     pub m_j: f64,
+}
+
+/// One viscosity as the force pass evaluates it, pair by pair; one type per kind, so that the
+/// pair loop is compiled once per kind with no branch on it.
+pub trait PairViscosity: Copy + Send + Sync {
+    /// The viscous acceleration of i from j, given `grad_w` = grad_i W(r_ij) of the pressure
+    /// kernel and `lap_w`, the viscosity kernel's Laplacian (called only where needed).
+    fn acceleration<V: Vector>(
+        self,
+        pair: &ViscousPair<V>,
+        grad_w: V,
+        lap_w: impl Fn(f64) -> f64,
+    ) -> V;
+}
+
+/// [`Viscosity::None`].
+#[derive(Debug, Clone, Copy)]
+pub struct NoViscosity;
+
+impl PairViscosity for NoViscosity {
+    #[inline]
+    fn acceleration<V: Vector>(self, _: &ViscousPair<V>, _: V, _: impl Fn(f64) -> f64) -> V {
+        V::ZERO
+    }
+}
+
+/// [`Viscosity::Muller`]: `(mu/rho_i) m_j (v_j - v_i)/rho_j lapW_ij`.
+#[derive(Debug, Clone, Copy)]
+pub struct MullerViscosity {
+    /// Dynamic viscosity mu.
+    pub mu: f64,
+}
+
+impl PairViscosity for MullerViscosity {
+    #[inline]
+    fn acceleration<V: Vector>(self, pair: &ViscousPair<V>, _: V, lap_w: impl Fn(f64) -> f64) -> V {
+        let (inv_i, inv_j) = pair.inv_rho;
+        pair.v_ij * (-self.mu * pair.m_j * lap_w(pair.r) * (inv_i * inv_j))
+    }
+}
+
+/// [`Viscosity::Artificial`] with its constants folded: `alpha c`, beta, `s = h/2` and
+/// `0.01 s^2`.
+#[derive(Debug, Clone, Copy)]
+pub struct ArtificialViscosity {
+    alpha_c: f64,
+    beta: f64,
+    s: f64,
+    eps2: f64,
+}
+
+impl ArtificialViscosity {
+    /// Monaghan's term with coefficients alpha, beta, sound speed c and support radius h.
+    pub fn new(alpha: f64, beta: f64, c: f64, h: f64) -> Self {
+        let s = 0.5 * h;
+        Self {
+            alpha_c: alpha * c,
+            beta,
+            s,
+            eps2: 0.01 * s * s,
+        }
+    }
+}
+
+impl PairViscosity for ArtificialViscosity {
+    #[inline]
+    fn acceleration<V: Vector>(
+        self,
+        pair: &ViscousPair<V>,
+        grad_w: V,
+        _: impl Fn(f64) -> f64,
+    ) -> V {
+        let approach = pair.v_ij.dot(pair.r_ij);
+        if approach >= 0.0 {
+            return V::ZERO;
+        }
+        let mu_ij = self.s * approach / (pair.r2 + self.eps2);
+        let rho_bar = 0.5 * (pair.rho.0 + pair.rho.1);
+        let pi_ij = (-self.alpha_c * mu_ij + self.beta * mu_ij * mu_ij) / rho_bar;
+        grad_w * (-pair.m_j * pi_ij)
+    }
 }
 
 impl Viscosity {
@@ -104,33 +191,5 @@ impl Viscosity {
             Viscosity::Muller { mu } => mu / rho0,
             Viscosity::Artificial { alpha, .. } => alpha * c * 0.5 * h / (2.0 * (dim as f64 + 2.0)),
         }
-    }
-
-    /// Müller's term for one pair, given the viscosity Laplacian `lap_w` at |r_ij|.
-    #[inline]
-    pub fn muller_term<V: Vector>(mu: f64, pair: &ViscousPair<V>, lap_w: f64) -> V {
-        // (mu/rho_i) m_j (v_j - v_i)/rho_j lapW
-        pair.v_ij * (-mu * pair.m_j * lap_w / (pair.rho.0 * pair.rho.1))
-    }
-
-    /// Monaghan's term for one pair, given `grad_w` = grad_i W(r_ij) and sound speed `c`.
-    #[inline]
-    pub fn artificial_term<V: Vector>(
-        alpha: f64,
-        beta: f64,
-        c: f64,
-        h: f64,
-        pair: &ViscousPair<V>,
-        grad_w: V,
-    ) -> V {
-        let approach = pair.v_ij.dot(pair.r_ij);
-        if approach >= 0.0 {
-            return V::ZERO;
-        }
-        let s = 0.5 * h;
-        let mu_ij = s * approach / (pair.r_ij.length_squared() + 0.01 * s * s);
-        let rho_bar = 0.5 * (pair.rho.0 + pair.rho.1);
-        let pi_ij = (-alpha * c * mu_ij + beta * mu_ij * mu_ij) / rho_bar;
-        grad_w * (-pair.m_j * pi_ij)
     }
 }

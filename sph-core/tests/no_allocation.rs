@@ -133,7 +133,7 @@ fn held_over_estimate<V: Vector>(scene: &Scene) -> f64 {
     held as f64 / scene.estimate().memory_bytes
 }
 
-/// A scene's memory estimate (the particle limit's "about 7.0 GB") is what a run holds: a
+/// A scene's memory estimate (the particle limit's "about 11.5 GB") is what a run holds: a
 /// 2D and a 3D dam break of some 50,000 particles after three steps (the grid and the
 /// permutation scratch built) hold between 0.5 and 1.1 times the estimate. The estimate
 /// counts the dense grid's full cell budget of 8 cells per particle, which a compact tank

@@ -19,6 +19,8 @@ use std::marker::PhantomData;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CubicSpline<V> {
     h: f64,
+    /// 1/h.
+    inv_h: f64,
     norm: f64,
     dim: PhantomData<fn() -> V>,
 }
@@ -28,6 +30,7 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
         let norm = per_dim::<V>(40.0 / (7.0 * PI * h * h), 8.0 / (PI * h.powi(3)));
         Self {
             h,
+            inv_h: 1.0 / h,
             norm,
             dim: PhantomData,
         }
@@ -40,7 +43,7 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
 
     #[inline]
     fn w(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         if q >= 1.0 {
             0.0
         } else if q <= 0.5 {
@@ -53,7 +56,7 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
 
     #[inline]
     fn dw_dr(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         let df = if q >= 1.0 {
             0.0
         } else if q <= 0.5 {
@@ -62,12 +65,27 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
             let d = 1.0 - q;
             -6.0 * d * d
         };
-        self.norm / self.h * df
+        self.norm * self.inv_h * df
+    }
+
+    /// `norm/h^2 (18 q - 12)` inside q = 1/2, `-6 norm/h^2 (1 - q)^2 / q` outside.
+    #[inline]
+    fn dw_dr_over_r(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        let df_over_q = if q >= 1.0 {
+            0.0
+        } else if q <= 0.5 {
+            18.0 * q - 12.0
+        } else {
+            let d = 1.0 - q;
+            -6.0 * d * d / q
+        };
+        self.norm * self.inv_h * self.inv_h * df_over_q
     }
 
     #[inline]
     fn laplacian(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         let radial_terms = V::DIM as f64 - 1.0;
         let value = if q >= 1.0 {
             0.0
@@ -77,6 +95,6 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
             let d = 1.0 - q;
             12.0 * d - radial_terms * 6.0 * d * d / q
         };
-        self.norm / (self.h * self.h) * value
+        self.norm * self.inv_h * self.inv_h * value
     }
 }

@@ -48,6 +48,14 @@ pub trait Kernel<V: Vector>: Copy + Debug + Send + Sync + 'static {
         true
     }
 
+    /// `(dW/dr)/r` for 0 < r < h, the factor of `grad_i W = r_ij (dW/dr)/r`. The default
+    /// divides; a kernel whose `dW/dr` has the factor r (poly6, Wendland C2, the inner part of
+    /// the cubic spline) overrides it with the closed form, so a gradient costs no division.
+    #[inline]
+    fn dw_dr_over_r(&self, r: f64) -> f64 {
+        self.dw_dr(r) / r
+    }
+
     /// Builds the kernel for support radius `h`.
     ///
     /// # Panics
@@ -83,7 +91,7 @@ pub trait Kernel<V: Vector>: Copy + Debug + Send + Sync + 'static {
         if r == 0.0 || r >= self.support() {
             return V::ZERO;
         }
-        r_ij * (self.dw_dr(r) / r)
+        r_ij * self.dw_dr_over_r(r)
     }
 
     /// The gradient with respect to `x_i` of `W(x_i - x_j)`: the argument order fixes the sign.

@@ -57,6 +57,16 @@ impl<V: Vector> Kernel<V> for Poly6<V> {
         -6.0 * self.norm * r * d * d
     }
 
+    /// `-6 norm (h^2 - r^2)^2`.
+    #[inline]
+    fn dw_dr_over_r(&self, r: f64) -> f64 {
+        if r >= self.h {
+            return 0.0;
+        }
+        let d = self.h2 - r * r;
+        -6.0 * self.norm * d * d
+    }
+
     #[inline]
     fn laplacian(&self, r: f64) -> f64 {
         if r >= self.h {

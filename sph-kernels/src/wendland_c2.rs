@@ -17,6 +17,8 @@ use std::marker::PhantomData;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WendlandC2<V> {
     h: f64,
+    /// 1/h.
+    inv_h: f64,
     norm: f64,
     dim: PhantomData<fn() -> V>,
 }
@@ -26,6 +28,7 @@ impl<V: Vector> Kernel<V> for WendlandC2<V> {
         let norm = per_dim::<V>(7.0 / (PI * h * h), 21.0 / (2.0 * PI * h.powi(3)));
         Self {
             h,
+            inv_h: 1.0 / h,
             norm,
             dim: PhantomData,
         }
@@ -38,7 +41,7 @@ impl<V: Vector> Kernel<V> for WendlandC2<V> {
 
     #[inline]
     fn w(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         if q >= 1.0 {
             return 0.0;
         }
@@ -48,22 +51,33 @@ impl<V: Vector> Kernel<V> for WendlandC2<V> {
 
     #[inline]
     fn dw_dr(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         if q >= 1.0 {
             return 0.0;
         }
         let d = 1.0 - q;
-        -20.0 * self.norm / self.h * q * d * d * d
+        -20.0 * self.norm * self.inv_h * q * d * d * d
+    }
+
+    /// `-20 norm / h^2 (1 - q)^3`.
+    #[inline]
+    fn dw_dr_over_r(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        let d = 1.0 - q;
+        -20.0 * self.norm * self.inv_h * self.inv_h * d * d * d
     }
 
     #[inline]
     fn laplacian(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         if q >= 1.0 {
             return 0.0;
         }
         let d = 1.0 - q;
         let dim = V::DIM as f64;
-        20.0 * self.norm / (self.h * self.h) * d * d * ((dim + 3.0) * q - dim)
+        20.0 * self.norm * self.inv_h * self.inv_h * d * d * ((dim + 3.0) * q - dim)
     }
 }

@@ -4,8 +4,8 @@
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::{
-    BlowUpHint, BlowUpQuantity, Integrator, Kind, ParamError, Particles, Scene, SceneError, Solver,
-    StepError, TimeStep, Vector,
+    BlowUpHint, BlowUpQuantity, Integrator, Kind, ParamError, Particles, PermuteScratch, Scene,
+    SceneError, Solver, StepError, TimeStep, Vector,
 };
 
 /// A small 2D dam break with walls: 15 x 15 fluid particles in a 30 x 20 tank, h = 2 dx.
@@ -67,7 +67,7 @@ fn run<V: Vector>(scene: &Scene, steps: u64, threads: usize) -> Particles<V> {
         .build()
         .unwrap();
     pool.install(|| {
-        let mut particles = scene.build::<V>().unwrap();
+        let mut particles = reversed(scene.build::<V>().unwrap());
         let mut solver = Solver::<V>::new(&scene.params).unwrap();
         for step in 1..=steps {
             solver
@@ -76,6 +76,15 @@ fn run<V: Vector>(scene: &Scene, steps: u64, threads: usize) -> Particles<V> {
         }
         particles
     })
+}
+
+/// The particles in reverse order: far from cell order (in the build's lattice order a cell of
+/// h/2 = dx holds one particle, so the build order is almost cell order), so that a run shows
+/// whether the reordering ran.
+fn reversed<V: Vector>(mut particles: Particles<V>) -> Particles<V> {
+    let order: Vec<usize> = (0..particles.len()).rev().collect();
+    particles.permute(&order, &mut PermuteScratch::default());
+    particles
 }
 
 fn bits<V: Vector>(vectors: &[V]) -> Vec<u64> {
@@ -133,8 +142,8 @@ fn assert_bit_identical<V: Vector>(what: &str, one: &Particles<V>, other: &Parti
 }
 
 /// The fraction of neighbours in memory that the neighbour grid's cell order also keeps as
-/// neighbours (`order[k + 1] == order[k] + 1`): 1 right after a reordering, about 1/2 in the
-/// scenes' build order (lattice order, x fastest, which a cell of 2 dx splits every 2 points).
+/// neighbours (`order[k + 1] == order[k] + 1`): 1 right after a reordering, 0 in the reversed
+/// build order the runs start from.
 fn cell_ordered_fraction<V: Vector>(particles: &Particles<V>, h: f64) -> f64 {
     let mut grid = NeighbourGrid::new(h);
     grid.build(&particles.position);
@@ -155,7 +164,7 @@ fn assert_thread_count_does_not_matter<V: Vector>(text: &str, steps: u64) {
     // the reordering ran (its last one in the last step)
     let h = scene.params.h;
     let (built, ran) = (
-        cell_ordered_fraction(&scene.build::<V>().unwrap(), h),
+        cell_ordered_fraction(&reversed(scene.build::<V>().unwrap()), h),
         cell_ordered_fraction(&serial, h),
     );
     assert!(

@@ -136,7 +136,7 @@ fn fine_spacings_are_refused_with_their_memory() {
         estimate.memory_bytes,
         estimate.particles() * bytes_per_particle(2) as f64
     );
-    assert_mentions(&message, &["3.207e7 particles", "7.0 GB"]);
+    assert_mentions(&message, &["3.207e7 particles", "11.5 GB"]);
     // control: raising the limit opts in (validation only; nothing is built)
     accepted(&with_limit(&at_1e4, "max_particles = 4e7"));
 }

@@ -1,6 +1,6 @@
 //! Engine physics on lattices and pairs, each claim with a control that must fail it.
 
-use sph_core::forces::{acceleration_pass, density_pass};
+use sph_core::forces::ForcePasses;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{Kernel, KernelSet, KernelSetName, KernelSetVisitor};
 use sph_core::lattice::block_points;
@@ -28,10 +28,13 @@ fn interior<V: Vector>(p: &Particles<V>, n: usize) -> Vec<usize> {
         .collect()
 }
 
-fn grid<V: Vector>(p: &Particles<V>) -> NeighbourGrid<V> {
+/// The force passes with the neighbour lists of `p`'s positions.
+fn passes<V: Vector>(p: &Particles<V>) -> ForcePasses<V> {
     let mut g = NeighbourGrid::new(H);
     g.build(&p.position);
-    g
+    let mut passes = ForcePasses::default();
+    passes.find_neighbours(&g, p);
+    passes
 }
 
 fn params(set: KernelSetName, form: PressureForm) -> Params {
@@ -58,7 +61,7 @@ fn an_interior_lattice_particle_with_lattice_mass_has_rest_density() {
             let n = 9;
             let centre_density = |mass: f64| {
                 let mut p = lattice::<V>(n, mass);
-                density_pass(&grid(&p), &set.density(), &mut p);
+                passes(&p).density(&set.density(), &mut p);
                 let i = interior(&p, n)[0];
                 p.density[i]
             };
@@ -104,7 +107,7 @@ fn pair_forces_are_repulsive_radial_and_equal_and_opposite() {
                     p.push(Kind::Fluid, DVec3::ZERO, DVec3::ZERO, 0.002, RHO0);
                     p.density = vec![1010.0, 990.0];
                     p.pressure = vec![400.0, 150.0];
-                    acceleration_pass(&grid(&p), &set, &mut p, &params);
+                    passes(&p).accelerations(&set, &mut p, &params);
                     (r_ij, p.acceleration[0], p.acceleration[1])
                 })
                 .collect()
@@ -156,7 +159,7 @@ fn a_linear_pressure_field_gives_the_lattice_moment_times_minus_grad_p_over_rho(
                 .iter()
                 .map(|&x| 500.0 + gradient.dot(x))
                 .collect();
-            acceleration_pass(&grid(&p), &set, &mut p, &params(set.name(), self.0));
+            passes(&p).accelerations(&set, &mut p, &params(set.name(), self.0));
             let mut mu = 0.0;
             sph_core::lattice::for_each_point_around_origin::<V>(2, DX, |x_j| {
                 mu += DX.powi(V::DIM as i32)

@@ -26,7 +26,7 @@ use crate::report::{Report, ReportError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use sph_core::forces::{acceleration_pass, density_pass};
+use sph_core::forces::ForcePasses;
 use sph_core::lattice::block_points;
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::{Kind, Params, Particles, PressureForm, Viscosity, lattice_mass};
@@ -271,7 +271,9 @@ impl<V: Vector> KernelSetVisitor<V> for Measure<'_, V> {
         base.mass.fill(lattice_mass(&set.density(), RHO0, DX));
         let mut grid = NeighbourGrid::new(H);
         grid.build(&base.position);
-        density_pass(&grid, &set.density(), &mut base);
+        let mut passes = ForcePasses::default();
+        passes.find_neighbours(&grid, &base);
+        passes.density(&set.density(), &mut base);
         cases()
             .into_iter()
             .map(|(force, form)| {
@@ -288,7 +290,7 @@ impl<V: Vector> KernelSetVisitor<V> for Measure<'_, V> {
                     gravity: 0.0,
                     ..Params::default()
                 };
-                acceleration_pass(&grid, &set, &mut p, &params);
+                passes.accelerations(&set, &mut p, &params);
                 let (rel_force_sum, rel_torque_sum) = momentum_sums(&p);
                 self.progress.inc(1);
                 MomentumFigures {

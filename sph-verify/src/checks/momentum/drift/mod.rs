@@ -97,7 +97,7 @@ use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::diagnostics::{Totals, totals};
-use sph_core::forces::density_pass;
+use sph_core::forces::ForcePasses;
 use sph_core::geometry::Blob;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
@@ -888,6 +888,7 @@ impl State {
 struct Meter<V> {
     copy: Particles<V>,
     grid: NeighbourGrid<V>,
+    passes: ForcePasses<V>,
 }
 
 impl<V: Vector> Meter<V> {
@@ -895,6 +896,7 @@ impl<V: Vector> Meter<V> {
         Self {
             copy: particles.clone(),
             grid: NeighbourGrid::new(H),
+            passes: ForcePasses::default(),
         }
     }
 
@@ -911,10 +913,11 @@ impl<V: Vector> Meter<V> {
         }
         self.copy.clone_from(particles);
         self.grid.par_build(&self.copy.position);
+        self.passes.find_neighbours(&self.grid, &self.copy);
         params.kernel_set.visit::<V, _>(
             params.h,
             Densities {
-                grid: &self.grid,
+                passes: &self.passes,
                 particles: &mut self.copy,
             },
         );
@@ -937,13 +940,13 @@ fn state<V: Vector>(p: &Particles<V>, params: &Params) -> State {
 
 /// The density pass with a kernel set's density kernel.
 struct Densities<'a, V> {
-    grid: &'a NeighbourGrid<V>,
+    passes: &'a ForcePasses<V>,
     particles: &'a mut Particles<V>,
 }
 
 impl<V: Vector> KernelSetVisitor<V> for Densities<'_, V> {
     type Output = ();
     fn visit<S: KernelSet<V>>(self, set: S) {
-        density_pass(self.grid, &set.density(), self.particles);
+        self.passes.density(&set.density(), self.particles);
     }
 }
