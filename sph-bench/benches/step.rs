@@ -1,41 +1,54 @@
-//! A full solver step (grid, density, EOS, walls, forces, integration) on a settling
-//! column, 2D and 3D, at several particle counts, on all cores and on one.
+//! The full solver step (grid, neighbour lists, density with the EOS, walls, forces, time-step
+//! choice, integration, blow-up check) on the benchmark block ([`sph_bench::block_scene`])
+//! as it collapses, 2D and 3D, 8k, 64k and 512k fluid particles, per kernel set on 2 threads
+//! and for the cubic set on 1 thread too. `cargo bench -p sph-bench --bench step`.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use sph_bench::column_scene;
+use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, function_id, thread_pool};
 use sph_core::glam::{DVec2, DVec3};
+use sph_core::kernels::KernelSetName;
 use sph_core::{Solver, Vector};
+use std::time::Duration;
 
-fn bench_dim<V: Vector>(c: &mut Criterion, sides: &[usize]) {
-    let mut group = c.benchmark_group(format!("step_{}d", V::DIM));
-    group.sample_size(10);
-    for &n in sides {
-        let scene = column_scene(V::DIM, n);
-        let mut particles = scene.build::<V>().unwrap();
-        let mut solver = Solver::<V>::new(&scene.params).unwrap();
-        // Warm up: buffers reach their size, the column starts moving.
-        for _ in 0..3 {
-            solver.step(&mut particles, &scene.params).unwrap();
-        }
-        group.throughput(Throughput::Elements(particles.fluid_count() as u64));
-        let label = particles.fluid_count();
-        group.bench_function(BenchmarkId::new("parallel", label), |b| {
-            b.iter(|| solver.step(&mut particles, &scene.params).unwrap())
-        });
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .unwrap();
-        group.bench_function(BenchmarkId::new("serial", label), |b| {
-            one.install(|| b.iter(|| solver.step(&mut particles, &scene.params).unwrap()))
+fn bench_size<V: Vector>(c: &mut Criterion, n: usize) {
+    let mut group = c.benchmark_group("step");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3));
+    let runs = KernelSetName::ALL
+        .map(|set| (set, 2))
+        .into_iter()
+        .chain([(KernelSetName::Cubic, 1)]);
+    for (set, threads) in runs {
+        let mut scene = sph_bench::block_scene(V::DIM, n);
+        scene.params.kernel_set = set;
+        let params = scene.params.clone();
+        let mut particles = scene.build::<V>().expect("the benchmark block builds");
+        let mut solver = Solver::<V>::new(&params).expect("valid parameters");
+        let fluid = particles.fluid_count();
+        group.throughput(Throughput::Elements(fluid as u64));
+        let id = BenchmarkId::new(function_id(set.as_str(), V::DIM, threads), fluid);
+        thread_pool(threads).install(|| {
+            // Buffers reach their size and the block starts to move.
+            for _ in 0..3 {
+                solver.step(&mut particles, &params).expect("a stable step");
+            }
+            group.bench_function(id, |b| {
+                b.iter(|| solver.step(&mut particles, &params).expect("a stable step"))
+            });
         });
     }
     group.finish();
 }
 
 fn steps(c: &mut Criterion) {
-    bench_dim::<DVec2>(c, &[50, 100, 200]);
-    bench_dim::<DVec3>(c, &[12, 20, 31]);
+    for n in BLOCK_SIDES_2D {
+        bench_size::<DVec2>(c, n);
+    }
+    for n in BLOCK_SIDES_3D {
+        bench_size::<DVec3>(c, n);
+    }
 }
 
 criterion_group!(benches, steps);

@@ -17,36 +17,6 @@ pub fn separations<V: Vector>(count: usize, h: f64) -> Vec<V> {
         .collect()
 }
 
-/// A fluid column of `n` particles per side (n^D fluid particles) in a walled tank, with
-/// the `muller` set, form A, artificial viscosity and a fixed stable dt: the scene of the
-/// step benchmarks.
-pub fn column_scene(dim: usize, n: usize) -> sph_core::Scene {
-    let dx = 0.01;
-    let side = n as f64 * dx;
-    let width = vec![side; dim - 1];
-    let text = format!(
-        r#"
-        dim = {dim}
-        spacing = {dx}
-        end_time = 1.0
-        [geometry]
-        kind = "column"
-        width = {width:?}
-        height = {side}
-        [params]
-        h = 0.02
-        rho0 = 1000.0
-        sound_speed = 20.0
-        kernel_set = "muller"
-        gravity = 9.81
-        eos = {{ kind = "linear-clamped" }}
-        viscosity = {{ kind = "artificial", alpha = 0.05, beta = 0.0 }}
-        time_step = {{ kind = "fixed", dt = 1e-4 }}
-        "#
-    );
-    sph_core::Scene::from_toml_str(&text).unwrap_or_else(|e| panic!("benchmark scene: {e}"))
-}
-
 /// Fluid particles per side of the benchmark block in 2D: 8,100, 65,536 and 524,176 fluid
 /// particles (the issue's 8k, 64k and 512k).
 pub const BLOCK_SIDES_2D: [usize; 3] = [90, 256, 724];
@@ -130,4 +100,30 @@ pub fn thread_pool(threads: usize) -> rayon::ThreadPool {
         .num_threads(threads)
         .build()
         .unwrap_or_else(|e| panic!("a pool of {threads} threads: {e}"))
+}
+
+/// The limit pass: for every slot of `list`, the sum of r^2 over its neighbours, in gather
+/// form on rayon's threads. It reads what every pass reads (the list and the neighbours'
+/// positions) and does the least arithmetic a pass can, so it is the floor of a pass over the
+/// engine's neighbour structure on this machine. `out` has one entry per slot.
+///
+/// ```
+/// use sph_core::glam::DVec2;
+/// use sph_core::neighbour_list::NeighbourList;
+/// use sph_core::neighbours::NeighbourGrid;
+/// let positions = [DVec2::ZERO, DVec2::new(0.5, 0.0), DVec2::new(3.0, 0.0)];
+/// let mut grid = NeighbourGrid::new(1.0);
+/// grid.build(&positions);
+/// let mut list = NeighbourList::default();
+/// list.build_all(&grid, |_| true, |_, _| true);
+/// let mut out = [0.0; 3];
+/// sph_bench::limit_pass(&list, &mut out);
+/// assert_eq!(out, [0.25, 0.25, 0.0]);
+/// ```
+pub fn limit_pass<V: Vector>(list: &sph_core::neighbour_list::NeighbourList<V>, out: &mut [f64]) {
+    list.par_gather(out, |slot, sum| {
+        let mut total = 0.0;
+        list.for_each_neighbour(slot, |_, _, r2| total += r2);
+        *sum = total;
+    });
 }
