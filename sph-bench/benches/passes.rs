@@ -25,7 +25,7 @@ struct Prepared<V> {
 impl<V: Vector> Prepared<V> {
     fn new(n: usize) -> Self {
         let scene = sph_bench::block_scene(V::DIM, n);
-        let params = scene.params.clone();
+        let params = scene.params;
         let mut particles = scene.build::<V>().expect("the benchmark block builds");
         let mut solver = Solver::<V>::new(&params).expect("valid parameters");
         for _ in 0..3 {
@@ -44,21 +44,35 @@ impl<V: Vector> Prepared<V> {
     }
 }
 
-/// Runs the passes of one kernel set.
-struct Passes<'a, 'c, V> {
+/// The passes timed one by one, each in its own criterion group.
+#[derive(Clone, Copy)]
+enum Pass {
+    Density,
+    Wall,
+    Acceleration,
+}
+
+impl Pass {
+    const ALL: [Pass; 3] = [Pass::Density, Pass::Wall, Pass::Acceleration];
+
+    fn group(self) -> &'static str {
+        match self {
+            Pass::Density => "density_pass",
+            Pass::Wall => "wall_pass",
+            Pass::Acceleration => "acceleration_pass",
+        }
+    }
+}
+
+/// Times one pass with one kernel set.
+struct Timed<'a, 'c, V> {
     prepared: &'a mut Prepared<V>,
-    groups: &'a mut Groups<'c>,
+    group: &'a mut BenchmarkGroup<'c, WallTime>,
+    pass: Pass,
     threads: usize,
 }
 
-/// One criterion group per pass.
-struct Groups<'c> {
-    density: BenchmarkGroup<'c, WallTime>,
-    wall: BenchmarkGroup<'c, WallTime>,
-    acceleration: BenchmarkGroup<'c, WallTime>,
-}
-
-impl<V: Vector> KernelSetVisitor<V> for Passes<'_, '_, V> {
+impl<V: Vector> KernelSetVisitor<V> for Timed<'_, '_, V> {
     type Output = ();
     fn visit<S: KernelSet<V>>(self, set: S) {
         let Prepared {
@@ -70,17 +84,15 @@ impl<V: Vector> KernelSetVisitor<V> for Passes<'_, '_, V> {
         let n = particles.fluid_count();
         let id = BenchmarkId::new(function_id(set.name().as_str(), V::DIM, self.threads), n);
         let pool = thread_pool(self.threads);
-        pool.install(|| {
-            let density = set.density();
-            self.groups.density.bench_function(id.clone(), |b| {
-                b.iter(|| passes.density_and_pressure(&density, particles, params))
-            });
-            self.groups.wall.bench_function(id.clone(), |b| {
-                b.iter(|| passes.wall_pressure(&density, particles, params))
-            });
-            self.groups.acceleration.bench_function(id, |b| {
-                b.iter(|| passes.accelerations(&set, particles, params))
-            });
+        let density = set.density();
+        self.group.bench_function(id, |b| {
+            pool.install(|| match self.pass {
+                Pass::Density => {
+                    b.iter(|| passes.density_and_pressure(&density, particles, params))
+                }
+                Pass::Wall => b.iter(|| passes.wall_pressure(&density, particles, params)),
+                Pass::Acceleration => b.iter(|| passes.accelerations(&set, particles, params)),
+            })
         });
     }
 }
@@ -110,42 +122,36 @@ fn bench_size<V: Vector>(c: &mut Criterion, n: usize) {
             passes,
             ..
         } = &mut prepared;
-        pool.install(|| {
-            group.bench_function(id.clone(), |b| {
-                b.iter(|| passes.find_neighbours(grid, particles))
-            })
+        group.bench_function(id.clone(), |b| {
+            pool.install(|| b.iter(|| passes.find_neighbours(grid, particles)))
         });
         group.finish();
         let mut group = configure(c, "limit_pass");
         group.throughput(Throughput::Elements(fluid as u64));
         let list = &passes.lists().fluid;
-        pool.install(|| group.bench_function(id, |b| b.iter(|| limit_pass(list, &mut out))));
+        group.bench_function(id, |b| {
+            pool.install(|| b.iter(|| limit_pass(list, &mut out)))
+        });
         group.finish();
     }
-    let mut groups = Groups {
-        density: configure(c, "density_pass"),
-        wall: configure(c, "wall_pass"),
-        acceleration: configure(c, "acceleration_pass"),
-    };
-    for group in [
-        &mut groups.density,
-        &mut groups.wall,
-        &mut groups.acceleration,
-    ] {
+    for pass in Pass::ALL {
+        let mut group = configure(c, pass.group());
         group.throughput(Throughput::Elements(fluid as u64));
-    }
-    let runs = KernelSetName::ALL
-        .map(|set| (set, 2))
-        .into_iter()
-        .chain([(KernelSetName::Cubic, 1)]);
-    for (set, threads) in runs {
-        let h = prepared.params.h;
-        let passes = Passes {
-            prepared: &mut prepared,
-            groups: &mut groups,
-            threads,
-        };
-        set.visit::<V, _>(h, passes);
+        let runs = KernelSetName::ALL
+            .map(|set| (set, 2))
+            .into_iter()
+            .chain([(KernelSetName::Cubic, 1)]);
+        for (set, threads) in runs {
+            let h = prepared.params.h;
+            let timed = Timed {
+                prepared: &mut prepared,
+                group: &mut group,
+                pass,
+                threads,
+            };
+            set.visit::<V, _>(h, timed);
+        }
+        group.finish();
     }
 }
 

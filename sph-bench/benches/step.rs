@@ -23,20 +23,21 @@ fn bench_size<V: Vector>(c: &mut Criterion, n: usize) {
     for (set, threads) in runs {
         let mut scene = sph_bench::block_scene(V::DIM, n);
         scene.params.kernel_set = set;
-        let params = scene.params.clone();
+        let params = scene.params;
         let mut particles = scene.build::<V>().expect("the benchmark block builds");
         let mut solver = Solver::<V>::new(&params).expect("valid parameters");
         let fluid = particles.fluid_count();
         group.throughput(Throughput::Elements(fluid as u64));
         let id = BenchmarkId::new(function_id(set.as_str(), V::DIM, threads), fluid);
-        thread_pool(threads).install(|| {
-            // Buffers reach their size and the block starts to move.
+        let pool = thread_pool(threads);
+        // Buffers reach their size and the block starts to move.
+        pool.install(|| {
             for _ in 0..3 {
                 solver.step(&mut particles, &params).expect("a stable step");
             }
-            group.bench_function(id, |b| {
-                b.iter(|| solver.step(&mut particles, &params).expect("a stable step"))
-            });
+        });
+        group.bench_function(id, |b| {
+            pool.install(|| b.iter(|| solver.step(&mut particles, &params).expect("a stable step")))
         });
     }
     group.finish();

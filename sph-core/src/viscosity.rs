@@ -170,10 +170,9 @@ impl PairViscosity for ArtificialViscosity {
         grad_w: V,
         _: impl Fn(f64) -> f64,
     ) -> V {
-        let approach = pair.v_ij.dot(pair.r_ij);
-        if approach >= 0.0 {
-            return V::ZERO;
-        }
+        // Receding pairs (v_ij . r_ij >= 0) get mu_ij = 0, hence Pi_ij = 0: computed rather
+        // than branched on, since the sign is as good as random from pair to pair.
+        let approach = pair.v_ij.dot(pair.r_ij).min(0.0);
         let mu_ij = self.s * approach / (pair.r2 + self.eps2);
         let rho_bar = 0.5 * (pair.rho.0 + pair.rho.1);
         let pi_ij = (-self.alpha_c * mu_ij + self.beta * mu_ij * mu_ij) / rho_bar;

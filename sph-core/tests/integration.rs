@@ -8,6 +8,7 @@ mod integration {
     mod ids;
     mod io;
     mod limits;
+    mod neighbour_list;
     mod neighbours;
     mod periodic;
     mod periodic_solver;

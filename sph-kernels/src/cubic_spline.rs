@@ -45,13 +45,13 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
     fn w(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
         if q >= 1.0 {
-            0.0
-        } else if q <= 0.5 {
-            self.norm * (6.0 * (q * q * q - q * q) + 1.0)
-        } else {
-            let d = 1.0 - q;
-            self.norm * 2.0 * d * d * d
+            return 0.0;
         }
+        // Both pieces, then a select: whether a neighbour is inside h/2 is as good as random.
+        let d = 1.0 - q;
+        let inner = 6.0 * (q * q * q - q * q) + 1.0;
+        let outer = 2.0 * d * d * d;
+        self.norm * if q <= 0.5 { inner } else { outer }
     }
 
     #[inline]
@@ -72,15 +72,13 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
     #[inline]
     fn dw_dr_over_r(&self, r: f64) -> f64 {
         let q = r * self.inv_h;
-        let df_over_q = if q >= 1.0 {
-            0.0
-        } else if q <= 0.5 {
-            18.0 * q - 12.0
-        } else {
-            let d = 1.0 - q;
-            -6.0 * d * d / q
-        };
-        self.norm * self.inv_h * self.inv_h * df_over_q
+        if q >= 1.0 {
+            return 0.0;
+        }
+        let d = 1.0 - q;
+        let inner = 18.0 * q - 12.0;
+        let outer = -6.0 * d * d / q;
+        self.norm * self.inv_h * self.inv_h * if q <= 0.5 { inner } else { outer }
     }
 
     #[inline]
