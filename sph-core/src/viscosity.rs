@@ -171,11 +171,14 @@ impl PairViscosity for ArtificialViscosity {
         _: impl Fn(f64) -> f64,
     ) -> V {
         // Receding pairs (v_ij . r_ij >= 0) get mu_ij = 0, hence Pi_ij = 0: computed rather
-        // than branched on, since the sign is as good as random from pair to pair.
+        // than branched on, since the sign is as good as random from pair to pair. With
+        // e = r^2 + 0.01 s^2 and mu_ij = s (v_ij . r_ij) / e, Pi_ij = mu_ij (beta mu_ij -
+        // alpha c) / rho_bar is evaluated over one common denominator: one division per pair.
         let approach = pair.v_ij.dot(pair.r_ij).min(0.0);
-        let mu_ij = self.s * approach / (pair.r2 + self.eps2);
+        let e = pair.r2 + self.eps2;
+        let mu_e = self.s * approach;
         let rho_bar = 0.5 * (pair.rho.0 + pair.rho.1);
-        let pi_ij = (-self.alpha_c * mu_ij + self.beta * mu_ij * mu_ij) / rho_bar;
+        let pi_ij = mu_e * (self.beta * mu_e - self.alpha_c * e) / (e * e * rho_bar);
         grad_w * (-pair.m_j * pi_ij)
     }
 }
