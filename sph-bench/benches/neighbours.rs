@@ -7,7 +7,7 @@
 //! - `neighbour_build`: `grid` = [`NeighbourGrid::par_build`]; `kiddo` = building kiddo's
 //!   immutable f64 tree ([`sph_bench::kd_tree::build`]) of the same points.
 //! - `neighbour_query`: for every fluid particle, in parallel gather form, the sum of r^2
-//!   over its neighbours: `grid` = [`sph_bench::limit_pass::sum_r2_over_neighbours`];
+//!   over its neighbours: `grid` = [`sph_bench::grid_limit_pass`];
 //!   `kiddo` = the same sum with kiddo's fixed-radius query
 //!   ([`sph_bench::kd_tree::sum_r2_within`]).
 //! - `limit_pass`, variant `grid`: the same function as `neighbour_query`/`grid`, registered
@@ -25,7 +25,7 @@
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput, measurement::WallTime};
 use criterion::{criterion_group, criterion_main};
 use sph_bench::{
-    BLOCK_SIDES_2D, BLOCK_SIDES_3D, BlockPoints, THREADS, function_id, kd_tree, limit_pass,
+    BLOCK_SIDES_2D, BLOCK_SIDES_3D, BlockPoints, THREADS, function_id, grid_limit_pass, kd_tree,
     thread_pool,
 };
 use sph_core::Vector;
@@ -110,7 +110,7 @@ fn bench_dim<V: Vector, const K: usize>(c: &mut Criterion, sides: &[usize]) {
 
         let mut query = group(c, "neighbour_query");
         at_each_thread_count(&mut query, "grid", &inputs, || {
-            limit_pass::sum_r2_over_neighbours(&inputs.grid, &inputs.block.fluid, &mut sums)
+            grid_limit_pass(&inputs.grid, &inputs.block.fluid, &mut sums)
         });
         at_each_thread_count(&mut query, "kiddo", &inputs, || {
             kd_tree::sum_r2_within(&inputs.tree, &inputs.queries, inputs.block.h, &mut sums)
@@ -119,7 +119,7 @@ fn bench_dim<V: Vector, const K: usize>(c: &mut Criterion, sides: &[usize]) {
 
         let mut limit = group(c, "limit_pass");
         at_each_thread_count(&mut limit, "grid", &inputs, || {
-            limit_pass::sum_r2_over_neighbours(&inputs.grid, &inputs.block.fluid, &mut sums)
+            grid_limit_pass(&inputs.grid, &inputs.block.fluid, &mut sums)
         });
         limit.finish();
         std::hint::black_box(&sums);

@@ -1,6 +1,6 @@
 //! The k-d tree peer of the neighbour benchmarks: kiddo's immutable tree (f64 coordinates)
 //! on the same points as the engine's grid, and the same sum as the
-//! [limit pass](crate::limit_pass) with kiddo's fixed-radius query.
+//! [limit pass over the grid](crate::grid_limit_pass) with kiddo's fixed-radius query.
 //!
 //! The query is kiddo 6's fastest fixed-radius form: `within` in squared Euclidean distance
 //! with radius h^2, `unsorted` (no sort of the results), `exclusive_boundaries` (r^2 < h^2,
@@ -137,7 +137,7 @@ mod tests {
         let mut grid = NeighbourGrid::new(block.h);
         grid.build(&block.positions);
         let mut by_grid = vec![0.0; block.fluid.len()];
-        crate::limit_pass::sum_r2_over_neighbours(&grid, &block.fluid, &mut by_grid);
+        crate::grid_limit_pass(&grid, &block.fluid, &mut by_grid);
         let points = to_points::<DVec3, 3>(&block.positions);
         let queries: Vec<_> = block.fluid.iter().map(|&i| points[i]).collect();
         let mut by_tree = vec![0.0; queries.len()];

@@ -5,7 +5,6 @@ mod block_points;
 pub mod collapse;
 pub mod density_error;
 pub mod kd_tree;
-pub mod limit_pass;
 pub mod pairs;
 pub mod report;
 #[cfg(feature = "peers")]
@@ -37,36 +36,6 @@ pub fn separations<V: Vector>(count: usize, h: f64) -> Vec<V> {
         .filter(|r| r.length() < h)
         .take(count)
         .collect()
-}
-
-/// A fluid column of `n` particles per side (n^D fluid particles) in a walled tank, with
-/// the `muller` set, form A, artificial viscosity and a fixed stable dt: the scene of the
-/// step benchmarks.
-pub fn column_scene(dim: usize, n: usize) -> sph_core::Scene {
-    let dx = 0.01;
-    let side = n as f64 * dx;
-    let width = vec![side; dim - 1];
-    let text = format!(
-        r#"
-        dim = {dim}
-        spacing = {dx}
-        end_time = 1.0
-        [geometry]
-        kind = "column"
-        width = {width:?}
-        height = {side}
-        [params]
-        h = 0.02
-        rho0 = 1000.0
-        sound_speed = 20.0
-        kernel_set = "muller"
-        gravity = 9.81
-        eos = {{ kind = "linear-clamped" }}
-        viscosity = {{ kind = "artificial", alpha = 0.05, beta = 0.0 }}
-        time_step = {{ kind = "fixed", dt = 1e-4 }}
-        "#
-    );
-    sph_core::Scene::from_toml_str(&text).unwrap_or_else(|e| panic!("benchmark scene: {e}"))
 }
 
 /// Fluid particles per side of the benchmark block in 2D: 8,100, 65,536 and 524,176 fluid
@@ -152,4 +121,65 @@ pub fn thread_pool(threads: usize) -> rayon::ThreadPool {
         .num_threads(threads)
         .build()
         .unwrap_or_else(|e| panic!("a pool of {threads} threads: {e}"))
+}
+
+/// The limit pass: for every slot of `list`, the sum of r^2 over its neighbours, in gather
+/// form on rayon's threads. It reads what every pass reads (the list and the neighbours'
+/// positions) and does the least arithmetic a pass can, so it is the floor of a pass over the
+/// engine's neighbour structure on this machine. `out` has one entry per slot.
+///
+/// ```
+/// use sph_core::glam::DVec2;
+/// use sph_core::neighbour_list::NeighbourList;
+/// use sph_core::neighbours::NeighbourGrid;
+/// let positions = [DVec2::ZERO, DVec2::new(0.5, 0.0), DVec2::new(3.0, 0.0)];
+/// let mut grid = NeighbourGrid::new(1.0);
+/// grid.build(&positions);
+/// let mut list = NeighbourList::default();
+/// list.build_all(&grid, |_| true, |_, _| true);
+/// let mut out = [0.0; 3];
+/// sph_bench::limit_pass(&list, &mut out);
+/// assert_eq!(out, [0.25, 0.25, 0.0]);
+/// ```
+pub fn limit_pass<V: Vector>(list: &sph_core::neighbour_list::NeighbourList<V>, out: &mut [f64]) {
+    list.par_gather(out, |slot, sum| {
+        let mut total = 0.0;
+        list.for_each_neighbour(slot, |_, _, r2| total += r2);
+        *sum = total;
+    });
+}
+
+/// The limit pass over the grid instead of the list: for every fluid particle `fluid[k]`,
+/// the sum of r^2 over its neighbours found with [`NeighbourGrid::for_each_neighbour`]
+/// (fluid and wall, itself included), written to `out[k]`, in gather form on rayon's
+/// threads. The `grid` variant of `limit_pass` and of `neighbour_query`, the query that
+/// kiddo's ([`kd_tree::sum_r2_within`]) is compared with.
+///
+/// [`NeighbourGrid::for_each_neighbour`]: sph_core::neighbours::NeighbourGrid::for_each_neighbour
+///
+/// ```
+/// use sph_core::{glam::DVec2, neighbours::NeighbourGrid};
+/// // Three particles on a line, 1 apart, h = 1.5: the middle one sees both others.
+/// let positions = [DVec2::ZERO, DVec2::X, 2.0 * DVec2::X];
+/// let mut grid = NeighbourGrid::new(1.5);
+/// grid.build(&positions);
+/// let mut out = [0.0; 2];
+/// sph_bench::grid_limit_pass(&grid, &[1, 0], &mut out);
+/// assert_eq!(out, [2.0, 1.0]);
+/// ```
+///
+/// # Panics
+/// If `out` and `fluid` differ in length, or an index is not a particle of the last build.
+pub fn grid_limit_pass<V: Vector>(
+    grid: &sph_core::neighbours::NeighbourGrid<V>,
+    fluid: &[usize],
+    out: &mut [f64],
+) {
+    use rayon::prelude::*;
+    assert_eq!(out.len(), fluid.len(), "one output per fluid particle");
+    out.par_iter_mut().zip(fluid).for_each(|(sum, &i)| {
+        let mut s = 0.0;
+        grid.for_each_neighbour(i, |_, _, r2| s += r2);
+        *sum = s;
+    });
 }

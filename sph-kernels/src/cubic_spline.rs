@@ -19,6 +19,8 @@ use std::marker::PhantomData;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CubicSpline<V> {
     h: f64,
+    /// 1/h.
+    inv_h: f64,
     norm: f64,
     dim: PhantomData<fn() -> V>,
 }
@@ -28,6 +30,7 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
         let norm = per_dim::<V>(40.0 / (7.0 * PI * h * h), 8.0 / (PI * h.powi(3)));
         Self {
             h,
+            inv_h: 1.0 / h,
             norm,
             dim: PhantomData,
         }
@@ -40,20 +43,20 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
 
     #[inline]
     fn w(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         if q >= 1.0 {
-            0.0
-        } else if q <= 0.5 {
-            self.norm * (6.0 * (q * q * q - q * q) + 1.0)
-        } else {
-            let d = 1.0 - q;
-            self.norm * 2.0 * d * d * d
+            return 0.0;
         }
+        // Both pieces, then a select: whether a neighbour is inside h/2 is as good as random.
+        let d = 1.0 - q;
+        let inner = 6.0 * (q * q * q - q * q) + 1.0;
+        let outer = 2.0 * d * d * d;
+        self.norm * if q <= 0.5 { inner } else { outer }
     }
 
     #[inline]
     fn dw_dr(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         let df = if q >= 1.0 {
             0.0
         } else if q <= 0.5 {
@@ -62,12 +65,25 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
             let d = 1.0 - q;
             -6.0 * d * d
         };
-        self.norm / self.h * df
+        self.norm * self.inv_h * df
+    }
+
+    /// `norm/h^2 (18 q - 12)` inside q = 1/2, `-6 norm/h^2 (1 - q)^2 / q` outside.
+    #[inline]
+    fn dw_dr_over_r(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q >= 1.0 {
+            return 0.0;
+        }
+        let d = 1.0 - q;
+        let inner = 18.0 * q - 12.0;
+        let outer = -6.0 * d * d / q;
+        self.norm * self.inv_h * self.inv_h * if q <= 0.5 { inner } else { outer }
     }
 
     #[inline]
     fn laplacian(&self, r: f64) -> f64 {
-        let q = r / self.h;
+        let q = r * self.inv_h;
         let radial_terms = V::DIM as f64 - 1.0;
         let value = if q >= 1.0 {
             0.0
@@ -77,6 +93,6 @@ impl<V: Vector> Kernel<V> for CubicSpline<V> {
             let d = 1.0 - q;
             12.0 * d - radial_terms * 6.0 * d * d / q
         };
-        self.norm / (self.h * self.h) * value
+        self.norm * self.inv_h * self.inv_h * value
     }
 }
