@@ -17,7 +17,7 @@
 //! parameter = fluid particles, throughput = fluid particles. Criterion runs short (10
 //! samples, 1 s warm-up, 2.5 s measurement); the scenes are built once per size.
 //!
-//! Run: `cargo bench -p sph-bench --bench neighbours` (60 benchmarks, about 8 minutes on 2
+//! Run: `cargo bench -p sph-bench --bench neighbours` (60 benchmarks, 9-10 minutes on 2
 //! shared cores, most of it criterion's analysis and plots), then
 //! `cargo run --release -p sph-bench --features report --bin bench-report`. Criterion's own
 //! options follow `--`, e.g. `-- --warm-up-time 1 --measurement-time 2 neighbour_query`.

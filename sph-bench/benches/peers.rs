@@ -13,7 +13,7 @@
 //!
 //! A step costs about 25 ms at 8k, 0.35 s at 64k and 2.5 s at 512k on 2 threads (5 s on
 //! one), so every size uses criterion's flat sampling with its smallest sample count, 10:
-//! at 64k and 512k that is one step per sample. The whole file takes about 4 minutes.
+//! at 64k and 512k that is one step per sample. The whole file takes about 5 minutes.
 //!
 //! Run: `cargo bench -p sph-bench --features peers --bench peers`, then
 //! `cargo run --release -p sph-bench --features report --bin bench-report`.

@@ -9,10 +9,10 @@
 //! ```
 //!
 //! The defaults, n = 30 (27,000 fluid particles) and T = 0.2 s (0.8 sqrt(H/g): the block
-//! is collapsing, its front near the sqrt(2 g H) plateau, max |v| about 3 m/s), take about 3
-//! minutes on 2 cores for ours and salva at its two steps: long enough that neither solver's
-//! start-up counts, large enough that the per-particle costs are those of the 27k-64k range,
-//! and short enough to rerun with every bench report.
+//! is collapsing, its front near the sqrt(2 g H) plateau, max |v| about 3 m/s), take under
+//! 2 minutes on the 2 shared cores (15 s ours, 85 s salva at its two steps): long enough
+//! that neither solver's start-up counts, large enough that the per-particle costs are those
+//! of the 27k-64k range, and short enough to rerun with every bench report.
 
 use anyhow::Context;
 use clap::Parser;
@@ -24,8 +24,8 @@ use std::path::PathBuf;
 
 /// salva's default fixed steps (s) and the rule each was found by, measured with
 /// `--salva-dt 5e-4,7e-4,1e-3,1.5e-3,2e-3,2.5e-3,3e-3` at the default n and time (salva's
-/// default `max_density_error` throughout; max compression 0.50, 1.06, 2.4, 4.1, 6.7 % at 0.5
-/// to 2 ms, ours 0.85 % at its CFL step). The first is the issue's measure (the dt each
+/// default `max_density_error` throughout; max compression 0.50, 1.06-1.09, 2.4, 4.1, 6.7 % at
+/// 0.5 to 2 ms, ours 0.85 % at its CFL step; salva's parallel sums vary in the last digits). The first is the issue's measure (the dt each
 /// solver needs for about 1 % density error), the second salva at its largest stable dt.
 #[cfg(feature = "peers")]
 const SALVA_STEPS: [(f64, &str); 2] = [

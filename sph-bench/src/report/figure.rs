@@ -1,13 +1,13 @@
 //! The bench plot: ns per fluid particle against the fluid particle count, log-log, one
-//! line per pass or peer, on 2 threads: the neighbour structures (with the limit pass) and
-//! the passes and steps (with the limit pass again, their floor), in 3D and in 2D.
+//! line per pass or peer, on 2 threads: the neighbour structures, the passes and the steps
+//! (each with the limit pass, the floor), in 3D and in 2D.
 //!
 //! The engine's passes and step are drawn for the `cubic` set only (the block's; the other
 //! kernel sets are in the CSV and would add near-identical lines); the neighbour structures
 //! and the peers for every variant.
 
 use crate::THREADS;
-use crate::report::table::{BenchRow, LIMIT_GROUP};
+use crate::report::table::{BenchRow, LIMIT_GROUP, LIMIT_VARIANTS};
 use sph_core::kernels::KernelSetName;
 use sph_verify::plot::{LogLogFigure, LogLogPanel, Panel, Series};
 use std::collections::{BTreeMap, BTreeSet};
@@ -19,26 +19,39 @@ pub const PLOTTED_SET: &str = "cubic";
 /// about 300 px), for the headroom above the curves that keeps the legend off them.
 const LEGEND_ROW: f64 = 0.055;
 
-/// The two halves of the plot.
+/// The three columns of the plot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Part {
-    /// `neighbour_*` and the limit pass.
+    /// `neighbour_*`, and the limit pass over the list (the one over the grid is the
+    /// `neighbour_query`/`grid` line already).
     Neighbours,
-    /// The engine's passes, its step and the peers' steps, with the limit pass.
+    /// The engine's density, wall and acceleration passes, with the limit pass.
     Passes,
+    /// The full steps, ours and the peers', with the limit pass.
+    Steps,
 }
 
 impl Part {
+    const ALL: [Part; 3] = [Part::Neighbours, Part::Passes, Part::Steps];
+
     fn title(self) -> &'static str {
         match self {
             Self::Neighbours => "neighbour structures",
-            Self::Passes => "passes and steps",
+            Self::Passes => "passes",
+            Self::Steps => "steps",
         }
     }
 
-    fn shows(self, group: &str) -> bool {
-        let neighbours = group.starts_with("neighbour_");
-        group == LIMIT_GROUP || (neighbours == (self == Self::Neighbours))
+    /// True if the panel shows `group`/`variant`; `limit` is the limit pass variant the
+    /// passes are compared with.
+    fn shows(self, group: &str, variant: &str, limit: &str) -> bool {
+        match (self, group) {
+            (Self::Neighbours, LIMIT_GROUP) => variant != "grid",
+            (_, LIMIT_GROUP) => variant == limit,
+            (Self::Neighbours, g) => g.starts_with("neighbour_"),
+            (Self::Steps, g) => g == "step",
+            (Self::Passes, g) => !g.starts_with("neighbour_") && g != "step",
+        }
     }
 }
 
@@ -48,8 +61,9 @@ fn is_plotted(row: &BenchRow) -> bool {
     variant == PLOTTED_SET || variant.parse::<KernelSetName>().is_err()
 }
 
-/// The figure: 3D (top) and 2D (bottom), neighbour structures (left) and passes (right), at
-/// the largest thread count.
+/// The figure: 3D (top) and 2D (bottom), neighbour structures, passes and steps (left to
+/// right), at the largest thread count; a panel with nothing measured but the limit pass is
+/// left out.
 pub fn figure(rows: &[BenchRow]) -> LogLogFigure {
     let threads = THREADS[THREADS.len() - 1];
     // One colour per line, the same in every panel.
@@ -60,11 +74,25 @@ pub fn figure(rows: &[BenchRow]) -> LogLogFigure {
         .collect::<BTreeSet<_>>()
         .into_iter()
         .collect();
+    // The limit pass the table divides by: over the list where it was measured.
+    let limit = |dim: usize| {
+        let measured = |v: &&str| {
+            rows.iter().any(|r| {
+                let m = &r.measurement;
+                m.group == LIMIT_GROUP && m.variant == *v && m.dim == dim
+            })
+        };
+        LIMIT_VARIANTS
+            .into_iter()
+            .find(measured)
+            .unwrap_or(LIMIT_VARIANTS[1])
+    };
     let panel = |dim: usize, part: Part| {
         let mut lines: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
         for row in rows.iter().filter(|r| {
             let m = &r.measurement;
-            is_plotted(r) && part.shows(&m.group) && m.dim == dim && m.threads == threads
+            let shown = part.shows(&m.group, &m.variant, limit(dim));
+            is_plotted(r) && shown && m.dim == dim && m.threads == threads
         }) {
             let point = (row.measurement.n as f64, row.ns_per_particle);
             lines.entry(label(row)).or_default().push(point);
@@ -98,13 +126,17 @@ pub fn figure(rows: &[BenchRow]) -> LogLogFigure {
         title: format!(
             "Cost per particle and iteration against N (criterion medians; engine: {PLOTTED_SET} set)"
         ),
-        panels: vec![
-            panel(3, Part::Neighbours),
-            panel(3, Part::Passes),
-            panel(2, Part::Neighbours),
-            panel(2, Part::Passes),
-        ],
-        columns: 2,
+        panels: [3, 2]
+            .into_iter()
+            .flat_map(|dim| Part::ALL.map(|part| panel(dim, part)))
+            .filter(|p| {
+                p.panel
+                    .series
+                    .iter()
+                    .any(|s| !s.label.starts_with(LIMIT_GROUP))
+            })
+            .collect(),
+        columns: Part::ALL.len(),
     }
 }
 
@@ -135,6 +167,59 @@ fn label(row: &BenchRow) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::report::table::{Measurement, rows};
+
+    #[test]
+    fn the_panels_show_the_cubic_set_the_peers_and_the_list_limit() {
+        let at = |group: &str, variant: &str, threads: usize| Measurement {
+            group: group.into(),
+            variant: variant.into(),
+            dim: 3,
+            n: 8000,
+            threads,
+            ns_per_iteration: 8e5,
+        };
+        let rows = rows(
+            &[
+                at("limit_pass", "grid", 2),
+                at("limit_pass", "list", 2),
+                at("neighbour_query", "grid", 2),
+                at("neighbour_query", "kiddo", 2),
+                at("step", "cubic", 2),
+                at("step", "wendland-c2", 2),
+                at("step", "salva-dfsph", 2),
+                at("step", "cubic", 1),
+            ],
+            |_, _| None,
+        );
+        let figure = figure(&rows);
+        let labels: Vec<Vec<&str>> = figure
+            .panels
+            .iter()
+            .map(|p| p.panel.series.iter().map(|s| s.label.as_str()).collect())
+            .collect();
+        // No passes were measured and nothing in 2D: two panels. The grid limit pass is the
+        // neighbour_query/grid line, the other kernel sets are left to the CSV, and the one
+        // point of each line is the 2-thread one.
+        assert_eq!(
+            labels,
+            [
+                vec![
+                    "limit_pass list",
+                    "neighbour_query grid",
+                    "neighbour_query kiddo"
+                ],
+                vec!["limit_pass list", "step cubic", "step salva-dfsph"],
+            ]
+        );
+        assert!(
+            figure.panels.iter().all(|p| p
+                .panel
+                .series
+                .iter()
+                .all(|s| s.points == [(8000.0, 100.0)]))
+        );
+    }
 
     #[test]
     fn the_legend_gets_the_room_above_the_curves() {
