@@ -1,8 +1,29 @@
-//! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare.
+//! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare, the passes and
+//! peers the benchmarks time, and the bench report's parts.
+
+mod block_points;
+pub mod collapse;
+pub mod density_error;
+pub mod kd_tree;
+pub mod pairs;
+pub mod report;
+#[cfg(feature = "peers")]
+pub mod salva;
+
+pub use block_points::BlockPoints;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sph_core::Vector;
+use std::path::{Path, PathBuf};
+
+/// `relative` inside the workspace's root folder (the default of the binaries' `data/` and
+/// of criterion's `target/criterion`), wherever the binary is started from.
+pub fn workspace_path(relative: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .map_or_else(|| PathBuf::from(relative), |root| root.join(relative))
+}
 
 /// The seed of every benchmark input.
 pub const SEED: u64 = 0x5eed_5eed;
@@ -125,5 +146,40 @@ pub fn limit_pass<V: Vector>(list: &sph_core::neighbour_list::NeighbourList<V>, 
         let mut total = 0.0;
         list.for_each_neighbour(slot, |_, _, r2| total += r2);
         *sum = total;
+    });
+}
+
+/// The limit pass over the grid instead of the list: for every fluid particle `fluid[k]`,
+/// the sum of r^2 over its neighbours found with [`NeighbourGrid::for_each_neighbour`]
+/// (fluid and wall, itself included), written to `out[k]`, in gather form on rayon's
+/// threads. The `grid` variant of `limit_pass` and of `neighbour_query`, the query that
+/// kiddo's ([`kd_tree::sum_r2_within`]) is compared with.
+///
+/// [`NeighbourGrid::for_each_neighbour`]: sph_core::neighbours::NeighbourGrid::for_each_neighbour
+///
+/// ```
+/// use sph_core::{glam::DVec2, neighbours::NeighbourGrid};
+/// // Three particles on a line, 1 apart, h = 1.5: the middle one sees both others.
+/// let positions = [DVec2::ZERO, DVec2::X, 2.0 * DVec2::X];
+/// let mut grid = NeighbourGrid::new(1.5);
+/// grid.build(&positions);
+/// let mut out = [0.0; 2];
+/// sph_bench::grid_limit_pass(&grid, &[1, 0], &mut out);
+/// assert_eq!(out, [2.0, 1.0]);
+/// ```
+///
+/// # Panics
+/// If `out` and `fluid` differ in length, or an index is not a particle of the last build.
+pub fn grid_limit_pass<V: Vector>(
+    grid: &sph_core::neighbours::NeighbourGrid<V>,
+    fluid: &[usize],
+    out: &mut [f64],
+) {
+    use rayon::prelude::*;
+    assert_eq!(out.len(), fluid.len(), "one output per fluid particle");
+    out.par_iter_mut().zip(fluid).for_each(|(sum, &i)| {
+        let mut s = 0.0;
+        grid.for_each_neighbour(i, |_, _, r2| s += r2);
+        *sum = s;
     });
 }
