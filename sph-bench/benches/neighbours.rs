@@ -22,6 +22,8 @@
 //! `cargo run --release -p sph-bench --features report --bin bench-report`. Criterion's own
 //! options follow `--`, e.g. `-- --warm-up-time 1 --measurement-time 2 neighbour_query`.
 
+mod common;
+
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput, measurement::WallTime};
 use criterion::{criterion_group, criterion_main};
 use sph_bench::{
@@ -70,12 +72,7 @@ impl<V: Vector, const K: usize> Inputs<V, K> {
 
 /// A group with the short timings of this file.
 fn group<'a>(c: &'a mut Criterion, name: &str) -> BenchmarkGroup<'a, WallTime> {
-    let mut group = c.benchmark_group(name);
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_millis(2500));
-    group
+    common::group(c, name, Duration::from_millis(2500))
 }
 
 /// Runs `routine` as benchmark `variant` of `group` at every thread count.

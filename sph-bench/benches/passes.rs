@@ -5,6 +5,8 @@
 //! on 1 thread too. `cargo bench -p sph-bench --bench passes`; `bench-report` turns the
 //! results into `data/results/bench.csv`.
 
+mod common;
+
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput, measurement::WallTime};
 use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, function_id, limit_pass, thread_pool};
 use sph_core::forces::ForcePasses;
@@ -98,12 +100,7 @@ impl<V: Vector> KernelSetVisitor<V> for Timed<'_, '_, V> {
 }
 
 fn configure<'c>(c: &'c mut Criterion, name: &str) -> BenchmarkGroup<'c, WallTime> {
-    let mut group = c.benchmark_group(name);
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(2));
-    group
+    common::group(c, name, Duration::from_secs(2))
 }
 
 /// The list build and the limit pass at 1 and 2 threads, then every kernel set's passes.

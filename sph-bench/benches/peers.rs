@@ -18,6 +18,8 @@
 //! Run: `cargo bench -p sph-bench --features peers --bench peers`, then
 //! `cargo run --release -p sph-bench --features report --bin bench-report`.
 
+mod common;
+
 use criterion::{BenchmarkId, Criterion, SamplingMode, Throughput};
 use criterion::{criterion_group, criterion_main};
 use sph_bench::salva::{BENCH_DT, SalvaBlock, SalvaSolver};
@@ -29,12 +31,8 @@ use std::time::Duration;
 const WARM_UP_STEPS: usize = 3;
 
 fn peers(c: &mut Criterion) {
-    let mut group = c.benchmark_group("step");
-    group
-        .sampling_mode(SamplingMode::Flat)
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(2));
+    let mut group = common::group(c, "step", Duration::from_secs(2));
+    group.sampling_mode(SamplingMode::Flat);
     for n in BLOCK_SIDES_3D {
         for solver in SalvaSolver::ALL {
             let mut block = SalvaBlock::new(solver, n);

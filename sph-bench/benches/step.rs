@@ -3,6 +3,8 @@
 //! as it collapses, 2D and 3D, 8k, 64k and 512k fluid particles, per kernel set on 2 threads
 //! and for the cubic set on 1 thread too. `cargo bench -p sph-bench --bench step`.
 
+mod common;
+
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, function_id, thread_pool};
 use sph_core::glam::{DVec2, DVec3};
@@ -11,11 +13,7 @@ use sph_core::{Solver, Vector};
 use std::time::Duration;
 
 fn bench_size<V: Vector>(c: &mut Criterion, n: usize) {
-    let mut group = c.benchmark_group("step");
-    group
-        .sample_size(10)
-        .warm_up_time(Duration::from_secs(1))
-        .measurement_time(Duration::from_secs(3));
+    let mut group = common::group(c, "step", Duration::from_secs(3));
     let runs = KernelSetName::ALL
         .map(|set| (set, 2))
         .into_iter()
