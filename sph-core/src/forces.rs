@@ -38,7 +38,8 @@ use crate::neighbour_list::{NeighbourList, PairLists};
 use crate::neighbours::NeighbourGrid;
 use crate::params::Params;
 use crate::pressure::{
-    DensityWeightedPair, MeanPressurePair, NonConservativePair, PairPressure, PressureSumPair,
+    DensityWeightedPair, MeanPressurePair, NoPressurePair, NonConservativePair, PairPressure,
+    PressureSumPair,
 };
 use crate::viscosity::{
     ArtificialViscosity, MullerViscosity, NoViscosity, PairViscosity, ViscousPair,
@@ -231,6 +232,17 @@ impl<V: Vector> ForcePasses<V> {
                 self.with_form(NonConservativePair, set, particles, params)
             }
         }
+    }
+
+    /// Viscous and gravity accelerations of fluid particles, without pressure (an implicit
+    /// solver's first stage); walls get zero.
+    pub fn non_pressure_accelerations<S: KernelSet<V>>(
+        &mut self,
+        set: &S,
+        particles: &mut Particles<V>,
+        params: &Params,
+    ) {
+        self.with_form(NoPressurePair, set, particles, params);
     }
 
     fn with_form<P: PairPressure, S: KernelSet<V>>(

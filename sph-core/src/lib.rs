@@ -47,6 +47,7 @@ pub mod diagnostics;
 mod eos;
 pub mod forces;
 pub mod geometry;
+pub mod incompressible;
 pub mod io;
 pub mod lattice;
 pub mod neighbour_list;
@@ -66,6 +67,7 @@ pub use boundary::ReflectingBox;
 pub use continuity::{DensityDiffusion, DensityFormulation};
 pub use eos::Eos;
 pub use geometry::Geometry;
+pub use incompressible::{OnNonConvergence, PressureSolve, PressureSolver, SolveKind, SolveReport};
 pub use params::{
     BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep, lattice_mass,
     lattice_neighbours,

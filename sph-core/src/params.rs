@@ -1,6 +1,7 @@
 //! Simulation parameters, their validation, and the time-step bounds.
 
 use crate::continuity::{DensityDiffusion, DensityFormulation};
+use crate::incompressible::{PressureSolve, PressureSolver};
 use crate::lattice::for_each_point_around_origin;
 use crate::{Eos, PressureForm, ReflectingBox, Viscosity};
 use serde::{Deserialize, Serialize};
@@ -147,6 +148,15 @@ pub struct Params {
     /// Density diffusion, with continuity density only (default none).
     #[serde(default)]
     pub density_diffusion: Option<DensityDiffusion>,
+    /// How pressure is found: `wcsph` (default: the equation of state), or the implicit
+    /// `iisph` or `dfsph` (see [`crate::incompressible`]). The implicit solvers need summation
+    /// density and symplectic Euler, and their step is bounded by `cfl h / v_max`, not by the
+    /// sound speed (which then only scales the artificial viscosity).
+    #[serde(default)]
+    pub solver: PressureSolver,
+    /// The implicit solvers' tolerances and iteration limits.
+    #[serde(default)]
+    pub pressure_solve: PressureSolve,
 }
 
 fn default_cfl() -> f64 {
@@ -186,6 +196,8 @@ impl Default for Params {
             reorder_interval: default_reorder(),
             density: DensityFormulation::Summation,
             density_diffusion: None,
+            solver: PressureSolver::Wcsph,
+            pressure_solve: PressureSolve::default(),
         }
     }
 }
@@ -310,6 +322,14 @@ pub enum ParamError {
         /// The upper limit.
         max_dt: f64,
     },
+    /// An implicit solver asked for with a setting it does not support.
+    #[error("solver = \"{solver}\" {problem}")]
+    ImplicitSolver {
+        /// The solver.
+        solver: PressureSolver,
+        /// What is wrong and what to change.
+        problem: &'static str,
+    },
     /// A fixed dt above the stable bound, not explicitly allowed.
     #[error(
         "time_step.dt = {dt:?} s exceeds the stable bound {bound:.3e} s ({limit}): lower dt, or set \
@@ -389,17 +409,27 @@ impl Params {
             .viscosity
             .kinematic(self.rho0, self.sound_speed, self.h, dim);
         StepBounds {
-            cfl: self.cfl * self.h / (self.sound_speed + v_max),
+            cfl: self.cfl * self.h / (self.signal_speed() + v_max),
             viscous: if nu > 0.0 {
                 0.125 * self.h * self.h / nu
             } else {
                 f64::INFINITY
             },
-            force: if a_max > 0.0 {
+            force: if a_max > 0.0 && !self.solver.is_implicit() {
                 0.25 * (self.h / a_max).sqrt()
             } else {
                 f64::INFINITY
             },
+        }
+    }
+
+    /// The speed the CFL bound adds to the flow's: the sound speed c for WCSPH, 0 for an
+    /// implicit solver (whose pressure is not carried by sound waves).
+    pub fn signal_speed(&self) -> f64 {
+        if self.solver.is_implicit() {
+            0.0
+        } else {
+            self.sound_speed
         }
     }
 
@@ -425,8 +455,14 @@ impl Params {
     pub fn min_dt(&self, dim: usize) -> f64 {
         match self.time_step {
             TimeStep::Fixed { .. } => 0.0,
-            TimeStep::Adaptive { min_dt, .. } => min_dt.unwrap_or_else(|| {
+            TimeStep::Adaptive { min_dt, max_dt } => min_dt.unwrap_or_else(|| {
                 let (at_rest, _) = self.step_bounds(dim, 0.0, self.gravity.abs()).limit();
+                // An implicit solver's bounds at rest are infinite without viscosity.
+                let at_rest = if self.solver.is_implicit() {
+                    at_rest.min(max_dt)
+                } else {
+                    at_rest
+                };
                 MIN_DT_FRACTION * at_rest
             }),
         }
@@ -501,6 +537,44 @@ impl Params {
         }
         if let Some(b) = &self.reflecting_box {
             b.validate(dim)?;
+        }
+        self.validate_solver()
+    }
+
+    /// The implicit solvers' requirements and settings.
+    fn validate_solver(&self) -> Result<(), ParamError> {
+        let solver = self.solver;
+        if !solver.is_implicit() {
+            return Ok(());
+        }
+        let problem = |problem| Err(ParamError::ImplicitSolver { solver, problem });
+        if self.density != DensityFormulation::Summation {
+            return problem(
+                "needs density = \"summation\": its pressure solve predicts the summed density; \
+                 remove density = \"continuity\" or use solver = \"wcsph\"",
+            );
+        }
+        if self.integrator != Integrator::SymplecticEuler {
+            return problem(
+                "integrates with its own symplectic Euler step (kick, solve, drift): remove \
+                 integrator = \"leapfrog\" or use solver = \"wcsph\"",
+            );
+        }
+        let s = &self.pressure_solve;
+        positive("pressure_solve.density_tolerance", s.density_tolerance)?;
+        positive(
+            "pressure_solve.divergence_tolerance",
+            s.divergence_tolerance,
+        )?;
+        if s.max_iterations == 0 {
+            return problem("needs pressure_solve.max_iterations >= 1 (100 is usual)");
+        }
+        if let Some(omega) = s.relaxation
+            && !(omega > 0.0 && omega <= 1.0)
+        {
+            return problem(
+                "needs pressure_solve.relaxation in (0, 1] (0.5 for IISPH, 1 for DFSPH)",
+            );
         }
         Ok(())
     }

@@ -156,6 +156,22 @@ impl PairPressure for NonConservativePair {
     }
 }
 
+/// No pressure term: the non-pressure accelerations (gravity, viscosity) an implicit solver
+/// applies before its pressure solve.
+#[derive(Debug, Clone, Copy)]
+pub struct NoPressurePair;
+
+impl PairPressure for NoPressurePair {
+    #[inline]
+    fn factor(self, _: f64, _: f64) -> f64 {
+        0.0
+    }
+    #[inline]
+    fn coefficient(self, _: f64, _: f64, _: f64, _: f64) -> f64 {
+        0.0
+    }
+}
+
 impl std::fmt::Display for PressureForm {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.as_str())

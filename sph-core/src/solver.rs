@@ -13,6 +13,9 @@
 
 use crate::continuity::{ContinuityForm, DensityFormulation, advance_density, density_rate_pass};
 use crate::forces::{ForcePasses, Forces};
+use crate::incompressible::{
+    Implicit, ImplicitPasses, OnNonConvergence, PressureSolver, SolveKind, SolveReport, Stage,
+};
 use crate::neighbours::{GridError, NeighbourGrid};
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
 use crate::periodic::PeriodicBox;
@@ -102,6 +105,28 @@ pub enum StepError {
     /// There is no fluid to simulate.
     #[error("the scene has no fluid particles: add a fluid block")]
     NoFluid,
+    /// An implicit pressure solve reached its iteration limit above its tolerance, with
+    /// `pressure_solve.on_non_convergence = "error"`.
+    #[error(
+        "step {step} (t = {time:.4e} s): the {solve} solve left a mean error of {error:.3e} \
+         after {iterations} iterations, above its tolerance {tolerance:.3e}; raise \
+         pressure_solve.max_iterations, lower cfl or max_dt, or set \
+         pressure_solve.on_non_convergence = \"warn\" to go on"
+    )]
+    PressureSolve {
+        /// The step number.
+        step: u64,
+        /// Simulation time at the start of the step (s).
+        time: f64,
+        /// Which solve.
+        solve: SolveKind,
+        /// Iterations taken.
+        iterations: u32,
+        /// The mean error left.
+        error: f64,
+        /// The tolerance.
+        tolerance: f64,
+    },
 }
 
 /// The quantity that marked a blow-up.
@@ -236,6 +261,8 @@ pub struct StepReport {
     pub time: f64,
     /// The bounds at the start of the step.
     pub bounds: StepBounds,
+    /// What the implicit solves did (`None` for WCSPH).
+    pub solve: Option<SolveReport>,
 }
 
 /// Advances particles in time. Holds only the neighbour grid and scratch buffers.
@@ -252,6 +279,8 @@ pub struct Solver<V> {
     grid: NeighbourGrid<V>,
     scratch: PermuteScratch<V>,
     passes: ForcePasses<V>,
+    /// The implicit solvers' scratch and warm starts.
+    implicit: ImplicitPasses<V>,
     /// `d rho/dt` of every particle (continuity density).
     density_rate: Vec<f64>,
     /// The densities at the start of a density update that is iterated.
@@ -269,6 +298,7 @@ impl<V: Vector> Solver<V> {
             grid: NeighbourGrid::new(params.h),
             scratch: PermuteScratch::default(),
             passes: ForcePasses::default(),
+            implicit: ImplicitPasses::default(),
             density_rate: Vec::new(),
             density_start: Vec::new(),
             step: 0,
@@ -330,8 +360,15 @@ impl<V: Vector> Solver<V> {
     /// Computes density (by summation; a continuity density is kept as it is), pressure and
     /// acceleration of every particle for the current positions and velocities, without
     /// moving anything.
+    /// With an implicit solver: the neighbours and densities, and the non-pressure
+    /// accelerations (the pressures are those of the last solve).
     pub fn compute_forces(&mut self, particles: &mut Particles<V>, params: &Params) {
-        self.compute_forces_advancing(particles, params, 0.0);
+        if params.solver.is_implicit() {
+            self.refresh_implicit(particles, params);
+            self.implicit_stage(particles, params, Stage::NonPressure);
+        } else {
+            self.compute_forces_advancing(particles, params, 0.0);
+        }
     }
 
     /// [`compute_forces`](Self::compute_forces), with a continuity density first advanced by
@@ -369,6 +406,9 @@ impl<V: Vector> Solver<V> {
     ) -> Result<StepReport, StepError> {
         if particles.fluid_count() == 0 {
             return Err(StepError::NoFluid);
+        }
+        if params.solver.is_implicit() {
+            return self.implicit_step(particles, params);
         }
         if !self.forces_current || params.integrator == Integrator::SymplecticEuler {
             self.compute_forces(particles, params);
@@ -416,7 +456,122 @@ impl<V: Vector> Solver<V> {
             dt,
             time: self.time,
             bounds,
+            solve: None,
         })
+    }
+
+    /// One step of an implicit solver: non-pressure kick, the density solve, drift, and for
+    /// DFSPH the neighbours, densities and divergence-free solve at the new positions (kept
+    /// for the next step).
+    fn implicit_step(
+        &mut self,
+        particles: &mut Particles<V>,
+        params: &Params,
+    ) -> Result<StepReport, StepError> {
+        if !self.forces_current {
+            self.refresh_implicit(particles, params);
+        }
+        self.implicit_stage(particles, params, Stage::NonPressure);
+        let extremes = Extremes::of(particles);
+        let bounds = params.step_bounds(V::DIM, extremes.speed, extremes.acceleration);
+        let dt = self.choose_dt(particles, params, &bounds, &extremes)?;
+        let hint = |particles: &Particles<V>| blow_up_hint(particles, params, &bounds, &extremes);
+        let settings = params.pressure_solve;
+        kick(particles, dt);
+        let (iterations, density_error) =
+            self.implicit_stage(particles, params, Stage::Density(dt));
+        let density_converged = density_error <= settings.density_tolerance;
+        if !density_converged {
+            self.non_convergence(params, SolveKind::Density, iterations, density_error)?;
+        }
+        drift(particles, params, self.grid.periodic_box(), dt);
+        self.forces_current = false;
+        let (divergence_iterations, divergence_error) = if params.solver == PressureSolver::Dfsph {
+            check_blow_up(particles, params, self.step + 1, self.time + dt, hint)?;
+            self.refresh_implicit(particles, params);
+            self.implicit_stage(particles, params, Stage::Divergence(dt))
+        } else {
+            (0, 0.0)
+        };
+        let divergence_converged = divergence_error <= settings.divergence_tolerance;
+        if !divergence_converged {
+            let error = divergence_error;
+            self.non_convergence(params, SolveKind::Divergence, divergence_iterations, error)?;
+        }
+        self.step += 1;
+        self.time += dt;
+        check_blow_up(particles, params, self.step, self.time, hint)?;
+        Ok(StepReport {
+            step: self.step,
+            dt,
+            time: self.time,
+            bounds,
+            solve: Some(SolveReport {
+                iterations,
+                density_error,
+                divergence_iterations,
+                divergence_error,
+                converged: density_converged && divergence_converged,
+            }),
+        })
+    }
+
+    /// [`StepError::PressureSolve`] for a solve that did not converge, unless the scene asks
+    /// only for the report.
+    fn non_convergence(
+        &self,
+        params: &Params,
+        solve: SolveKind,
+        iterations: u32,
+        error: f64,
+    ) -> Result<(), StepError> {
+        let settings = params.pressure_solve;
+        if settings.on_non_convergence == OnNonConvergence::Warn {
+            return Ok(());
+        }
+        let tolerance = match solve {
+            SolveKind::Density => settings.density_tolerance,
+            SolveKind::Divergence => settings.divergence_tolerance,
+        };
+        Err(StepError::PressureSolve {
+            step: self.step + 1,
+            time: self.time,
+            solve,
+            iterations,
+            error,
+            tolerance,
+        })
+    }
+
+    /// Neighbours, densities and the solvers' diagonal at the current positions, re-sorting
+    /// the particles (and the stored pressures) first when due.
+    fn refresh_implicit(&mut self, particles: &mut Particles<V>, params: &Params) {
+        if params.reorder_interval > 0 && self.step % params.reorder_interval as u64 == 0 {
+            self.grid.par_build(&particles.position);
+            particles.permute(self.grid.sort_order(), &mut self.scratch);
+            self.implicit.permute(self.grid.sort_order());
+        }
+        self.grid.par_build(&particles.position);
+        self.passes.find_neighbours(&self.grid, particles);
+        self.implicit_stage(particles, params, Stage::Prepare);
+        self.forces_current = true;
+    }
+
+    /// Runs one stage of an implicit step for the parameters' kernel set and pressure form.
+    fn implicit_stage(
+        &mut self,
+        particles: &mut Particles<V>,
+        params: &Params,
+        stage: Stage,
+    ) -> (u32, f64) {
+        let stage = Implicit {
+            implicit: &mut self.implicit,
+            forces: &mut self.passes,
+            particles,
+            params,
+            stage,
+        };
+        params.kernel_set.visit::<V, _>(params.h, stage)
     }
 
     /// The second half of leapfrog's density drift, `rho_{n+1} = rho_{n+1/2} + dt R(x_{n+1},
@@ -478,6 +633,12 @@ impl<V: Vector> Solver<V> {
                 Ok(dt)
             }
             TimeStep::Adaptive { max_dt, .. } => {
+                // An implicit solver's bound is infinite at rest without viscosity.
+                let bound = if params.solver.is_implicit() && bound == f64::INFINITY {
+                    max_dt
+                } else {
+                    bound
+                };
                 let min_dt = params.min_dt(V::DIM);
                 // `!(bound >= min_dt)` also catches NaN.
                 if !(bound.is_finite() && bound > 0.0 && bound >= min_dt) {
@@ -620,7 +781,7 @@ fn blow_up_hint<V: Vector>(
     {
         return BlowUpHint::TimeStepAboveBound { dt, bound, limit };
     }
-    if extremes.speed > params.sound_speed {
+    if extremes.speed > params.sound_speed && !params.solver.is_implicit() {
         return BlowUpHint::SoundSpeedBelowFlow {
             speed: extremes.speed,
             sound_speed: params.sound_speed,

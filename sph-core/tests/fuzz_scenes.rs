@@ -307,6 +307,7 @@ fn step_variant(error: &StepError) -> &'static str {
         StepError::BlowUp { .. } => "blow-up",
         StepError::StepCollapsed { .. } => "step collapsed",
         StepError::NoFluid => "no fluid",
+        StepError::PressureSolve { .. } => "pressure solve",
     }
 }
 

@@ -228,6 +228,27 @@ fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
         s.wall_time,
         s.ms_per_step
     );
+    if s.solver != "wcsph" {
+        println!(
+            "{}: {:.2} density-solve iterations per step (at most {}), {:.2} divergence-solve \
+             iterations; predicted compression left {:.2e} (mean), {:.2e} (max); divergence \
+             error left {:.2e}",
+            s.solver,
+            s.iterations_per_step,
+            s.max_iterations,
+            s.divergence_iterations_per_step,
+            s.solve_density_error,
+            s.max_solve_density_error,
+            s.solve_divergence_error
+        );
+        if s.unconverged_steps > 0 {
+            println!(
+                "warning: {} of {} steps did not reach the solver's tolerance \
+                 (pressure_solve.on_non_convergence = \"warn\")",
+                s.unconverged_steps, s.steps
+            );
+        }
+    }
     if s.relax_steps > 0 {
         println!(
             "relaxed for {:.3} s ({} steps) before t = 0: kinetic energy at its end {:.2e} of its peak",

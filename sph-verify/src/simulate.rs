@@ -15,7 +15,7 @@ use serde::Serialize;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::io::{OutputError, ProbeHistory, write_atomically, write_csv};
 use sph_core::probes::{ProbeError, ProbeSampler};
-use sph_core::{Kind, Params, Particles, Scene, SceneError, Solver, StepError, Vector};
+use sph_core::{Kind, Params, Particles, Scene, SceneError, Solver, StepError, StepReport, Vector};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -76,6 +76,23 @@ pub struct RunSummary {
     /// The fluid's kinetic energy at the end of the relaxation over its peak during it (0
     /// without `[relax]`).
     pub relax_kinetic_ratio: f64,
+    /// The pressure solver (`wcsph`, `iisph`, `dfsph`).
+    pub solver: String,
+    /// Implicit solvers: density-solve iterations per step, mean over the run (0 for WCSPH).
+    pub iterations_per_step: f64,
+    /// The largest number of density-solve iterations of a step.
+    pub max_iterations: u32,
+    /// DFSPH: divergence-solve iterations per step, mean over the run.
+    pub divergence_iterations_per_step: f64,
+    /// Implicit solvers: the mean over the run of the predicted compression each density
+    /// solve left (the solver's own error measure).
+    pub solve_density_error: f64,
+    /// The largest predicted compression a density solve left.
+    pub max_solve_density_error: f64,
+    /// DFSPH: the mean over the run of the divergence error each divergence solve left.
+    pub solve_divergence_error: f64,
+    /// Steps whose solves did not reach their tolerance (`on_non_convergence = "warn"`).
+    pub unconverged_steps: u64,
 }
 
 /// Where a run writes.
@@ -109,6 +126,48 @@ struct Stats {
     samples: u64,
     max_density_error: f64,
     max_speed: f64,
+    solves: SolveStats,
+}
+
+/// The implicit solves of a run.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct SolveStats {
+    /// Steps with a solve.
+    pub steps: u64,
+    /// Density-solve iterations, summed.
+    pub iterations: u64,
+    /// The most of one step.
+    pub max_iterations: u32,
+    /// Divergence-solve iterations, summed.
+    pub divergence_iterations: u64,
+    /// Density errors left, summed.
+    pub density_error_sum: f64,
+    /// The largest.
+    pub max_density_error: f64,
+    /// Divergence errors left, summed.
+    pub divergence_error_sum: f64,
+    /// Steps that did not converge.
+    pub unconverged: u64,
+}
+
+impl SolveStats {
+    /// Adds one step's report (nothing for WCSPH).
+    pub fn record(&mut self, report: &StepReport) {
+        let Some(solve) = report.solve else { return };
+        self.steps += 1;
+        self.iterations += u64::from(solve.iterations);
+        self.max_iterations = self.max_iterations.max(solve.iterations);
+        self.divergence_iterations += u64::from(solve.divergence_iterations);
+        self.density_error_sum += solve.density_error;
+        self.max_density_error = self.max_density_error.max(solve.density_error);
+        self.divergence_error_sum += solve.divergence_error;
+        self.unconverged += u64::from(!solve.converged);
+    }
+
+    /// A sum over the steps as a mean per step.
+    pub fn per_step(&self, sum: f64) -> f64 {
+        sum / self.steps.max(1) as f64
+    }
 }
 
 impl Stats {
@@ -168,6 +227,7 @@ fn run<V: Vector>(
     while solver.time() < scene.end_time {
         let report = solver.step(&mut particles, params)?;
         stats.record(&particles, params.rho0);
+        stats.solves.record(&report);
         probes.sample_if_due(&particles, report.time);
         if report.time >= next_frame * (1.0 - 1e-12) {
             series.write_frame(&particles, report.time)?;
@@ -181,6 +241,7 @@ fn run<V: Vector>(
     probes.write()?;
     write_csv(&folder.final_csv(), &particles)?;
     let wall_time = start.elapsed().as_secs_f64();
+    let solves = stats.solves;
     let summary = RunSummary {
         dim: V::DIM,
         fluid_particles: particles.fluid_count(),
@@ -200,6 +261,14 @@ fn run<V: Vector>(
         relax_kinetic_ratio: relaxed.map_or(0.0, |r| {
             r.final_kinetic_energy / r.peak_kinetic_energy.max(f64::MIN_POSITIVE)
         }),
+        solver: params.solver.to_string(),
+        iterations_per_step: solves.per_step(solves.iterations as f64),
+        max_iterations: solves.max_iterations,
+        divergence_iterations_per_step: solves.per_step(solves.divergence_iterations as f64),
+        solve_density_error: solves.per_step(solves.density_error_sum),
+        max_solve_density_error: solves.max_density_error,
+        solve_divergence_error: solves.per_step(solves.divergence_error_sum),
+        unconverged_steps: solves.unconverged,
     };
     write_summary(&folder.summary_csv(), &summary)?;
     Ok(summary)

@@ -439,7 +439,8 @@ fn failed_step(error: &StepError) -> Option<u64> {
     match *error {
         StepError::BlowUp { step, .. }
         | StepError::TimeStepTooLarge { step, .. }
-        | StepError::StepCollapsed { step, .. } => Some(step),
+        | StepError::StepCollapsed { step, .. }
+        | StepError::PressureSolve { step, .. } => Some(step),
         StepError::Params(_) | StepError::NoFluid => None,
     }
 }

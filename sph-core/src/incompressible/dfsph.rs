@@ -1,0 +1,177 @@
+//! DFSPH's two solves (Bender & Koschier 2017, Algorithms 2 and 3).
+//!
+//! Both correct the velocities directly with pressure increments. A sweep finds, for every
+//! fluid particle, the density error one step of the current velocities leaves, in density
+//! units,
+//!
+//! - constant density: `e_i = max(0, rho_i + dt R_i(v) - rho0)` (the predicted compression),
+//! - divergence-free: `e_i = dt max(0, R_i(v))` (the compression one more step of the
+//!   current divergence would make),
+//!
+//! and the increment `dp_i = omega e_i / (dt^2 D_i)` that removes it locally (with form A,
+//! `dp_i/rho_i = kappa_i`, the paper's stiffness: `kappa_i = e_i alpha_i / dt^2`, eq. 9 and
+//! 12); the correction is `v_i += dt a^p_i(dp)`. It repeats until the mean of `e_i/rho0` is at
+//! most the tolerance (after at least 2 sweeps for the density, 1 for the divergence) or the
+//! iteration limit. The pressures of all increments are summed: the density solve's sum is the
+//! step's pressure (`particles.pressure`), and half of each sum warm-starts the same solve of
+//! the next step (applied as a first correction).
+//!
+//! The step: non-pressure kick, constant-density solve, drift, neighbours and densities at
+//! the new positions, divergence-free solve (whose corrected velocities are the step's end).
+
+use super::passes::{ImplicitPasses, density_rate, set_pressures};
+use crate::neighbour_list::NeighbourList;
+use crate::pressure::PairPressure;
+use crate::{Kind, Params, Particles, PressureSolver, Vector};
+use sph_kernels::Kernel;
+
+/// Which of the two solves.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Solve {
+    /// The density solve (true) or the divergence solve.
+    pub(super) density: bool,
+    /// The tolerance on the mean `e_i/rho0`.
+    pub(super) tolerance: f64,
+    /// Sweeps at least.
+    pub(super) min_iterations: u32,
+    /// Corrections at most.
+    pub(super) max_iterations: u32,
+}
+
+impl Solve {
+    /// The constant-density solve of `params`.
+    pub(super) fn density(params: &Params) -> Self {
+        let s = params.pressure_solve;
+        Self {
+            density: true,
+            tolerance: s.density_tolerance,
+            min_iterations: s.min_iterations,
+            max_iterations: s.max_iterations,
+        }
+    }
+
+    /// The divergence-free solve of `params`.
+    pub(super) fn divergence(params: &Params) -> Self {
+        let s = params.pressure_solve;
+        Self {
+            density: false,
+            tolerance: s.divergence_tolerance,
+            min_iterations: 1,
+            max_iterations: s.max_divergence_iterations,
+        }
+    }
+}
+
+/// Runs one solve on the velocities, accumulating its pressure into `total` (the previous
+/// step's sum on entry, the warm start). Returns the corrections applied and the mean error
+/// `e_i/rho0` they left.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
+    passes: &mut ImplicitPasses<V>,
+    list: &NeighbourList<V>,
+    k: &K,
+    form: P,
+    particles: &mut Particles<V>,
+    params: &Params,
+    dt: f64,
+    solve: Solve,
+    total: &mut [f64],
+) -> (u32, f64) {
+    let fluid = particles.fluid_count();
+    if solve.max_iterations == 0 {
+        total.fill(0.0);
+        return (0, 0.0);
+    }
+    // Warm start: half the previous sum, applied as a first correction (skipped when zero).
+    let mut warm = false;
+    for (p, &kind) in total.iter_mut().zip(&particles.kind) {
+        *p = if kind == Kind::Fluid { 0.5 * *p } else { 0.0 };
+        warm |= *p != 0.0;
+    }
+    if warm {
+        let total = &*total;
+        set_pressures(&mut passes.factors, form, &particles.density, |i| total[i]);
+        passes.kick_with_pressure(list, k, form, particles, dt);
+    }
+    let mut error = sweep(
+        passes,
+        list,
+        k,
+        form,
+        particles,
+        params,
+        dt,
+        solve.density,
+        fluid,
+    );
+    let mut iterations = 0;
+    while (error > solve.tolerance || iterations < solve.min_iterations)
+        && iterations < solve.max_iterations
+    {
+        passes.kick_with_pressure(list, k, form, particles, dt);
+        for (p, s) in total.iter_mut().zip(&passes.sweep) {
+            *p += s[0];
+        }
+        error = sweep(
+            passes,
+            list,
+            k,
+            form,
+            particles,
+            params,
+            dt,
+            solve.density,
+            fluid,
+        );
+        iterations += 1;
+    }
+    (iterations, error)
+}
+
+/// One sweep: every fluid particle's error `e_i` and increment `dp_i` into `passes.sweep`,
+/// the factors of the increments, and the mean of `e_i/rho0`.
+#[allow(clippy::too_many_arguments)]
+fn sweep<V: Vector, K: Kernel<V>, P: PairPressure>(
+    passes: &mut ImplicitPasses<V>,
+    list: &NeighbourList<V>,
+    k: &K,
+    form: P,
+    particles: &Particles<V>,
+    params: &Params,
+    dt: f64,
+    density_solve: bool,
+    fluid: usize,
+) -> f64 {
+    let (rho0, dt2) = (params.rho0, dt * dt);
+    let omega = params.pressure_solve.omega(PressureSolver::Dfsph);
+    let Particles {
+        velocity,
+        mass,
+        density,
+        kind,
+        ..
+    } = particles;
+    let ImplicitPasses {
+        factors,
+        diagonal,
+        sweep,
+        ..
+    } = &mut *passes;
+    list.par_gather2(factors, sweep, |i, f, s| {
+        if kind[i] != Kind::Fluid {
+            *s = [0.0; 2];
+            return;
+        }
+        let rate = density_rate(list, k, mass, kind, velocity, i);
+        let e = if density_solve {
+            (density[i] + dt * rate - rho0).max(0.0)
+        } else {
+            dt * rate.max(0.0)
+        };
+        let d = diagonal[i];
+        let dp = if d > 0.0 { omega * e / (dt2 * d) } else { 0.0 };
+        *s = [dp, e / rho0];
+        f[0] = form.factor(dp, density[i]);
+    });
+    passes.mean_error(fluid)
+}

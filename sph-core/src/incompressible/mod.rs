@@ -1,0 +1,304 @@
+//! Implicit incompressible pressure solvers beside WCSPH's equation of state: IISPH (Ihmsen
+//! et al. 2014) and DFSPH (Bender & Koschier 2015, 2017), on the same neighbour lists,
+//! kernels, walls and viscosity as the explicit step.
+//!
+//! Both solvers find a pressure field that makes the next step's predicted density rho0 (and
+//! DFSPH also its velocity divergence zero), instead of computing pressure from an equation
+//! of state. They share two passes over the step's [`PairLists`](crate::neighbour_list):
+//!
+//! - the **density rate** of a vector field u, `R_i(u) = sum_j m_j (u_i - u_j) . gradW_ij`
+//!   (the continuity equation's `D rho_i/Dt` for u = v; walls have u = 0), and
+//! - the **pressure acceleration** of the form under test ([`PairPressure`]),
+//!   `a_i = -sum_j m_j C_ij gradW_ij`,
+//!
+//! both with the kernel set's pressure-gradient kernel, so that the solve's operator is the
+//! divergence of the same gradient the step applies. The summed density uses the density
+//! kernel, as in WCSPH.
+//!
+//! **The diagonal.** A pressure p_i alone changes particle i's velocity by
+//! `-dt p_i e_i`, `e_i = sum_j m_j c_ij gradW_ij`, and each fluid neighbour's by
+//! `+dt m_i c_ji p_i gradW_ij`, where `c_ij = dC_ij/dp_i` and `c_ji = dC_ji/dp_i`
+//! (form A: both `1/rho_i^2`). So its own density rate changes by `-dt D_i p_i` with
+//!
+//! `D_i = e_i . g_i + m_i sum_fluid m_j c_ji |gradW_ij|^2`, `g_i = sum_j m_j gradW_ij`.
+//!
+//! This is DFSPH's factor (`alpha_i = 1/(rho_i D_i)` for form A; Bender & Koschier 2017,
+//! eq. 8) and IISPH's diagonal (`a_ii = -dt^2 D_i`; Ihmsen et al. 2014, eq. 12), derived once
+//! for any pairing: the pressure-sum pairing (`c_ij = 1/(rho_i rho_j)`) is as well defined as
+//! form A, and the checks measure the difference.
+//!
+//! **Walls.** The wall particles are the same full layers as in WCSPH (one support radius,
+//! on the fluid's lattice, with the fluid's mass), so they enter the summed density as
+//! `m_w W`, and a near-wall particle's density is complete without Akinci's boundary volumes
+//! `psi_b`. Their pressure is **mirrored**: in the pair with fluid particle i a wall has
+//! `p_w = p_i`, `rho_w = rho_i` (Akinci et al. 2012), so its pair coefficient is
+//! `C(p_i, rho_i; p_i, rho_i)`, `2 p_i/rho_i^2` for form A. Mirroring keeps the solve's
+//! unknowns the fluid's pressures only (Adami's extrapolation, which WCSPH uses, would make
+//! every wall pressure a further unknown with a source term of its own), and the factor 2
+//! of full layers is what makes a uniform pressure exert no force near a wall (the lattice
+//! sum `sum_j m_j gradW_ij` over fluid and walls is about zero); Akinci's and SPlisHSPlasH's
+//! factor 1 belongs to a single layer of volume-weighted boundary samples. The price: the
+//! wall pressure does not rise with depth across the wall layers, so the hydrostatic
+//! pressure of the first fluid layers is carried by the density constraint, not by an
+//! extrapolated profile (the hydrostatic check measures it).
+//!
+//! **Errors.** The density error is the mean over the fluid of
+//! `max(0, rho_pred - rho0)/rho0`: compression only, since a free surface may expand
+//! (SPlisHSPlasH's measure). The divergence error is the density change one step of the
+//! remaining divergence would give, the mean of `dt max(0, R_i(v))/rho0`. Means are summed
+//! in fixed chunks, so they are the same for any number of threads.
+//!
+//! **Warm start.** Both solvers start from half the previous step's pressure (Ihmsen et al.
+//! 2014, section 3.3; SPlisHSPlasH does the same for both DFSPH solves).
+
+mod dfsph;
+mod iisph;
+mod passes;
+
+pub use passes::ImplicitPasses;
+
+use crate::forces::ForcePasses;
+use crate::pressure::{
+    DensityWeightedPair, MeanPressurePair, NonConservativePair, PairPressure, PressureSumPair,
+};
+use crate::{Params, Particles, PressureForm, Vector};
+use serde::{Deserialize, Serialize};
+use sph_kernels::{KernelSet, KernelSetVisitor};
+
+/// How a step finds its pressure.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureSolver {
+    /// Weakly compressible SPH: pressure from the equation of state, walls by Adami's
+    /// extrapolation, an explicit step bounded by the sound speed.
+    #[default]
+    Wcsph,
+    /// Implicit incompressible SPH (M. Ihmsen, J. Cornelis, B. Solenthaler, C. Horvath,
+    /// M. Teschner, "Implicit incompressible SPH", IEEE TVCG 20 (2014)): a pressure Poisson
+    /// equation from the predicted density, solved by relaxed Jacobi.
+    Iisph,
+    /// Divergence-free SPH (J. Bender, D. Koschier, "Divergence-free smoothed particle
+    /// hydrodynamics", SCA 2015, and "Divergence-free SPH for incompressible and viscous
+    /// fluids", IEEE TVCG 23 (2017)): a constant-density solve and a divergence-free solve
+    /// with DFSPH's factor, each warm-started.
+    Dfsph,
+}
+
+impl PressureSolver {
+    /// Every solver, in report order.
+    pub const ALL: [PressureSolver; 3] = [
+        PressureSolver::Wcsph,
+        PressureSolver::Iisph,
+        PressureSolver::Dfsph,
+    ];
+
+    /// The name used in scene files and reports.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            PressureSolver::Wcsph => "wcsph",
+            PressureSolver::Iisph => "iisph",
+            PressureSolver::Dfsph => "dfsph",
+        }
+    }
+
+    /// Whether the pressure comes from an implicit solve (the time step is then bounded by
+    /// the flow speed, not the sound speed).
+    pub const fn is_implicit(self) -> bool {
+        !matches!(self, PressureSolver::Wcsph)
+    }
+}
+
+impl std::fmt::Display for PressureSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for PressureSolver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.as_str() == s)
+            .ok_or_else(|| format!("unknown solver '{s}': use wcsph, iisph or dfsph"))
+    }
+}
+
+/// What a step does when a solve reaches its iteration limit above its tolerance.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnNonConvergence {
+    /// Stop with [`StepError::PressureSolve`](crate::StepError::PressureSolve).
+    #[default]
+    Error,
+    /// Go on, and report the step as not converged ([`SolveReport::converged`]).
+    Warn,
+}
+
+/// The implicit solvers' settings, `pressure_solve = { ... }` in a scene's `[params]`; the
+/// defaults are SPlisHSPlasH's shipped dam-break settings (0.1 % on both errors, 2 to 100
+/// iterations of the density solve, 1 to 100 of the divergence solve).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PressureSolve {
+    /// The largest mean predicted compression `max(0, rho/rho0 - 1)` a density solve may
+    /// leave.
+    pub density_tolerance: f64,
+    /// DFSPH: the largest mean density change per step, `dt max(0, D rho/Dt)/rho0`, the
+    /// divergence solve may leave.
+    pub divergence_tolerance: f64,
+    /// Iterations a density solve takes at least (2: one pass cannot measure its own effect
+    /// on the neighbours).
+    pub min_iterations: u32,
+    /// Iterations a density solve takes at most.
+    pub max_iterations: u32,
+    /// DFSPH: iterations the divergence solve takes at most (at least 1; 0 turns it off).
+    pub max_divergence_iterations: u32,
+    /// The Jacobi relaxation omega: 0.5 for IISPH (Ihmsen et al. 2014); DFSPH's own update
+    /// (Bender & Koschier 2017) is omega = 1. `None`: the solver's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub relaxation: Option<f64>,
+    /// What a solve that does not converge does.
+    pub on_non_convergence: OnNonConvergence,
+}
+
+impl Default for PressureSolve {
+    fn default() -> Self {
+        Self {
+            density_tolerance: 1e-3,
+            divergence_tolerance: 1e-3,
+            min_iterations: 2,
+            max_iterations: 100,
+            max_divergence_iterations: 100,
+            relaxation: None,
+            on_non_convergence: OnNonConvergence::Error,
+        }
+    }
+}
+
+impl PressureSolve {
+    /// The relaxation of `solver`'s Jacobi update.
+    pub fn omega(&self, solver: PressureSolver) -> f64 {
+        self.relaxation.unwrap_or(match solver {
+            PressureSolver::Iisph => 0.5,
+            _ => 1.0,
+        })
+    }
+}
+
+/// Which solve of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveKind {
+    /// The constant-density solve (IISPH's, DFSPH's first).
+    Density,
+    /// DFSPH's divergence-free solve.
+    Divergence,
+}
+
+impl std::fmt::Display for SolveKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SolveKind::Density => "density",
+            SolveKind::Divergence => "divergence",
+        })
+    }
+}
+
+/// What one step's implicit solves did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveReport {
+    /// Iterations of the density solve.
+    pub iterations: u32,
+    /// The mean predicted compression it left.
+    pub density_error: f64,
+    /// Iterations of DFSPH's divergence solve (0 for IISPH).
+    pub divergence_iterations: u32,
+    /// The mean density change per step its remaining divergence implies (0 for IISPH).
+    pub divergence_error: f64,
+    /// Whether both solves reached their tolerances.
+    pub converged: bool,
+}
+
+/// What the solver asks of the implicit passes, run for one kernel set and pressure form.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Stage {
+    /// Densities, `1/rho` and the diagonal at the current positions and lists.
+    Prepare,
+    /// Gravity and viscosity into the accelerations.
+    NonPressure,
+    /// The density solve of a step of `dt` (IISPH's, DFSPH's constant-density solve).
+    Density(f64),
+    /// DFSPH's divergence-free solve of a step of `dt`.
+    Divergence(f64),
+}
+
+/// One [`Stage`], monomorphised per kernel set and pressure form.
+pub(crate) struct Implicit<'a, V> {
+    pub(crate) implicit: &'a mut ImplicitPasses<V>,
+    pub(crate) forces: &'a mut ForcePasses<V>,
+    pub(crate) particles: &'a mut Particles<V>,
+    pub(crate) params: &'a Params,
+    pub(crate) stage: Stage,
+}
+
+impl<V: Vector> KernelSetVisitor<V> for Implicit<'_, V> {
+    /// Iterations and the mean error left (zeros for the stages that do not solve).
+    type Output = (u32, f64);
+    fn visit<S: KernelSet<V>>(self, set: S) -> (u32, f64) {
+        match self.params.pressure_form {
+            PressureForm::DensityWeighted => self.run(&set, DensityWeightedPair),
+            PressureForm::MeanPressure => self.run(&set, MeanPressurePair),
+            PressureForm::PressureSum => self.run(&set, PressureSumPair),
+            PressureForm::NonConservative => self.run(&set, NonConservativePair),
+        }
+    }
+}
+
+impl<V: Vector> Implicit<'_, V> {
+    fn run<S: KernelSet<V>, P: PairPressure>(self, set: &S, form: P) -> (u32, f64) {
+        let Implicit {
+            implicit,
+            forces,
+            particles,
+            params,
+            stage,
+        } = self;
+        if let Stage::NonPressure = stage {
+            forces.non_pressure_accelerations(set, particles, params);
+            return (0, 0.0);
+        }
+        let list = &forces.lists().fluid;
+        let k = &set.pressure();
+        match stage {
+            Stage::Prepare => {
+                forces.density(&set.density(), particles);
+                implicit.prepare(list, k, form, particles);
+                (0, 0.0)
+            }
+            Stage::NonPressure => (0, 0.0),
+            Stage::Density(dt) => match params.solver {
+                PressureSolver::Iisph => {
+                    iisph::solve(implicit, list, k, form, particles, params, dt)
+                }
+                _ => {
+                    let mut total = std::mem::take(&mut particles.pressure);
+                    let solve = dfsph::Solve::density(params);
+                    let outcome = dfsph::solve(
+                        implicit, list, k, form, particles, params, dt, solve, &mut total,
+                    );
+                    particles.pressure = total;
+                    outcome
+                }
+            },
+            Stage::Divergence(dt) => {
+                let mut total = std::mem::take(&mut implicit.divergence_pressure);
+                let solve = dfsph::Solve::divergence(params);
+                let outcome = dfsph::solve(
+                    implicit, list, k, form, particles, params, dt, solve, &mut total,
+                );
+                implicit.divergence_pressure = total;
+                outcome
+            }
+        }
+    }
+}
