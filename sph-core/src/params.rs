@@ -569,12 +569,8 @@ impl Params {
         if s.max_iterations == 0 {
             return problem("needs pressure_solve.max_iterations >= 1 (100 is usual)");
         }
-        if let Some(omega) = s.relaxation
-            && !(omega > 0.0 && omega <= 1.0)
-        {
-            return problem(
-                "needs pressure_solve.relaxation in (0, 1] (0.5 for IISPH, 1 for DFSPH)",
-            );
+        if !(s.relaxation > 0.0 && s.relaxation <= 1.0) {
+            return problem("needs pressure_solve.relaxation in (0, 1] (0.5 is usual)");
         }
         Ok(())
     }

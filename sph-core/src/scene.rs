@@ -168,7 +168,8 @@ pub struct SceneEstimate {
     pub memory_bytes: f64,
     /// Lattice neighbours per particle within h.
     pub neighbours: f64,
-    /// The first step's size (s): see [`Params::initial_step`].
+    /// The first step's size (s): see [`Params::initial_step`]; for an implicit solver, whose
+    /// step follows the flow speed, the step at the fluid's fall speed `sqrt(2 g H)`.
     pub initial_dt: f64,
     /// `end_time / initial_dt`, rounded up: the steps of a run whose step stays that size.
     pub steps: f64,
@@ -400,7 +401,12 @@ impl Scene {
         let (fluid_particles, wall_particles) =
             self.geometry
                 .particle_estimate(self.dim, self.spacing, self.wall_layers());
-        let speed = self.geometry.initial_speed(self.dim);
+        let mut speed = self.geometry.initial_speed(self.dim);
+        if self.params.solver.is_implicit() {
+            // The step follows the flow speed: take the fall speed sqrt(2 g H) of the fluid.
+            speed =
+                speed.max((2.0 * self.params.gravity.abs() * self.geometry.fluid_height()).sqrt());
+        }
         let initial_dt = self
             .params
             .initial_step(self.dim, speed, self.params.gravity.abs());
@@ -642,18 +648,25 @@ impl Scene {
         Ok(particles)
     }
 
-    /// The hydrostatic initial density of a continuity-density column or dam break.
+    /// The hydrostatic initial state of a column or a dam break: the density of a
+    /// continuity-density run, and the pressure `rho0 g (H - y)` an implicit solver starts
+    /// its first solve from (its warm start; WCSPH computes its pressure from the density).
     fn set_initial_density<V: Vector>(&self, particles: &mut Particles<V>) {
-        let hydrostatic = self.params.density == DensityFormulation::Continuity
-            && self.initial_density == InitialDensity::Hydrostatic
+        let hydrostatic = self.initial_density == InitialDensity::Hydrostatic
             && matches!(self.geometry, Geometry::Column(_) | Geometry::DamBreak(_));
-        if !hydrostatic {
+        let continuity = self.params.density == DensityFormulation::Continuity;
+        let implicit = self.params.solver.is_implicit();
+        if !hydrostatic || !(continuity || implicit) {
             return;
         }
         let surface = self.geometry.fluid_height();
         for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
             let y = particles.position[i].component(1);
-            particles.density[i] = hydrostatic_density(&self.params, surface, y);
+            if continuity {
+                particles.density[i] = hydrostatic_density(&self.params, surface, y);
+            } else {
+                particles.pressure[i] = self.params.rho0 * self.params.gravity * (surface - y);
+            }
         }
     }
 

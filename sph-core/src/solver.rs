@@ -460,9 +460,9 @@ impl<V: Vector> Solver<V> {
         })
     }
 
-    /// One step of an implicit solver: non-pressure kick, the density solve, drift, and for
-    /// DFSPH the neighbours, densities and divergence-free solve at the new positions (kept
-    /// for the next step).
+    /// One step of an implicit solver: non-pressure kick, the density solve, drift, the
+    /// neighbours and densities of the new positions (kept for the next step), and for DFSPH
+    /// the divergence-free solve on them.
     fn implicit_step(
         &mut self,
         particles: &mut Particles<V>,
@@ -485,10 +485,11 @@ impl<V: Vector> Solver<V> {
             self.non_convergence(params, SolveKind::Density, iterations, density_error)?;
         }
         drift(particles, params, self.grid.periodic_box(), dt);
-        self.forces_current = false;
+        // The neighbours and densities of the new positions, for the blow-up check (a
+        // broken state stops here, before a solve iterates on it) and the next step.
+        self.refresh_implicit(particles, params);
+        check_blow_up(particles, params, self.step + 1, self.time + dt, hint)?;
         let (divergence_iterations, divergence_error) = if params.solver == PressureSolver::Dfsph {
-            check_blow_up(particles, params, self.step + 1, self.time + dt, hint)?;
-            self.refresh_implicit(particles, params);
             self.implicit_stage(particles, params, Stage::Divergence(dt))
         } else {
             (0, 0.0)
@@ -500,7 +501,9 @@ impl<V: Vector> Solver<V> {
         }
         self.step += 1;
         self.time += dt;
-        check_blow_up(particles, params, self.step, self.time, hint)?;
+        if params.solver == PressureSolver::Dfsph {
+            check_blow_up(particles, params, self.step, self.time, hint)?;
+        }
         Ok(StepReport {
             step: self.step,
             dt,

@@ -8,9 +8,10 @@
 //! - divergence-free: `e_i = dt max(0, R_i(v))` (the compression one more step of the
 //!   current divergence would make),
 //!
-//! and the increment `dp_i = omega e_i / (dt^2 D_i)` that removes it locally (with form A,
-//! `dp_i/rho_i = kappa_i`, the paper's stiffness: `kappa_i = e_i alpha_i / dt^2`, eq. 9 and
-//! 12); the correction is `v_i += dt a^p_i(dp)`. It repeats until the mean of `e_i/rho0` is at
+//! and the increment `dp_i = omega e_i / (dt^2 D_i)` that removes it locally (with form A and
+//! omega = 1, `dp_i/rho_i = kappa_i`, the paper's stiffness `kappa_i = e_i alpha_i / dt^2`,
+//! eq. 9 and 12; the default omega = 0.5 is SPlisHSPlasH's relaxation of it); the
+//! correction is `v_i += dt a^p_i(dp)`. It repeats until the mean of `e_i/rho0` is at
 //! most the tolerance (after at least 2 sweeps for the density, 1 for the divergence) or the
 //! iteration limit. The pressures of all increments are summed: the density solve's sum is the
 //! step's pressure (`particles.pressure`), and half of each sum warm-starts the same solve of
@@ -22,7 +23,7 @@
 use super::passes::{ImplicitPasses, density_rate, set_pressures};
 use crate::neighbour_list::NeighbourList;
 use crate::pressure::PairPressure;
-use crate::{Kind, Params, Particles, PressureSolver, Vector};
+use crate::{Kind, Params, Particles, Vector};
 use sph_kernels::Kernel;
 
 /// Which of the two solves.
@@ -143,7 +144,7 @@ fn sweep<V: Vector, K: Kernel<V>, P: PairPressure>(
     fluid: usize,
 ) -> f64 {
     let (rho0, dt2) = (params.rho0, dt * dt);
-    let omega = params.pressure_solve.omega(PressureSolver::Dfsph);
+    let omega = params.pressure_solve.relaxation;
     let Particles {
         velocity,
         mass,

@@ -18,7 +18,7 @@
 use super::passes::{ImplicitPasses, density_rate, pressure_acceleration, set_pressures};
 use crate::neighbour_list::NeighbourList;
 use crate::pressure::PairPressure;
-use crate::{Kind, Params, Particles, PressureSolver, Vector};
+use crate::{Kind, Params, Particles, Vector};
 use sph_kernels::Kernel;
 
 /// Solves for the pressure, then applies it: `v += dt a^p`, `acceleration += a^p`, and the
@@ -34,7 +34,7 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
     dt: f64,
 ) -> (u32, f64) {
     let settings = params.pressure_solve;
-    let (rho0, omega, dt2) = (params.rho0, settings.omega(PressureSolver::Iisph), dt * dt);
+    let (rho0, omega, dt2) = (params.rho0, settings.relaxation, dt * dt);
     let fluid = particles.fluid_count();
     let n = particles.len();
     passes.predicted.resize(n, 0.0);

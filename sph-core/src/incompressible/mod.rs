@@ -154,10 +154,11 @@ pub struct PressureSolve {
     pub max_iterations: u32,
     /// DFSPH: iterations the divergence solve takes at most (at least 1; 0 turns it off).
     pub max_divergence_iterations: u32,
-    /// The Jacobi relaxation omega: 0.5 for IISPH (Ihmsen et al. 2014); DFSPH's own update
-    /// (Bender & Koschier 2017) is omega = 1. `None`: the solver's.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub relaxation: Option<f64>,
+    /// The Jacobi relaxation omega in (0, 1], default 0.5 for both solvers: IISPH's
+    /// (Ihmsen et al. 2014), and SPlisHSPlasH's for both DFSPH solves since 2022. DFSPH's
+    /// paper update is omega = 1: with it the example 2D dam break blew up at t = 0.28 s (a
+    /// spray particle at 274 m/s after the impact), with 0.5 it runs to its end.
+    pub relaxation: f64,
     /// What a solve that does not converge does.
     pub on_non_convergence: OnNonConvergence,
 }
@@ -170,19 +171,9 @@ impl Default for PressureSolve {
             min_iterations: 2,
             max_iterations: 100,
             max_divergence_iterations: 100,
-            relaxation: None,
+            relaxation: 0.5,
             on_non_convergence: OnNonConvergence::Error,
         }
-    }
-}
-
-impl PressureSolve {
-    /// The relaxation of `solver`'s Jacobi update.
-    pub fn omega(&self, solver: PressureSolver) -> f64 {
-        self.relaxation.unwrap_or(match solver {
-            PressureSolver::Iisph => 0.5,
-            _ => 1.0,
-        })
     }
 }
 
