@@ -209,3 +209,151 @@ fn diagonal<V: Vector, K: Kernel<V>, P: PairPressure>(
     });
     e.dot(g) + mass[i] * squares
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::forces::ForcePasses;
+    use crate::neighbours::NeighbourGrid;
+    use crate::pressure::{
+        DensityWeightedPair, MeanPressurePair, NonConservativePair, PressureSumPair,
+    };
+    use crate::{PressureForm, Scene};
+    use glam::{DVec2, DVec3};
+    use sph_kernels::{KernelSet, KernelSetVisitor};
+
+    /// A small column in its tank (cubic spline, h = 2 dx, lattice mass): 8 x 6 fluid
+    /// particles in 2D, 4 x 4 x 3 in 3D, with two layers of walls below and beside them.
+    fn column<V: Vector>() -> (Particles<V>, f64) {
+        let (width, dx) = if V::DIM == 2 {
+            ("[0.08]", 0.01)
+        } else {
+            ("[0.08, 0.08]", 0.02)
+        };
+        let scene = Scene::from_toml_str(&format!(
+            "dim = {}\nspacing = {dx}\nend_time = 1.0\n[geometry]\nkind = \"column\"\n\
+             width = {width}\nheight = 0.06\n[params]\nh = {}\nrho0 = 1000.0\n\
+             sound_speed = 20.0\nkernel_set = \"cubic\"\n\
+             time_step = {{ kind = \"adaptive\", max_dt = 1e-3 }}\n",
+            V::DIM,
+            2.0 * dx
+        ))
+        .unwrap();
+        (scene.build::<V>().unwrap(), scene.params.h)
+    }
+
+    /// For every fluid particle i: `-R_i(a^p)/delta`, the measured diagonal, for a pressure
+    /// delta on particle i alone, from the two passes the solvers iterate; the diagonal
+    /// `D_i` of [`ImplicitPasses::prepare`]; and `-R_i(u)/delta` with `u` the pressure
+    /// acceleration of particle i alone (its neighbours' response left out).
+    struct Measured<'a, V> {
+        particles: &'a mut Particles<V>,
+        form: PressureForm,
+    }
+
+    impl<V: Vector> KernelSetVisitor<V> for Measured<'_, V> {
+        type Output = Vec<[f64; 3]>;
+        fn visit<S: KernelSet<V>>(self, set: S) -> Vec<[f64; 3]> {
+            match self.form {
+                PressureForm::DensityWeighted => measure(&set, DensityWeightedPair, self.particles),
+                PressureForm::MeanPressure => measure(&set, MeanPressurePair, self.particles),
+                PressureForm::PressureSum => measure(&set, PressureSumPair, self.particles),
+                PressureForm::NonConservative => measure(&set, NonConservativePair, self.particles),
+            }
+        }
+    }
+
+    fn measure<V: Vector, S: KernelSet<V>, P: PairPressure>(
+        set: &S,
+        form: P,
+        particles: &mut Particles<V>,
+    ) -> Vec<[f64; 3]> {
+        let mut grid = NeighbourGrid::new(set.support());
+        grid.build(&particles.position);
+        let mut forces = ForcePasses::default();
+        forces.find_neighbours(&grid, particles);
+        forces.density(&set.density(), particles);
+        let (list, k) = (&forces.lists().fluid, &set.pressure());
+        let mut passes = ImplicitPasses::default();
+        passes.prepare(list, k, form, particles);
+        let Particles {
+            mass,
+            density,
+            kind,
+            ..
+        } = &*particles;
+        // A pressure of the size the dam break's solves find (rho0 g H ~ 8e3 Pa).
+        let delta = 1e4;
+        (0..particles.len())
+            .filter(|&i| kind[i] == Kind::Fluid)
+            .map(|i| {
+                set_pressures(&mut passes.factors, form, density, |j| {
+                    if j == i { delta } else { 0.0 }
+                });
+                let a: Vec<V> = (0..particles.len())
+                    .map(|j| match kind[j] {
+                        Kind::Fluid => {
+                            pressure_acceleration(list, k, form, mass, kind, &passes.factors, j)
+                        }
+                        _ => V::ZERO,
+                    })
+                    .collect();
+                let own: Vec<V> = (0..a.len())
+                    .map(|j| if j == i { a[i] } else { V::ZERO })
+                    .collect();
+                [
+                    -density_rate(list, k, mass, kind, &a, i) / delta,
+                    passes.diagonal[i],
+                    -density_rate(list, k, mass, kind, &own, i) / delta,
+                ]
+            })
+            .collect()
+    }
+
+    /// The diagonal's claim (see the module documentation): a pressure p_i on particle i
+    /// alone changes its density rate through the pressure accelerations it gives i and its
+    /// neighbours by `R_i(a^p) = -D_i p_i`, exactly, since both passes are linear in the
+    /// pressures. For every pressure form, on every fluid particle of the column (interior,
+    /// surface, beside the floor and the side walls, whose mirrored pressure enters both
+    /// sides): `D_i` is the measured response to round-off.
+    /// Each side is a sum of at most about 30 terms per neighbour sum (h = 2 dx in 3D) of
+    /// which the largest part, the neighbours' `|gradW|^2` terms, has one sign: a relative
+    /// error of some 30 eps = 7e-15 at most; the bound is 1e-13 (measured up to 8e-16).
+    /// Control: a diagonal that forgets how the neighbours' pressure accelerations change the
+    /// density rate (`e_i . g_i` alone, the own acceleration's part) misses by at least 40 %
+    /// on every particle (measured at least 49 %), far above the bound.
+    fn diagonal_is_the_measured_response<V: Vector>() {
+        for form in PressureForm::ALL {
+            let (mut particles, h) = column::<V>();
+            let rows = sph_kernels::KernelSetName::Cubic.visit::<V, _>(
+                h,
+                Measured {
+                    particles: &mut particles,
+                    form,
+                },
+            );
+            for [measured, diagonal, own] in rows {
+                let error = (measured - diagonal).abs() / diagonal;
+                assert!(
+                    error < 1e-13,
+                    "{}D {form}: D_i = {diagonal:e}, measured {measured:e}: relative error \
+                     {error:e}, above the round-off bound 1e-13",
+                    V::DIM
+                );
+                let missed = (measured - own).abs() / measured;
+                assert!(
+                    missed > 0.4,
+                    "control, {}D {form}: the own-term diagonal {own:e} misses the measured \
+                     {measured:e} by only {missed:.3}",
+                    V::DIM
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_diagonal_is_the_density_rate_response_of_a_lone_pressure() {
+        diagonal_is_the_measured_response::<DVec2>();
+        diagonal_is_the_measured_response::<DVec3>();
+    }
+}
