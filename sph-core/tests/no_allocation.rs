@@ -44,8 +44,9 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 /// A dam break in a walled tank (the walls fix the grid's bounding box), with the particle
-/// arrays re-sorted every 5 steps, symplectic Euler and leapfrog. Control: building a new
-/// solver inside the loop must be counted, proving the counter sees the solver's allocations.
+/// arrays re-sorted every 5 steps, symplectic Euler and leapfrog, and the implicit solvers
+/// IISPH and DFSPH (symplectic Euler only). Control: building a new solver inside the loop
+/// must be counted, proving the counter sees the solver's allocations.
 #[test]
 fn steps_after_the_first_do_not_allocate() {
     let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
@@ -53,10 +54,11 @@ fn steps_after_the_first_do_not_allocate() {
         "",
         "density = \"continuity\"\n density_diffusion = { kind = \"fourtakas\", delta = 0.1 }",
     ];
-    for (integrator, density) in ["symplectic-euler", "leapfrog"]
+    let explicit = ["symplectic-euler", "leapfrog"]
         .into_iter()
-        .flat_map(|i| densities.map(|d| (i, d)))
-    {
+        .flat_map(|i| densities.map(|d| (i, d)));
+    let implicit = ["solver = \"iisph\"", "solver = \"dfsph\""].map(|s| ("symplectic-euler", s));
+    for (integrator, extra) in explicit.chain(implicit) {
         let scene = Scene::from_toml_str(&format!(
             r#"
             dim = 2
@@ -77,7 +79,7 @@ fn steps_after_the_first_do_not_allocate() {
             time_step = {{ kind = "adaptive", max_dt = 1e-3 }}
             integrator = "{integrator}"
             reorder_interval = 5
-            {density}
+            {extra}
             "#
         ))
         .unwrap();
@@ -106,7 +108,7 @@ fn steps_after_the_first_do_not_allocate() {
         let during = ALLOCATIONS.load(Ordering::Relaxed) - before;
         assert_eq!(
             during, 0,
-            "{integrator} {density}: {during} allocations in 50 steps"
+            "{integrator} {extra}: {during} allocations in 50 steps"
         );
 
         let before = ALLOCATIONS.load(Ordering::Relaxed);

@@ -1,5 +1,6 @@
-//! Bit-identical results for any number of threads (with the cell reordering in the loop),
-//! blow-up detection with a stable control, and the typed error of a fixed dt above the bound.
+//! Bit-identical results for any number of threads (with the cell reordering in the loop; WCSPH
+//! and the implicit solvers), blow-up detection with a stable control, and the typed error of
+//! a fixed dt above the bound.
 
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
@@ -203,7 +204,21 @@ fn continuity_density_is_bit_identical_for_any_thread_count() {
     assert_thread_count_does_not_matter::<DVec3>(&format!("{BLOB_3D}{CONTINUITY}"), 61);
 }
 
-/// Control for the two tests above: the comparison does see a change of one ulp.
+/// The implicit solvers on the same dam break (appended `[params]` key), to t = 0.1 s: 101
+/// steps, every one at the 1 ms max_dt since the CFL bound 0.2 h/v_max stays above it below
+/// 8 m/s. IISPH re-sorts at the start of a step, DFSPH after its drift (before its divergence
+/// solve), both in the last step, so the run ends in cell order either way.
+#[test]
+fn the_implicit_solvers_are_bit_identical_for_any_thread_count() {
+    for solver in ["iisph", "dfsph"] {
+        assert_thread_count_does_not_matter::<DVec2>(
+            &format!("{DAM_2D}solver = \"{solver}\"\n"),
+            101,
+        );
+    }
+}
+
+/// Control for the tests above: the comparison does see a change of one ulp.
 #[test]
 fn the_comparison_sees_one_ulp() {
     let scene = scene(DAM_2D);
