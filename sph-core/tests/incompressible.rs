@@ -164,9 +164,10 @@ fn a_column_at_rest_stays_at_rest() {
     assert_at_rest::<DVec3>(&column(3, PressureSolver::Dfsph, 2e-3, COLUMN_SOLVE));
 }
 
-/// Found by the test above at half the step: with max_dt = 1 ms both solvers throw particles
-/// beside the side walls at speeds far above the bound (IISPH 1.47 m/s at t = 0.635 s, about
-/// sqrt(g H); DFSPH 0.62 m/s at t = 0.529 s), while every step reports a converged solve. In
+/// The column at half the step, over 0.7 s. With the walls' mirrored pressure (twice the
+/// own-pressure term, the first wall model) both solvers threw particles beside the side
+/// walls at speeds far above the bound (IISPH 1.47 m/s at t = 0.635 s, about sqrt(g H);
+/// DFSPH 0.62 m/s at t = 0.529 s), while every step reported a converged solve. In
 /// IISPH's run the column's kinetic energy grows from 0.05 to 1.9 J/m between t = 0.60 and
 /// 0.636 s while its centre of mass rises: energy from the solver, not from gravity. The
 /// growth follows steps whose solve takes many iterations (35 to 61) after runs of
@@ -174,8 +175,9 @@ fn a_column_at_rest_stays_at_rest() {
 /// beside the walls (the hydrostatic pressure at the floor is 2.5 kPa) and local densities
 /// up to 1.4 % above rho0 while the mean stays below 0.1 %. It is the same with
 /// `reorder_interval = 0` (bit for bit) and gone with density_tolerance = 1e-4 (0.16 m/s).
+/// With the walls' term from the fluid particle's own pressure only (Akinci's factor 1, a
+/// constraint force) both stay below the bound: 0.38 m/s at most, in the first 0.06 s.
 #[test]
-#[ignore = "solver defect: at max_dt = 1 ms a column at rest reaches 1.47 m/s (IISPH) and 0.62 m/s (DFSPH) beside its side walls"]
 fn a_column_at_rest_stays_at_rest_at_a_1_ms_step() {
     for solver in IMPLICIT {
         let mut scene = column(2, solver, 1e-3, COLUMN_SOLVE);

@@ -30,17 +30,20 @@
 //! **Walls.** The wall particles are the same full layers as in WCSPH (one support radius,
 //! on the fluid's lattice, with the fluid's mass), so they enter the summed density as
 //! `m_w W`, and a near-wall particle's density is complete without Akinci's boundary volumes
-//! `psi_b`. Their pressure is **mirrored**: in the pair with fluid particle i a wall has
-//! `p_w = p_i`, `rho_w = rho_i` (Akinci et al. 2012), so its pair coefficient is
-//! `C(p_i, rho_i; p_i, rho_i)`, `2 p_i/rho_i^2` for form A. Mirroring keeps the solve's
-//! unknowns the fluid's pressures only (Adami's extrapolation, which WCSPH uses, would make
-//! every wall pressure a further unknown with a source term of its own), and the factor 2
-//! of full layers is what makes a uniform pressure exert no force near a wall (the lattice
-//! sum `sum_j m_j gradW_ij` over fluid and walls is about zero); Akinci's and SPlisHSPlasH's
-//! factor 1 belongs to a single layer of volume-weighted boundary samples. The price: the
-//! wall pressure does not rise with depth across the wall layers, so the hydrostatic
-//! pressure of the first fluid layers is carried by the density constraint, not by an
-//! extrapolated profile (the hydrostatic check measures it).
+//! (the wall masses play the part of Akinci's `psi_b = rho0 V_b`). Walls carry no density
+//! constraint of their own, so the pressure force between fluid particle i and a wall is the
+//! part of the pair term that comes from i's own pressure: `C(p_i, rho_i; 0, rho_i)`,
+//! `p_i/rho_i^2` for form A (Akinci et al. 2012, "Versatile rigid-fluid coupling for
+//! incompressible SPH", eq. 9; SPlisHSPlasH's factor 1). This is the constraint force
+//! `-lambda_i grad_i rho_i`, so the solve's operator stays the divergence of its own gradient,
+//! and the walls keep the solve's unknowns the fluid's pressures only (Adami's extrapolation,
+//! which WCSPH uses, would make every wall pressure a further unknown). A mirrored pressure
+//! (`p_w = p_i`, `rho_w = rho_i`, twice the term) was tried first: it is not a constraint
+//! force, and a 2D column at rest at a 1 ms step gained energy from it (IISPH reached 0.88 m/s
+//! at t = 0.68 s, DFSPH 0.62 m/s; with factor 1 both stay below 0.39 m/s). The price: the wall
+//! pressure does not rise with depth across the wall layers as Adami's does, so the
+//! hydrostatic pressure of the first fluid layers is carried by the density constraint (the
+//! solvers check measures the column's pressure error per region).
 //!
 //! **Errors.** The density error is the mean over the fluid of
 //! `max(0, rho_pred - rho0)/rho0`: compression only, since a free surface may expand

@@ -1,5 +1,5 @@
 //! The passes both implicit solvers share (see the [module documentation](super)): the
-//! density rate of a vector field, the pressure acceleration with mirrored walls, the
+//! density rate of a vector field, the pressure acceleration with its wall term, the
 //! diagonal, and the mean error of a sweep.
 
 use crate::neighbour_list::{CHUNK, NeighbourList};
@@ -152,8 +152,9 @@ pub(super) fn density_rate<V: Vector, K: Kernel<V>>(
     rate
 }
 
-/// `a_i = -sum_j m_j C_ij gradW_ij` from the factors, a wall taking particle i's own factor
-/// and density (mirrored pressure).
+/// `a_i = -sum_j m_j C_ij gradW_ij` from the factors; for a wall j only the part of `C_ij`
+/// from particle i's own pressure, `C(F_i, 1/rho_i; 0, 1/rho_i)` (see the [module
+/// documentation](super)).
 #[inline]
 pub(super) fn pressure_acceleration<V: Vector, K: Kernel<V>, P: PairPressure>(
     list: &NeighbourList<V>,
@@ -170,7 +171,7 @@ pub(super) fn pressure_acceleration<V: Vector, K: Kernel<V>, P: PairPressure>(
         let [f_j, inv_j] = if kind[j] == Kind::Fluid {
             factors[j]
         } else {
-            [f_i, inv_i]
+            [0.0, inv_i]
         };
         let grad = k.grad_w_at(r_ij, r2.sqrt());
         a -= grad * (mass[j] * form.coefficient(f_i, inv_i, f_j, inv_j));
@@ -204,7 +205,7 @@ fn diagonal<V: Vector, K: Kernel<V>, P: PairPressure>(
             e += weighted * form.coefficient(unit, inv_i, 0.0, inv_j);
             squares += mass[j] * form.coefficient(0.0, inv_j, unit, inv_i) * grad.length_squared();
         } else {
-            e += weighted * form.coefficient(unit, inv_i, unit, inv_i);
+            e += weighted * form.coefficient(unit, inv_i, 0.0, inv_i);
         }
     });
     e.dot(g) + mass[i] * squares
@@ -314,7 +315,7 @@ mod tests {
     /// alone changes its density rate through the pressure accelerations it gives i and its
     /// neighbours by `R_i(a^p) = -D_i p_i`, exactly, since both passes are linear in the
     /// pressures. For every pressure form, on every fluid particle of the column (interior,
-    /// surface, beside the floor and the side walls, whose mirrored pressure enters both
+    /// surface, beside the floor and the side walls, whose pressure term enters both
     /// sides): `D_i` is the measured response to round-off.
     /// Each side is a sum of at most about 30 terms per neighbour sum (h = 2 dx in 3D) of
     /// which the largest part, the neighbours' `|gradW|^2` terms, has one sign: a relative
