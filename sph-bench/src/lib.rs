@@ -1,6 +1,7 @@
 //! Shared, seeded inputs for the sph-lab benchmarks, so that runs compare, the passes and
 //! peers the benchmarks time, and the bench report's parts.
 
+pub mod bench_filter;
 mod block_points;
 pub mod collapse;
 pub mod density_error;
@@ -9,6 +10,9 @@ pub mod pairs;
 pub mod report;
 #[cfg(feature = "peers")]
 pub mod salva;
+pub mod solve_tally;
+pub mod solver_block;
+pub mod step_window;
 
 pub use block_points::BlockPoints;
 
@@ -23,6 +27,20 @@ pub fn workspace_path(relative: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
         .map_or_else(|| PathBuf::from(relative), |root| root.join(relative))
+}
+
+/// criterion's output folder, found as criterion 0.8 finds it: `$CRITERION_HOME`, else
+/// `$CARGO_TARGET_DIR/criterion`, else the workspace's `target/criterion` (where `cargo
+/// metadata` puts it by default). The bench report reads it; the `solver_step` benchmarks
+/// write their window records into it ([`step_window`]).
+pub fn criterion_folder() -> PathBuf {
+    if let Some(home) = std::env::var_os("CRITERION_HOME") {
+        PathBuf::from(home)
+    } else if let Some(target) = std::env::var_os("CARGO_TARGET_DIR") {
+        PathBuf::from(target).join("criterion")
+    } else {
+        workspace_path("target/criterion")
+    }
 }
 
 /// The seed of every benchmark input.
