@@ -7,19 +7,27 @@
 //! records the fluid's [`DensityError`]; the run's error is the time mean of the instants'
 //! means and the largest of their maxima ([`DensityErrorHistory`]).
 //!
-//! - **ours** ([`run_ours`]): `sph_core::Solver` at the scene's adaptive step, the CFL bound
-//!   `dt = 0.2 h / (c + v_max)` (c = 10 sqrt(2 g H), which keeps the compression near 1 %).
-//!   rho is the solver's own summation density of the last step.
-//! - **salva DFSPH** ([`run_salva`], feature `peers`): a fixed dt (salva has no CFL step),
-//!   rho recomputed as salva-bench does ([`crate::salva`]).
+//! - **ours** ([`run_ours`]): `sph_core::Solver` at the scene's adaptive step. WCSPH (`ours`)
+//!   at the CFL bound `dt = 0.2 h / (c + v_max)` (c = 10 sqrt(2 g H), which keeps the
+//!   compression near 1 %); IISPH and DFSPH (`ours-iisph`, `ours-dfsph`) with the settings of
+//!   [`solver_block`](crate::solver_block): a mean compression of 0.1 %, at
+//!   `dt = 0.2 h / v_max` up to 5 ms, and their iterations per step and capped solves
+//!   counted ([`SolveSummary`]). rho is the solver's own summation density of the last step
+//!   (for WCSPH and IISPH at the positions the step started from, for DFSPH at those it
+//!   ended at).
+//! - **salva DFSPH and IISPH** ([`run_salva`], feature `peers`): a fixed dt (salva has no
+//!   CFL step), rho recomputed as salva-bench does ([`crate::salva`]); salva does not report
+//!   its iterations.
 //!
 //! A run whose fluid passes the scene's blow-up speed `6 sqrt(2 g H)` (ours: any
 //! [`StepError`](sph_core::StepError)) stops there and is recorded with its reason.
 
 use crate::density_error::{DensityError, DensityErrorHistory};
+use crate::solve_tally::{SolveSummary, SolveTally};
+use crate::solver_block::{ours, solver_block_scene};
 use sph_core::glam::DVec3;
 use sph_core::io::{OutputError, write_atomically};
-use sph_core::{Kind, Solver};
+use sph_core::{Kind, PressureSolver, Solver};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -29,7 +37,7 @@ pub const SAMPLE_INTERVAL: f64 = 5e-3;
 /// One run of the collapse: a row of `bench_collapse.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CollapseRun {
-    /// `ours` or a peer's variant name (`salva-dfsph`).
+    /// `ours` (WCSPH), `ours-iisph`, `ours-dfsph` or a peer's variant name (`salva-dfsph`).
     pub solver: String,
     /// Fluid particles.
     pub n_fluid: usize,
@@ -51,6 +59,8 @@ pub struct CollapseRun {
     pub max_speed: f64,
     /// `ok`, or why the run stopped early.
     pub outcome: String,
+    /// What our implicit solves did (`None` for WCSPH and the peers).
+    pub solve: Option<SolveSummary>,
 }
 
 impl CollapseRun {
@@ -67,8 +77,11 @@ impl CollapseRun {
 
 /// The columns of `bench_collapse.csv`: the issue's, the boundary count, both density
 /// measures ([`DensityError`]: `*_density_error` is |rho/rho0 - 1|, `*_compression` is
-/// max(rho/rho0 - 1, 0)), the final maximum speed and the outcome.
-pub const CSV_COLUMNS: [&str; 16] = [
+/// max(rho/rho0 - 1, 0)), the final maximum speed and the outcome; then our implicit
+/// solvers' [`SolveSummary`] (empty for WCSPH and the peers): iterations per step of the
+/// density and the divergence solve, the most iterations of one solve, the steps whose solve
+/// was capped above its tolerance, and the solver's own mean predicted compression.
+pub const CSV_COLUMNS: [&str; 21] = [
     "solver",
     "n_fluid",
     "n_boundary",
@@ -85,12 +98,20 @@ pub const CSV_COLUMNS: [&str; 16] = [
     "max_compression",
     "max_speed",
     "outcome",
+    "iterations_per_step",
+    "divergence_iterations_per_step",
+    "max_iterations",
+    "non_converged_steps",
+    "solver_density_error",
 ];
 
 impl CollapseRun {
     /// The run's fields in the order of [`CSV_COLUMNS`].
-    fn record(&self) -> [String; 16] {
+    fn record(&self) -> [String; 21] {
         let d = self.density;
+        let solve = |field: fn(&SolveSummary) -> String| {
+            self.solve.as_ref().map_or_else(String::new, field)
+        };
         [
             self.solver.clone(),
             self.n_fluid.to_string(),
@@ -108,6 +129,11 @@ impl CollapseRun {
             format!("{:.6}", d.max_compression),
             format!("{:.4}", self.max_speed),
             self.outcome.clone(),
+            solve(|s| format!("{:.3}", s.iterations_per_step)),
+            solve(|s| format!("{:.3}", s.divergence_iterations_per_step)),
+            solve(|s| s.max_iterations.to_string()),
+            solve(|s| s.non_converged_steps.to_string()),
+            solve(|s| format!("{:.3e}", s.mean_density_error)),
         ]
     }
 }
@@ -145,6 +171,13 @@ pub struct CollapseRecord {
     pub max_compression: f64,
     /// `ok` or why the run stopped.
     pub outcome: String,
+    /// Our implicit solvers' mean density-solve iterations per step (empty otherwise, and in
+    /// files written before the implicit solvers).
+    #[serde(default)]
+    pub iterations_per_step: Option<f64>,
+    /// Their steps with a capped solve.
+    #[serde(default)]
+    pub non_converged_steps: Option<u64>,
 }
 
 /// Reads a `bench_collapse.csv` written by [`write_csv`].
@@ -194,30 +227,41 @@ impl<'a> RunClock<'a> {
     }
 }
 
-/// Our solver on `block_scene(3, n)` from rest to `end_time` (s) on `threads` threads, at
-/// the scene's adaptive CFL step, calling `progress` with the simulated time after each step.
+/// Our `solver` on [`solver_block_scene(3, n, solver)`](solver_block_scene) from rest to
+/// `end_time` (s) on `threads` threads, at the scene's adaptive CFL step, calling `progress`
+/// with the simulated time after each step.
 ///
 /// # Panics
 /// If the block scene does not build (it is fixed and tested, so this is a bug).
-pub fn run_ours(n: usize, end_time: f64, threads: usize, progress: OnStep<'_>) -> CollapseRun {
-    let scene = crate::block_scene(3, n);
+pub fn run_ours(
+    solver: PressureSolver,
+    n: usize,
+    end_time: f64,
+    threads: usize,
+    progress: OnStep<'_>,
+) -> CollapseRun {
+    let scene = solver_block_scene(3, n, solver);
     let params = scene.run_params();
     let mut particles = scene
         .build::<DVec3>()
         .unwrap_or_else(|e| panic!("benchmark block n = {n}: {e}"));
-    let mut solver =
+    let mut stepper =
         Solver::<DVec3>::new(&params).unwrap_or_else(|e| panic!("benchmark block n = {n}: {e}"));
     let mut clock = RunClock::new(progress);
+    let mut tally = SolveTally::default();
     let mut outcome = String::from("ok");
     crate::thread_pool(threads).install(|| {
-        while solver.time() < end_time {
-            if let Err(error) = clock.time(|| solver.step(&mut particles, &params)) {
-                outcome = format!("stopped: {error}");
-                break;
+        while stepper.time() < end_time {
+            match clock.time(|| stepper.step(&mut particles, &params)) {
+                Ok(report) => report.solve.iter().for_each(|s| tally.add(s)),
+                Err(error) => {
+                    outcome = format!("stopped: {error}");
+                    break;
+                }
             }
             let fluid = (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid);
             let ratios = || fluid.map(|i| particles.density[i] / params.rho0).collect();
-            clock.after_step(solver.time(), ratios);
+            clock.after_step(stepper.time(), ratios);
         }
     });
     let max_speed = (0..particles.len())
@@ -225,20 +269,37 @@ pub fn run_ours(n: usize, end_time: f64, threads: usize, progress: OnStep<'_>) -
         .map(|i| particles.velocity[i].length())
         .fold(0.0, f64::max);
     CollapseRun {
-        solver: "ours".into(),
+        solver: ours(solver),
         n_fluid: particles.fluid_count(),
         n_boundary: particles.len() - particles.fluid_count(),
         threads,
-        dt_rule: format!(
-            "adaptive: CFL dt = {} h / (c + v_max), c = {:.2} m/s",
-            params.cfl, params.sound_speed
-        ),
-        steps: solver.steps(),
-        simulated_seconds: solver.time(),
+        dt_rule: dt_rule(&params),
+        steps: stepper.steps(),
+        simulated_seconds: stepper.time(),
         wall_seconds: clock.stepping.as_secs_f64(),
         density: clock.history.summary(),
         max_speed,
         outcome,
+        solve: tally.summary(),
+    }
+}
+
+/// How our adaptive step is chosen with `params`.
+fn dt_rule(params: &sph_core::Params) -> String {
+    let max_dt = match params.time_step {
+        sph_core::TimeStep::Adaptive { max_dt, .. } => max_dt,
+        sph_core::TimeStep::Fixed { dt, .. } => dt,
+    };
+    if params.solver.is_implicit() {
+        format!(
+            "adaptive: CFL dt = {} h / v_max up to {max_dt:e} s, mean compression tolerance {:e}",
+            params.cfl, params.pressure_solve.density_tolerance
+        )
+    } else {
+        format!(
+            "adaptive: CFL dt = {} h / (c + v_max), c = {:.2} m/s",
+            params.cfl, params.sound_speed
+        )
     }
 }
 
@@ -287,6 +348,7 @@ pub fn run_salva(
         density: clock.history.summary(),
         max_speed: block.max_speed(),
         outcome,
+        solve: None,
     }
 }
 
@@ -296,7 +358,7 @@ mod tests {
 
     #[test]
     fn a_short_collapse_of_ours_is_timed_sampled_and_read_back() {
-        let run = run_ours(6, 0.02, 1, &mut |_| {});
+        let run = run_ours(PressureSolver::Wcsph, 6, 0.02, 1, &mut |_| {});
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bench_collapse.csv");
         write_csv(&path, std::slice::from_ref(&run)).unwrap();
@@ -309,16 +371,85 @@ mod tests {
         assert_eq!(run.outcome, "ok");
         assert_eq!(run.n_fluid, 216);
         assert!(run.simulated_seconds >= 0.02 && run.steps > 0, "{run:?}");
-        // dt is the CFL bound 0.2 h / (c + v) with c = 10 sqrt(2 g H) = 7.67 m/s at
-        // H = 0.12 m: at most 0.2 * 0.04 / 7.67 = 1.04e-3 s.
-        assert!(run.mean_dt() <= 1.05e-3, "mean dt {}", run.mean_dt());
+        // dt is the CFL bound 0.2 h / (c + v) with c = 10 sqrt(2 g H) = 15.3 m/s at
+        // H = 0.12 m: at most 0.2 * 0.04 / 15.3 = 5.2e-4 s.
+        assert!(run.mean_dt() <= 5.25e-4, "mean dt {}", run.mean_dt());
         assert!(run.wall_seconds > 0.0);
         // 4 samples in 0.02 s; the fluid is compressed by about its hydrostatic
-        // (rho0 g H / c^2 = 2 %) at the bottom, well below 10 %, and above zero.
+        // (rho0 g H / c^2 = 0.5 %) at the bottom, well below 10 %, and above zero.
         assert!(
             run.density.max_compression > 0.0 && run.density.max_compression < 0.1,
             "{:?}",
             run.density
         );
+        // WCSPH has no solve: its solve columns are empty.
+        assert_eq!(run.solve, None);
+        assert_eq!(record.iterations_per_step, None);
+    }
+
+    #[test]
+    fn an_implicit_collapse_counts_its_iterations() {
+        let run = run_ours(PressureSolver::Dfsph, 6, 0.02, 1, &mut |_| {});
+        assert_eq!(
+            (run.solver.as_str(), run.outcome.as_str()),
+            ("ours-dfsph", "ok")
+        );
+        // At rest the flow bound is infinite and dt is max_dt = 5 ms: the 0.02 s take about
+        // 4 steps, where WCSPH's acoustic bound of 5.2e-4 s (the test above) needs 39.
+        assert!(run.mean_dt() > 2.0 * 5.25e-4, "mean dt {}", run.mean_dt());
+        let solve = run.solve.expect("DFSPH's solves are counted");
+        // Every density solve takes at least min_iterations = 2, the divergence solve 1.
+        assert!(solve.iterations_per_step >= 2.0, "{solve:?}");
+        assert!(solve.divergence_iterations_per_step >= 1.0, "{solve:?}");
+        assert!(f64::from(solve.max_iterations) >= solve.iterations_per_step);
+        // The tolerance 1e-3 bounds the solver's error wherever the solve converged.
+        assert_eq!(solve.non_converged_steps, 0, "{solve:?}");
+        assert!(solve.mean_density_error <= 1e-3, "{solve:?}");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bench_collapse.csv");
+        write_csv(&path, std::slice::from_ref(&run)).unwrap();
+        let record = &read_csv(&path).unwrap()[0];
+        let read = record.iterations_per_step.expect("the column is filled");
+        // Written with 3 decimals.
+        assert!((read - solve.iterations_per_step).abs() <= 5e-4, "{read}");
+        assert_eq!(record.non_converged_steps, Some(0));
+    }
+
+    /// Copies the CSV `from` to `to` with only the columns whose names `keep` accepts.
+    fn copy_columns(from: &Path, to: &Path, keep: impl Fn(&str) -> bool) {
+        let mut reader = csv::Reader::from_path(from).unwrap();
+        let headers = reader.headers().unwrap().clone();
+        let kept: Vec<usize> = (0..headers.len()).filter(|&i| keep(&headers[i])).collect();
+        let mut writer = csv::Writer::from_path(to).unwrap();
+        writer
+            .write_record(kept.iter().map(|&i| &headers[i]))
+            .unwrap();
+        for row in reader.records() {
+            let row = row.unwrap();
+            writer.write_record(kept.iter().map(|&i| &row[i])).unwrap();
+        }
+        writer.flush().unwrap();
+    }
+
+    #[test]
+    fn a_csv_without_the_solve_columns_still_reads() {
+        let run = run_ours(PressureSolver::Dfsph, 4, 0.01, 1, &mut |_| {});
+        let dir = tempfile::tempdir().unwrap();
+        let (path, old) = (dir.path().join("new.csv"), dir.path().join("old.csv"));
+        write_csv(&path, std::slice::from_ref(&run)).unwrap();
+        // bench_collapse.csv as written before the implicit solvers: the first 16 columns.
+        copy_columns(&path, &old, |name| CSV_COLUMNS[..16].contains(&name));
+        let records = read_csv(&old).unwrap();
+        assert_eq!(records.len(), 1);
+        let record = &records[0];
+        assert_eq!(
+            (record.iterations_per_step, record.non_converged_steps),
+            (None, None)
+        );
+        assert_eq!(record.steps, run.steps);
+        // Control: a file without one of the older columns is refused.
+        let broken = dir.path().join("broken.csv");
+        copy_columns(&path, &broken, |name| name != "steps");
+        assert!(read_csv(&broken).is_err());
     }
 }

@@ -1,6 +1,7 @@
-//! `collapse`: wall time per simulated second of the 3D block collapse, ours at its CFL step
-//! and salva3d's DFSPH at a fixed stable dt, on 2 threads (issue 13's user measure; see
-//! [`sph_bench::collapse`]). Writes `data/results/bench_collapse.csv` atomically.
+//! `collapse`: wall time per simulated second of the 3D block collapse, our WCSPH, IISPH and
+//! DFSPH at their CFL steps and salva3d's DFSPH and IISPH at fixed stable steps, on 2 threads
+//! (issue 13's user measure, with issue 14's solvers; see [`sph_bench::collapse`]). Writes
+//! `data/results/bench_collapse.csv` (or `--out DIR/results/`) atomically.
 //!
 //! ```text
 //! cargo run --release -p sph-bench --features report,peers --bin collapse   # ours and salva
@@ -9,24 +10,30 @@
 //! ```
 //!
 //! The defaults, n = 30 (27,000 fluid particles) and T = 0.2 s (0.8 sqrt(H/g): the block
-//! is collapsing, its front near the sqrt(2 g H) plateau, max |v| about 3 m/s), take under
-//! 2 minutes on the 2 shared cores (15 s ours, 85 s salva at its two steps): long enough
-//! that neither solver's start-up counts, large enough that the per-particle costs are those
-//! of the 27k-64k range, and short enough to rerun with every bench report.
+//! is collapsing, its front near the sqrt(2 g H) plateau, max |v| about 3 m/s), take about
+//! 4 minutes on the 2 shared cores (15 s our WCSPH, about 20 s each of our implicit solvers,
+//! 40 s each salva run): long enough that neither solver's start-up counts, large enough
+//! that the per-particle costs are those of the 27k-64k range, and short enough to rerun
+//! with every bench report.
 
 use anyhow::Context;
 use clap::Parser;
 use sph_bench::collapse::{CollapseRun, run_ours, write_csv};
+use sph_bench::solve_tally::SolveSummary;
+use sph_bench::solver_block::ours;
 use sph_bench::workspace_path;
+use sph_core::PressureSolver;
 use sph_core::io::ensure_folder;
 use sph_verify::progress::Progress;
 use std::path::PathBuf;
 
-/// salva's default fixed steps (s) and the rule each was found by, measured with
-/// `--salva-dt 5e-4,7e-4,1e-3,1.5e-3,2e-3,2.5e-3,3e-3` at the default n and time (salva's
-/// default `max_density_error` throughout; max compression 0.50, 1.06-1.09, 2.4, 4.1, 6.7 % at
-/// 0.5 to 2 ms, ours 0.85 % at its CFL step; salva's parallel sums vary in the last digits). The first is the issue's measure (the dt each
-/// solver needs for about 1 % density error), the second salva at its largest stable dt.
+/// salva's default fixed steps (s) and the rule each was found by, measured with salva's
+/// DFSPH and `--salva-dt 5e-4,7e-4,1e-3,1.5e-3,2e-3,2.5e-3,3e-3` at the default n and time
+/// (salva's default `max_density_error` throughout; max compression 0.50, 1.06-1.09, 2.4,
+/// 4.1, 6.7 % at 0.5 to 2 ms, ours 0.85 % at its CFL step; salva's parallel sums vary in the
+/// last digits). The first is the issue's measure (the dt each solver needs for about 1 %
+/// density error), the second salva at its largest stable dt. salva's IISPH runs at the same
+/// two steps.
 #[cfg(feature = "peers")]
 const SALVA_STEPS: [(f64, &str); 2] = [
     (
@@ -39,7 +46,7 @@ const SALVA_STEPS: [(f64, &str); 2] = [
     ),
 ];
 
-/// Wall time per simulated second of the 3D block collapse, ours against salva3d's DFSPH.
+/// Wall time per simulated second of the 3D block collapse, ours against salva3d's.
 #[derive(Debug, Parser)]
 #[command(version)]
 struct Args {
@@ -83,12 +90,13 @@ fn main() -> anyhow::Result<()> {
         .join("results");
     ensure_folder(&folder)?;
 
-    let mut runs = vec![run_ours(
-        args.n,
-        args.time,
-        args.threads,
-        &mut bar("ours", args.time),
-    )];
+    let mut runs: Vec<CollapseRun> = PressureSolver::ALL
+        .into_iter()
+        .map(|solver| {
+            let mut progress = bar(&ours(solver), args.time);
+            run_ours(solver, args.n, args.time, args.threads, &mut progress)
+        })
+        .collect();
     runs.extend(salva_runs(&args)?);
 
     let path = folder.join("bench_collapse.csv");
@@ -112,23 +120,21 @@ fn salva_runs(args: &Args) -> anyhow::Result<Vec<CollapseRun>> {
             .map(|&(dt, rule)| (dt, rule.to_owned()))
             .collect(),
     };
-    let mut runs = Vec::new();
-    for (dt, dt_rule) in steps {
+    for &(dt, _) in &steps {
         anyhow::ensure!(
             dt > 0.0 && dt < args.time,
             "--salva-dt {dt} must be positive and below --time {}",
             args.time
         );
-        let mut progress = bar(&format!("salva {dt:e} s"), args.time);
-        let run = run_salva(
-            SalvaSolver::Dfsph,
-            args.n,
-            args.time,
-            dt,
-            args.threads,
-            &mut progress,
-        );
-        runs.push(CollapseRun { dt_rule, ..run });
+    }
+    let mut runs = Vec::new();
+    for solver in SalvaSolver::ALL {
+        for (dt, dt_rule) in &steps {
+            let mut progress = bar(&format!("{} {dt:e} s", solver.variant()), args.time);
+            let run = run_salva(solver, args.n, args.time, *dt, args.threads, &mut progress);
+            let dt_rule = dt_rule.clone();
+            runs.push(CollapseRun { dt_rule, ..run });
+        }
     }
     Ok(runs)
 }
@@ -158,12 +164,23 @@ fn bar(label: &str, end_time: f64) -> impl FnMut(f64) + Send + use<> {
 
 fn print_summary(runs: &[CollapseRun]) {
     println!(
-        "{:<12} {:>7} {:>12} {:>6} {:>9} {:>10} {:>13} {:>9}  outcome",
-        "solver", "fluid", "mean dt (s)", "steps", "wall (s)", "wall/sim", "max compr.", "max |v|"
+        "{:<12} {:>7} {:>12} {:>6} {:>9} {:>10} {:>13} {:>9} {:>8} {:>7}  outcome",
+        "solver",
+        "fluid",
+        "mean dt (s)",
+        "steps",
+        "wall (s)",
+        "wall/sim",
+        "max compr.",
+        "max |v|",
+        "iter/st",
+        "capped"
     );
     for run in runs {
+        let solve =
+            |field: fn(&SolveSummary) -> String| run.solve.as_ref().map_or("-".into(), field);
         println!(
-            "{:<12} {:>7} {:>12.3e} {:>6} {:>9.2} {:>10.1} {:>12.2}% {:>9.2}  {}",
+            "{:<12} {:>7} {:>12.3e} {:>6} {:>9.2} {:>10.1} {:>12.2}% {:>9.2} {:>8} {:>7}  {}",
             run.solver,
             run.n_fluid,
             run.mean_dt(),
@@ -172,6 +189,8 @@ fn print_summary(runs: &[CollapseRun]) {
             run.wall_seconds_per_simulated_second(),
             100.0 * run.density.max_compression,
             run.max_speed,
+            solve(|s| format!("{:.2}", s.iterations_per_step)),
+            solve(|s| s.non_converged_steps.to_string()),
             run.outcome
         );
     }

@@ -7,7 +7,7 @@
 //! and the peers for every variant.
 
 use crate::THREADS;
-use crate::report::table::{BenchRow, LIMIT_GROUP, LIMIT_VARIANTS};
+use crate::report::table::{BenchRow, LIMIT_GROUP, LIMIT_VARIANTS, SOLVER_STEP_GROUP, STEP_GROUP};
 use sph_core::kernels::KernelSetName;
 use sph_verify::plot::{LogLogFigure, LogLogPanel, Panel, Series};
 use std::collections::{BTreeMap, BTreeSet};
@@ -27,7 +27,8 @@ enum Part {
     Neighbours,
     /// The engine's density, wall and acceleration passes, with the limit pass.
     Passes,
-    /// The full steps, ours and the peers', with the limit pass.
+    /// The full steps, ours (per kernel set and per pressure solver) and the peers', with the
+    /// limit pass.
     Steps,
 }
 
@@ -49,10 +50,15 @@ impl Part {
             (Self::Neighbours, LIMIT_GROUP) => variant != "grid",
             (_, LIMIT_GROUP) => variant == limit,
             (Self::Neighbours, g) => g.starts_with("neighbour_"),
-            (Self::Steps, g) => g == "step",
-            (Self::Passes, g) => !g.starts_with("neighbour_") && g != "step",
+            (Self::Steps, g) => is_step(g),
+            (Self::Passes, g) => !g.starts_with("neighbour_") && !is_step(g),
         }
     }
+}
+
+/// True for the groups of full steps.
+fn is_step(group: &str) -> bool {
+    group == STEP_GROUP || group == SOLVER_STEP_GROUP
 }
 
 /// True for the rows the plot draws (at any size and thread count).
@@ -189,6 +195,7 @@ mod tests {
                 at("step", "wendland-c2", 2),
                 at("step", "salva-dfsph", 2),
                 at("step", "cubic", 1),
+                at("solver_step", "dfsph", 2),
             ],
             |_, _| None,
         );
@@ -198,9 +205,9 @@ mod tests {
             .iter()
             .map(|p| p.panel.series.iter().map(|s| s.label.as_str()).collect())
             .collect();
-        // No passes were measured and nothing in 2D: two panels. The grid limit pass is the
-        // neighbour_query/grid line, the other kernel sets are left to the CSV, and the one
-        // point of each line is the 2-thread one.
+        // No passes were measured and nothing in 2D: two panels (the solver steps are steps,
+        // not passes). The grid limit pass is the neighbour_query/grid line, the other kernel
+        // sets are left to the CSV, and the one point of each line is the 2-thread one.
         assert_eq!(
             labels,
             [
@@ -209,7 +216,12 @@ mod tests {
                     "neighbour_query grid",
                     "neighbour_query kiddo"
                 ],
-                vec!["limit_pass list", "step cubic", "step salva-dfsph"],
+                vec![
+                    "limit_pass list",
+                    "solver_step dfsph",
+                    "step cubic",
+                    "step salva-dfsph"
+                ],
             ]
         );
         assert!(

@@ -11,9 +11,15 @@
 //!   gives it fewer fluid-wall pairs, so its figure is a slight underestimate);
 //! - `ratio_to_limit = ns_per_particle / limit_pass's` at the same D, n, T, with the limit
 //!   pass over the neighbour list (`list`) if it was measured, else over the grid (`grid`);
-//! - `ratio_to_peer = ns_per_particle / the peer's` at the same D, n, T: `salva-dfsph` for
-//!   `step`, `kiddo` for `neighbour_query` and `neighbour_build`; empty for other groups and
-//!   for the peers' own rows.
+//! - `ratio_to_peer = ns_per_particle / the peer's` at the same D, n, T: `step`/`salva-dfsph`
+//!   for `step` and for `solver_step`'s `wcsph` and `dfsph`, `step`/`salva-iisph` for
+//!   `solver_step`'s `iisph` (salva at its fixed 1 ms step and 5 % tolerance, ours at the CFL
+//!   step and 0.1 %: a cost per step, not per simulated second), `kiddo` for
+//!   `neighbour_query` and `neighbour_build`; empty for other groups and for the peers' own
+//!   rows;
+//! - for the `solver_step` group, the window the step was timed over
+//!   ([`crate::step_window`]): its density and divergence iterations per step and its mean
+//!   dt (s), so that `ns_per_particle / mean_dt` is the cost per simulated second.
 //!
 //! Benchmarks whose function id is not `{variant}-{D}d-{T}t` ([`crate::parse_function_id`])
 //! or whose parameter is not a particle count are left out (and listed by [`measurements`]).
@@ -21,6 +27,7 @@
 use crate::pairs::PairCounts;
 use crate::parse_function_id;
 use crate::report::criterion_estimates::Estimate;
+use crate::step_window::{BenchmarkWindow, WindowRecord, WindowStats};
 use sph_core::io::{OutputError, write_atomically};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -30,15 +37,21 @@ pub const LIMIT_GROUP: &str = "limit_pass";
 /// The limit pass's variants, preferred first.
 pub const LIMIT_VARIANTS: [&str; 2] = ["list", "grid"];
 
+/// The group of the step benchmarks (ours per kernel set, and the peers).
+pub const STEP_GROUP: &str = "step";
+/// The group of our pressure solvers' steps, timed over a window of steps.
+pub const SOLVER_STEP_GROUP: &str = "solver_step";
+
 /// The concepts in report order; other groups follow in name order.
-pub const GROUP_ORDER: [&str; 7] = [
+pub const GROUP_ORDER: [&str; 8] = [
     "neighbour_build",
     "neighbour_query",
     LIMIT_GROUP,
     "density_pass",
     "wall_pass",
     "acceleration_pass",
-    "step",
+    STEP_GROUP,
+    SOLVER_STEP_GROUP,
 ];
 
 /// One benchmark in the id convention of [`crate::function_id`].
@@ -98,24 +111,31 @@ pub struct BenchRow {
     pub ratio_to_limit: Option<f64>,
     /// ns per particle over the peer's, if the group has a peer measured at this D, n, T.
     pub ratio_to_peer: Option<f64>,
+    /// The window of steps the benchmark was timed over (`solver_step` only, once
+    /// [`attach_windows`] has found it).
+    pub window: Option<WindowStats>,
 }
 
-/// The peer variant a benchmark is compared with, `None` for none (and for the peers).
+/// The group and variant a benchmark is compared with, `None` for none (and for the peers).
 ///
 /// ```
 /// use sph_bench::report::table::peer_of;
-/// assert_eq!(peer_of("step", "cubic"), Some("salva-dfsph"));
+/// assert_eq!(peer_of("step", "cubic"), Some(("step", "salva-dfsph")));
 /// assert_eq!(peer_of("step", "salva-iisph"), None);
-/// assert_eq!(peer_of("neighbour_query", "grid"), Some("kiddo"));
+/// assert_eq!(peer_of("solver_step", "iisph"), Some(("step", "salva-iisph")));
+/// assert_eq!(peer_of("solver_step", "wcsph"), Some(("step", "salva-dfsph")));
+/// assert_eq!(peer_of("neighbour_query", "grid"), Some(("neighbour_query", "kiddo")));
 /// assert_eq!(peer_of("density_pass", "cubic"), None);
 /// ```
-pub fn peer_of(group: &str, variant: &str) -> Option<&'static str> {
+pub fn peer_of(group: &str, variant: &str) -> Option<(&'static str, &'static str)> {
     if is_peer(variant) {
         return None;
     }
-    match group {
-        "step" => Some("salva-dfsph"),
-        "neighbour_query" | "neighbour_build" => Some("kiddo"),
+    match (group, variant) {
+        (SOLVER_STEP_GROUP, "iisph") => Some((STEP_GROUP, "salva-iisph")),
+        (STEP_GROUP | SOLVER_STEP_GROUP, _) => Some((STEP_GROUP, "salva-dfsph")),
+        ("neighbour_query", _) => Some(("neighbour_query", "kiddo")),
+        ("neighbour_build", _) => Some(("neighbour_build", "kiddo")),
         _ => None,
     }
 }
@@ -162,7 +182,7 @@ pub fn rows(
             let limit = LIMIT_VARIANTS
                 .iter()
                 .find_map(|variant| at(LIMIT_GROUP, variant, m));
-            let peer = peer_of(&m.group, &m.variant).and_then(|peer| at(&m.group, peer, m));
+            let peer = peer_of(&m.group, &m.variant).and_then(|(g, peer)| at(g, peer, m));
             BenchRow {
                 measurement: m.clone(),
                 ns_per_particle,
@@ -171,11 +191,29 @@ pub fn rows(
                     .map(|p| m.ns_per_iteration / p as f64),
                 ratio_to_limit: limit.map(|l| ns_per_particle / l),
                 ratio_to_peer: peer.map(|p| ns_per_particle / p),
+                window: None,
             }
         })
         .collect();
     rows.sort_by(|a, b| order_key(&a.measurement).cmp(&order_key(&b.measurement)));
     rows
+}
+
+/// Gives each row of `group` the window recorded for its benchmark in `windows` (a
+/// [`WindowRecord::Measured`] with the row's function id and particle count).
+pub fn attach_windows(rows: &mut [BenchRow], group: &str, windows: &[BenchmarkWindow]) {
+    for row in rows.iter_mut().filter(|r| r.measurement.group == group) {
+        let m = &row.measurement;
+        let function = crate::function_id(&m.variant, m.dim, m.threads);
+        row.window = windows.iter().find_map(|w| match &w.record {
+            WindowRecord::Measured(stats)
+                if w.function == function && w.parameter == m.n.to_string() =>
+            {
+                Some(*stats)
+            }
+            _ => None,
+        });
+    }
 }
 
 /// The sort key of report order: group (by [`GROUP_ORDER`]), variant, D, n, T.
@@ -187,8 +225,9 @@ fn order_key(m: &Measurement) -> (usize, &str, &str, usize, usize, usize) {
     (rank, &m.group, &m.variant, m.dim, m.n, m.threads)
 }
 
-/// The columns of `bench.csv`.
-pub const CSV_COLUMNS: [&str; 9] = [
+/// The columns of `bench.csv`; the last three are those of the step window (empty for the
+/// benchmarks timed without one).
+pub const CSV_COLUMNS: [&str; 12] = [
     "group",
     "variant",
     "dim",
@@ -198,6 +237,9 @@ pub const CSV_COLUMNS: [&str; 9] = [
     "ns_per_pair",
     "ratio_to_limit",
     "ratio_to_peer",
+    "iterations_per_step",
+    "divergence_iterations_per_step",
+    "mean_dt",
 ];
 
 /// Writes `rows` to `path` (atomically); a missing value is an empty field.
@@ -209,6 +251,7 @@ pub fn write_csv(path: &Path, rows: &[BenchRow]) -> Result<(), OutputError> {
         csv.write_record(CSV_COLUMNS)?;
         for row in rows {
             let m = &row.measurement;
+            let solve = row.window.and_then(|w| w.solve);
             csv.write_record([
                 m.group.clone(),
                 m.variant.clone(),
@@ -219,6 +262,10 @@ pub fn write_csv(path: &Path, rows: &[BenchRow]) -> Result<(), OutputError> {
                 optional(row.ns_per_pair, 4),
                 optional(row.ratio_to_limit, 4),
                 optional(row.ratio_to_peer, 4),
+                optional(solve.map(|s| s.iterations_per_step), 3),
+                optional(solve.map(|s| s.divergence_iterations_per_step), 3),
+                row.window
+                    .map_or_else(String::new, |w| format!("{:.4e}", w.mean_dt())),
             ])?;
         }
         csv.flush()
@@ -311,6 +358,85 @@ mod tests {
         );
     }
 
+    fn window(iterations: f64, start_time: f64, end_time: f64) -> WindowStats {
+        WindowStats {
+            settle_steps: 40,
+            window_steps: 20,
+            start_time,
+            end_time,
+            solve: Some(crate::solve_tally::SolveSummary {
+                iterations_per_step: iterations,
+                divergence_iterations_per_step: 1.0,
+                max_iterations: 12,
+                non_converged_steps: 0,
+                mean_density_error: 9e-4,
+            }),
+        }
+    }
+
+    #[test]
+    fn solver_steps_follow_the_steps_with_their_peers_and_windows() {
+        let (mut rows, _) = rows_of(&[
+            ("solver_step", "dfsph-3d-2t", "100", 40_000.0),
+            ("solver_step", "iisph-3d-2t", "100", 60_000.0),
+            ("solver_step", "wcsph-3d-2t", "100", 10_000.0),
+            ("step", "salva-dfsph-3d-2t", "100", 250_000.0),
+            ("step", "salva-iisph-3d-2t", "100", 200_000.0),
+            ("step", "cubic-3d-2t", "100", 10_000.0),
+        ]);
+        let measured = |function: &str, parameter: &str, stats| BenchmarkWindow {
+            function: function.into(),
+            parameter: parameter.into(),
+            record: WindowRecord::Measured(stats),
+        };
+        let dfsph_window = window(4.5, 0.1, 0.14);
+        attach_windows(
+            &mut rows,
+            SOLVER_STEP_GROUP,
+            &[
+                measured("dfsph-3d-2t", "100", dfsph_window),
+                // Controls: another size's window, and a failure, are not attached.
+                measured("iisph-3d-2t", "1000", window(9.0, 0.1, 0.12)),
+                BenchmarkWindow {
+                    function: "wcsph-3d-2t".into(),
+                    parameter: "100".into(),
+                    record: WindowRecord::Failed {
+                        settle_steps: 40,
+                        window_steps: 20,
+                        reason: "blow-up".into(),
+                    },
+                },
+            ],
+        );
+        let dfsph = find(&rows, "solver_step", "dfsph", 2);
+        assert_eq!(dfsph.ratio_to_peer, Some(0.16)); // 400 / 2500 ns per particle
+        assert_eq!(dfsph.window, Some(dfsph_window));
+        let iisph = find(&rows, "solver_step", "iisph", 2);
+        assert_eq!(iisph.ratio_to_peer, Some(0.3)); // 600 / 2000, salva's IISPH
+        assert_eq!(iisph.window, None);
+        assert_eq!(find(&rows, "solver_step", "wcsph", 2).window, None);
+        // The step rows get no window.
+        assert_eq!(find(&rows, "step", "cubic", 2).window, None);
+        let groups: Vec<&str> = rows.iter().map(|r| r.measurement.group.as_str()).collect();
+        assert_eq!(groups.last(), Some(&"solver_step"));
+        assert_eq!(groups.first(), Some(&"step"));
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bench.csv");
+        write_csv(&path, &rows).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        // 0.04 s over 20 steps: a mean dt of 2 ms.
+        assert!(
+            text.contains(
+                "solver_step,dfsph,3,100,2,400.000,40.0000,,0.1600,4.500,1.000,2.0000e-3\n"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains("solver_step,iisph,3,100,2,600.000,60.0000,,0.3000,,,\n"),
+            "{text}"
+        );
+    }
+
     #[test]
     fn the_csv_has_the_issue_columns_and_empty_fields_for_no_value() {
         let (rows, _) = rows_of(&[("neighbour_build", "kiddo-3d-2t", "64", 6400.0)]);
@@ -320,8 +446,9 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(
             text,
-            "group,variant,dim,n,threads,ns_per_particle,ns_per_pair,ratio_to_limit,ratio_to_peer\n\
-             neighbour_build,kiddo,3,64,2,100.000,,,\n"
+            "group,variant,dim,n,threads,ns_per_particle,ns_per_pair,ratio_to_limit,ratio_to_peer,\
+             iterations_per_step,divergence_iterations_per_step,mean_dt\n\
+             neighbour_build,kiddo,3,64,2,100.000,,,,,,\n"
         );
     }
 }
