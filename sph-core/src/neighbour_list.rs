@@ -15,8 +15,11 @@
 //! read in fixed chunks of [`CHUNK`] consecutive slots, each chunk with its own buffers, so a
 //! parallel build writes no shared memory and the lists are the same for any number of
 //! threads. The buffers keep their capacity: once they have grown to a step's pair count,
-//! building again allocates nothing (a chunk whose pair count grows past its capacity
-//! reallocates, doubling, so this is rare).
+//! building again allocates nothing. Every chunk keeps room for one and a half times the
+//! largest chunk's pair count, regrown whenever less than a quarter of room is left, so a
+//! re-sort that moves bulk fluid into a chunk of surface particles, or a pair count that
+//! grows during a run, reallocates once per 25 % of growth; chunks are kept when the slot
+//! count falls.
 //!
 //! [`PairLists`] are the two lists a WCSPH step needs: every fluid particle's neighbours
 //! (fluid and wall), and the fluid neighbours of each wall particle that has any. Walls with
@@ -77,6 +80,22 @@ struct Chunk {
 }
 
 impl Chunk {
+    /// Keeps room for `largest`, the largest pair count of any full chunk of the build,
+    /// plus a quarter: when less is left, grows the neighbour buffer to one and a half times
+    /// `largest`. A re-sort moves any part of the fluid into any chunk (a chunk at the free
+    /// surface holds about half the pairs of one in the bulk), and a flow whose pair count
+    /// creeps up (a dam break wetting more walls, a fluid compressing) then reallocates once
+    /// per 25 % of growth, not whenever a push happens to cross a power of two. The slot
+    /// ends are sized for a full chunk at once (a last chunk fills as slots are added).
+    fn keep_headroom(&mut self, largest: usize) {
+        self.ends.reserve_exact(CHUNK.saturating_sub(self.ends.len()));
+        if self.neighbours.capacity() < largest + largest / 4 {
+            let target = largest + largest / 2;
+            self.neighbours
+                .reserve_exact(target.saturating_sub(self.neighbours.len()));
+        }
+    }
+
     #[inline]
     fn slot(&self, k: usize) -> &[u32] {
         let start = if k == 0 { 0 } else { self.ends[k - 1] as usize };
@@ -94,32 +113,40 @@ impl<V: Vector> NeighbourList<V> {
         keep: impl Fn(usize, usize) -> bool + Sync,
     ) {
         self.owners.clear();
-        self.fill(grid, grid.len(), |slot| owns(slot).then_some(slot), keep);
+        let len = grid.len();
+        self.fill(grid, len, len, |slot| owns(slot).then_some(slot), keep);
     }
 
     /// Lists, for each owner in `owners` (slot k for `owners[k]`), its neighbours j with
-    /// `keep(owner, j)`.
+    /// `keep(owner, j)`. `room` is the most owners a later build may list (e.g. every wall
+    /// particle, of which `owners` are the wetted ones): the buffers are sized for that many
+    /// from the first build, so that a flow wetting more walls does not reallocate them.
     pub fn build_for(
         &mut self,
         grid: &NeighbourGrid<V>,
         owners: impl IntoIterator<Item = usize>,
+        room: usize,
         keep: impl Fn(usize, usize) -> bool + Sync,
     ) {
         let mut list = std::mem::take(&mut self.owners);
         list.clear();
+        list.reserve(room);
         list.extend(
             owners.into_iter().map(|i| {
                 u32::try_from(i).expect("a neighbour list holds at most u32::MAX particles")
             }),
         );
-        self.fill(grid, list.len(), |slot| Some(list[slot] as usize), keep);
+        let len = list.len();
+        self.fill(grid, len, room.max(len), |slot| Some(list[slot] as usize), keep);
         self.owners = list;
     }
 
+    /// Builds `len` slots, with buffers for `room` slots (see [`Chunk::keep_headroom`]).
     fn fill(
         &mut self,
         grid: &NeighbourGrid<V>,
         len: usize,
+        room: usize,
         owner: impl Fn(usize) -> Option<usize> + Sync,
         keep: impl Fn(usize, usize) -> bool + Sync,
     ) {
@@ -130,8 +157,14 @@ impl<V: Vector> NeighbourList<V> {
         grid.positions_into(&mut self.positions);
         self.periodic = grid.periodic_box().map(|&domain| (domain, grid.h()));
         self.len = len;
-        self.chunks.resize_with(len.div_ceil(CHUNK), Chunk::default);
-        self.chunks
+        // Chunks are never dropped, so that a list whose slot count falls and rises again
+        // (walls drying and wetting) keeps their buffers.
+        let used = len.div_ceil(CHUNK);
+        let roomy = room.div_ceil(CHUNK).max(used);
+        if self.chunks.len() < roomy {
+            self.chunks.resize_with(roomy, Chunk::default);
+        }
+        self.chunks[..used]
             .par_iter_mut()
             .enumerate()
             .for_each(|(c, chunk)| {
@@ -148,6 +181,15 @@ impl<V: Vector> NeighbourList<V> {
                     chunk.ends.push(chunk.neighbours.len() as u32);
                 }
             });
+        // The pairs of the fullest chunk, scaled to a full chunk's slots.
+        let largest = self.chunks[..used]
+            .iter()
+            .map(|c| (c.neighbours.len() * CHUNK).div_ceil(c.ends.len().max(1)))
+            .max()
+            .unwrap_or(0);
+        for chunk in &mut self.chunks[..roomy] {
+            chunk.keep_headroom(largest);
+        }
     }
 
     /// Number of slots.
@@ -177,7 +219,10 @@ impl<V: Vector> NeighbourList<V> {
 
     /// Total number of listed pairs.
     pub fn pair_count(&self) -> usize {
-        self.chunks.iter().map(|c| c.neighbours.len()).sum()
+        self.chunks[..self.len.div_ceil(CHUNK)]
+            .iter()
+            .map(|c| c.neighbours.len())
+            .sum::<usize>()
     }
 
     /// The listed neighbours of `slot`, in the grid's order.
@@ -308,7 +353,8 @@ impl<V: Vector> PairLists<V> {
             },
         );
         let owners = (0..kind.len()).filter(|&w| wetted[w].load(Ordering::Relaxed));
+        let walls = kind.par_iter().filter(|&&k| k == Kind::Wall).count();
         self.walls
-            .build_for(grid, owners, |_, f| kind[f] == Kind::Fluid);
+            .build_for(grid, owners, walls, |_, f| kind[f] == Kind::Fluid);
     }
 }

@@ -494,7 +494,10 @@ impl<V: Vector> Solver<V> {
         } else {
             (0, 0.0)
         };
-        let divergence_converged = divergence_error <= settings.divergence_tolerance;
+        // A divergence solve turned off (`max_divergence_iterations = 0`) reports its
+        // error but is not judged by it.
+        let divergence_converged = divergence_error <= settings.divergence_tolerance
+            || settings.max_divergence_iterations == 0;
         if !divergence_converged {
             let error = divergence_error;
             self.non_convergence(params, SolveKind::Divergence, divergence_iterations, error)?;

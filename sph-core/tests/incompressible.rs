@@ -316,7 +316,7 @@ fn free_params(solver: PressureSolver, form: PressureForm) -> Params {
 /// lists, summed in chunks) add the same 400 x 8 terms in different orders: they agree to a
 /// few hundred ulps, 1e-12 relative (measured within 1e-14).
 /// Control: `max_divergence_iterations = 0` (the solve turned off) leaves 1.8e-3, 18 times the
-/// tolerance.
+/// tolerance, and reports that error (not 0) without counting the step as unconverged.
 #[test]
 fn dfsph_leaves_the_divergence_its_tolerance_claims() {
     let tolerance = 1e-4;
@@ -357,6 +357,14 @@ fn dfsph_leaves_the_divergence_its_tolerance_claims() {
     assert!(
         left > 10.0 * tolerance && solve.divergence_iterations == 0,
         "control: without the divergence solve {left:.3e} should remain, far above {tolerance:e}"
+    );
+    // The solve turned off still reports the divergence it leaves (the same measure), and a
+    // solve the scene turned off does not make the step unconverged.
+    let agreement = (solve.divergence_error - left).abs() / left;
+    assert!(
+        agreement < 1e-12 && solve.converged,
+        "solve off: reported {:.6e} against measured {left:.6e} ({solve:?})",
+        solve.divergence_error
     );
 }
 

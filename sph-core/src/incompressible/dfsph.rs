@@ -80,8 +80,20 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
 ) -> (u32, f64) {
     let fluid = particles.fluid_count();
     if solve.max_iterations == 0 {
+        // Turned off: no pressure, but the error it would have started from is reported.
         total.fill(0.0);
-        return (0, 0.0);
+        let error = sweep(
+            passes,
+            list,
+            k,
+            form,
+            particles,
+            params,
+            dt,
+            solve.density,
+            fluid,
+        );
+        return (0, error);
     }
     // Warm start: half the previous sum, applied as a first correction (skipped when zero).
     let mut warm = false;

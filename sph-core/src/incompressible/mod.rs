@@ -155,7 +155,9 @@ pub struct PressureSolve {
     pub min_iterations: u32,
     /// Iterations a density solve takes at most.
     pub max_iterations: u32,
-    /// DFSPH: iterations the divergence solve takes at most (at least 1; 0 turns it off).
+    /// DFSPH: iterations the divergence solve takes at most (at least 1; 0 turns it off:
+    /// the step then reports the divergence error it leaves, and does not count it as
+    /// unconverged).
     pub max_divergence_iterations: u32,
     /// The Jacobi relaxation omega in (0, 1], default 0.5 for both solvers: IISPH's
     /// (Ihmsen et al. 2014), and SPlisHSPlasH's for both DFSPH solves since 2022. DFSPH's
