@@ -88,7 +88,8 @@ impl Chunk {
     /// per 25 % of growth, not whenever a push happens to cross a power of two. The slot
     /// ends are sized for a full chunk at once (a last chunk fills as slots are added).
     fn keep_headroom(&mut self, largest: usize) {
-        self.ends.reserve_exact(CHUNK.saturating_sub(self.ends.len()));
+        self.ends
+            .reserve_exact(CHUNK.saturating_sub(self.ends.len()));
         if self.neighbours.capacity() < largest + largest / 4 {
             let target = largest + largest / 2;
             self.neighbours
@@ -137,7 +138,13 @@ impl<V: Vector> NeighbourList<V> {
             }),
         );
         let len = list.len();
-        self.fill(grid, len, room.max(len), |slot| Some(list[slot] as usize), keep);
+        self.fill(
+            grid,
+            len,
+            room.max(len),
+            |slot| Some(list[slot] as usize),
+            keep,
+        );
         self.owners = list;
     }
 

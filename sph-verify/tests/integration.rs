@@ -15,5 +15,6 @@ mod integration {
     mod registry;
     mod report;
     mod simulate;
+    mod solvers;
     mod survival;
 }

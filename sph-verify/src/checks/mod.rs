@@ -13,6 +13,7 @@ pub mod dynamics;
 pub mod hydrostatic;
 pub mod kernels;
 pub mod momentum;
+pub mod solvers;
 pub mod survival;
 
 use crate::progress::Progress;
@@ -30,6 +31,7 @@ pub static CHECKS: &[&dyn Check] = &[
     &density::Density,
     &dynamics::Dynamics,
     &survival::Survival,
+    &solvers::Solvers,
 ];
 
 /// How large a run: `--quick` or the report's default.

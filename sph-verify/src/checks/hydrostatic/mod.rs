@@ -579,9 +579,22 @@ pub fn run_case(
     reference: &Column,
     progress: &Progress,
 ) -> ColumnRun {
+    run_scene(case, &case.scene(simulated), simulated, reference, progress)
+}
+
+/// Runs `scene` (the case's scene, or one changed from it, e.g. to another pressure solver
+/// or sound speed) as `case`, with the damping and window times of `simulated`, and measures
+/// it against `reference`. Moves `progress` by the case's estimated steps.
+pub fn run_scene(
+    case: &ColumnCase,
+    scene: &Scene,
+    simulated: &Column,
+    reference: &Column,
+    progress: &Progress,
+) -> ColumnRun {
     match case.dim {
-        2 => Runner::<DVec2>::run(case, simulated, reference, progress),
-        _ => Runner::<DVec3>::run(case, simulated, reference, progress),
+        2 => Runner::<DVec2>::run(case, scene, simulated, reference, progress),
+        _ => Runner::<DVec3>::run(case, scene, simulated, reference, progress),
     }
 }
 
@@ -703,11 +716,11 @@ struct Runner<V> {
 impl<V: Vector> Runner<V> {
     fn run(
         case: &ColumnCase,
+        scene: &Scene,
         simulated: &Column,
         reference: &Column,
         progress: &Progress,
     ) -> ColumnRun {
-        let scene = case.scene(simulated);
         let estimate = case.estimated_steps(simulated);
         let mut run = ColumnRun {
             case: *case,
@@ -720,8 +733,8 @@ impl<V: Vector> Runner<V> {
         match scene.validate().and_then(|()| scene.build::<V>()) {
             Ok(particles) => {
                 run.fluid_particles = particles.fluid_count();
-                let mut runner = Runner::new(particles, &scene, case, simulated);
-                match runner.simulate(&scene, simulated, &mut run.steps, estimate, progress) {
+                let mut runner = Runner::new(particles, scene, case, simulated);
+                match runner.simulate(scene, simulated, &mut run.steps, estimate, progress) {
                     Ok(window) => {
                         let (metrics, profile) = runner.measure(&window, simulated, reference);
                         run.outcome = Outcome::of(&metrics);

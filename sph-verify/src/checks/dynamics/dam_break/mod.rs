@@ -44,7 +44,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
-use sph_core::{Kind, Particles, Scene, Solver, Vector};
+use sph_core::{Kind, Particles, Scene, Solver, StepReport, Vector};
+use std::time::Instant;
 use surface::Surface;
 
 /// The summary section of the dam break.
@@ -417,7 +418,9 @@ pub fn run_case(case: &Case, frames: usize) -> Run {
 pub fn run_scene<V: Vector>(case: &Case, scene: &Scene, frames: usize) -> Run {
     let sampled = case.samples_probes() && !scene.probes.is_empty();
     let mut recorder = Recorder::<V>::new(scene, frames, sampled);
-    let outcome = simulate::<V>(scene, |time, particles| recorder.observe(time, particles));
+    let outcome = simulate::<V>(scene, |time, particles, _| {
+        recorder.observe(time, particles)
+    });
     Run {
         case: *case,
         scales: Scales::of(scene),
@@ -438,41 +441,55 @@ pub struct Outcome {
     pub steps: u64,
     /// The error that stopped it before its end time, if any.
     pub failure: Option<String>,
+    /// Wall-clock seconds spent in [`Solver::step`] (the observer's time left out).
+    pub step_seconds: f64,
 }
 
 /// Runs `scene` to its end time with the scene-relative blow-up limits
-/// ([`Scene::run_params`]), calling `observe(time, particles)` at the start and after every
-/// step (the arrays are re-sorted between steps: an observer must not keep indices).
+/// ([`Scene::run_params`]), calling `observe(time, particles, report)` at the start (with no
+/// report) and after every step (the arrays are re-sorted between steps: an observer must
+/// not keep indices).
 ///
 /// # Panics
 /// If the scene does not build in `V`'s dimension or its parameters are invalid.
-pub fn simulate<V: Vector>(scene: &Scene, mut observe: impl FnMut(f64, &Particles<V>)) -> Outcome {
+pub fn simulate<V: Vector>(
+    scene: &Scene,
+    mut observe: impl FnMut(f64, &Particles<V>, Option<&StepReport>),
+) -> Outcome {
     let mut particles = scene.build::<V>().expect("the dam-break scene builds");
     let params = scene.run_params();
     let mut solver = Solver::<V>::new(&params).expect("valid parameters");
-    observe(0.0, &particles);
+    let mut step_seconds = 0.0;
+    observe(0.0, &particles, None);
     while solver.time() < scene.end_time {
-        if let Err(error) = solver.step(&mut particles, &params) {
-            return Outcome {
-                steps: solver.steps(),
-                failure: Some(error.to_string()),
-            };
+        let start = Instant::now();
+        let step = solver.step(&mut particles, &params);
+        step_seconds += start.elapsed().as_secs_f64();
+        match step {
+            Ok(report) => observe(solver.time(), &particles, Some(&report)),
+            Err(error) => {
+                return Outcome {
+                    steps: solver.steps(),
+                    failure: Some(error.to_string()),
+                    step_seconds,
+                };
+            }
         }
-        observe(solver.time(), &particles);
     }
     Outcome {
         steps: solver.steps(),
         failure: None,
+        step_seconds,
     }
 }
 
 /// The observer of a run: samples every [`SAMPLE_INTERVAL`], animation frames and probes.
-struct Recorder<V> {
+pub(crate) struct Recorder<V> {
     dx: f64,
     h: f64,
     min_neighbours: usize,
     grid: NeighbourGrid<V>,
-    samples: Vec<Sample>,
+    pub(crate) samples: Vec<Sample>,
     next_sample: f64,
     frames: Vec<Frame>,
     frame_interval: f64,
@@ -481,7 +498,7 @@ struct Recorder<V> {
 }
 
 impl<V: Vector> Recorder<V> {
-    fn new(scene: &Scene, frames: usize, probes: bool) -> Self {
+    pub(crate) fn new(scene: &Scene, frames: usize, probes: bool) -> Self {
         let (dx, h) = (scene.spacing, scene.params.h);
         Self {
             dx,
@@ -499,7 +516,7 @@ impl<V: Vector> Recorder<V> {
 
     /// Samples at the first step at or past each sample time (times within a round-off of
     /// it count), and a frame and the probes likewise.
-    fn observe(&mut self, time: f64, particles: &Particles<V>) {
+    pub(crate) fn observe(&mut self, time: f64, particles: &Particles<V>) {
         let due = |next: f64| time >= next - 1e-9 * SAMPLE_INTERVAL;
         if due(self.next_sample) {
             let sample = self.sample(time, particles);

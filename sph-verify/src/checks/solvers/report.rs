@@ -1,0 +1,513 @@
+//! The solvers check's tables, plots and summary rows.
+//!
+//! - `solvers_runs.csv`: one row per dam break and contender: wall time, steps, iterations,
+//!   compression, the front against the experiment;
+//! - `solvers_front.csv`: the fronts, `Z = x_front / a` against `T = t sqrt(2 g / a)`;
+//! - `solvers_column.csv`: one row per column and contender: pressure errors per region,
+//!   compression, how the run ended;
+//! - `solvers_front.png/svg` (the fronts with Martin & Moyce's points), `solvers_cost.png/svg`
+//!   (compression against wall time per simulated second, log-log),
+//!   `solvers_column.png/svg` (the columns' pressure error against height).
+
+use super::column::ColumnResult;
+use super::dam_break::SolverRun;
+use super::{NAME, SolversCheck};
+use crate::checks::dynamics::dam_break::experiment::{Comparison, compare};
+use crate::plot::{LogLogFigure, LogLogPanel, MeasuredFigure, MeasuredPanel, Panel, Series};
+use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Writes the check's tables, plots and summary rows.
+pub fn write_solvers_report(
+    report: &Report,
+    check: &SolversCheck,
+) -> Result<Vec<PathBuf>, ReportError> {
+    let mut files = vec![
+        report.write_csv(
+            "solvers_runs.csv",
+            check.dam_breaks.iter().map(|r| run_row(check, r)),
+        )?,
+        report.write_csv("solvers_front.csv", front_rows(check))?,
+        report.write_csv("solvers_column.csv", check.columns.iter().map(column_row))?,
+    ];
+    files.extend(report.save_figure("solvers_front", &front_figure(check))?);
+    files.extend(report.save_figure("solvers_cost", &cost_figure(check))?);
+    files.extend(report.save_figure("solvers_column", &column_figure(check))?);
+    files.push(report.update_summary(NAME, &summary_rows(check))?);
+    Ok(files)
+}
+
+/// The run's front against Martin & Moyce's Table 2 (points before the far wall), for a
+/// sound run.
+pub fn front_comparison(check: &SolversCheck, run: &SolverRun) -> Option<Comparison> {
+    let cap = run.run.scales.tank / run.run.scales.width;
+    run.is_sound()
+        .then(|| compare(&run.run.front_curve(), &check.experiment.front, cap))
+        .flatten()
+}
+
+/// The baseline's (WCSPH at the scene's c) wall time per simulated second over `run`'s, in
+/// the same dimension: how many times sooner `run` finishes.
+pub fn speedup(check: &SolversCheck, run: &SolverRun) -> f64 {
+    check
+        .dam_breaks_in(run.run.case.dim)
+        .find(|r| r.contender.is_baseline())
+        .map_or(f64::NAN, |base| {
+            base.seconds_per_simulated_second() / run.seconds_per_simulated_second()
+        })
+}
+
+#[derive(Serialize)]
+struct RunRow {
+    dim: usize,
+    a_over_dx: usize,
+    contender: String,
+    solver: &'static str,
+    form: &'static str,
+    sound_speed: f64,
+    fluid_particles: usize,
+    completed: bool,
+    fluid_left_tank: bool,
+    failure: String,
+    simulated_time: f64,
+    steps: u64,
+    mean_dt: f64,
+    wall_seconds: f64,
+    seconds_per_simulated_second: f64,
+    speedup_over_baseline: f64,
+    ns_per_particle_step: f64,
+    iterations_per_step: f64,
+    max_iterations: u32,
+    divergence_iterations_per_step: f64,
+    solve_compression_mean: f64,
+    solve_compression_max: f64,
+    unconverged_steps: u64,
+    compression_mean: f64,
+    compression_max: f64,
+    front_rms: Option<f64>,
+    front_shift: Option<f64>,
+    front_rms_shifted: Option<f64>,
+}
+
+fn run_row(check: &SolversCheck, r: &SolverRun) -> RunRow {
+    let t = &r.tally;
+    let implicit = r.contender.solver.is_implicit();
+    let solve = |v: f64| if implicit { v } else { f64::NAN };
+    let front = front_comparison(check, r);
+    RunRow {
+        dim: r.run.case.dim,
+        a_over_dx: r.run.case.a_over_dx,
+        contender: r.contender.label(r.sound_speed),
+        solver: r.contender.solver.as_str(),
+        form: r.contender.form.as_str(),
+        sound_speed: r.sound_speed,
+        fluid_particles: r.fluid_particles,
+        completed: r.run.failure.is_none(),
+        fluid_left_tank: r.run.left_tank(),
+        failure: r.run.failure.clone().unwrap_or_default(),
+        simulated_time: r.time,
+        steps: r.run.steps,
+        mean_dt: r.time / r.run.steps as f64,
+        wall_seconds: r.step_seconds,
+        seconds_per_simulated_second: r.seconds_per_simulated_second(),
+        speedup_over_baseline: speedup(check, r),
+        ns_per_particle_step: r.ns_per_particle_step(),
+        iterations_per_step: solve(t.per_step(t.iterations as f64)),
+        max_iterations: t.max_iterations,
+        divergence_iterations_per_step: solve(t.per_step(t.divergence_iterations as f64)),
+        solve_compression_mean: solve(t.per_step(t.solve_error)),
+        solve_compression_max: solve(t.max_solve_error),
+        unconverged_steps: t.unconverged,
+        compression_mean: t.per_step(t.compression),
+        compression_max: t.max_compression,
+        front_rms: front.map(|c| c.rms),
+        front_shift: front.map(|c| c.shift),
+        front_rms_shifted: front.map(|c| c.rms_shifted),
+    }
+}
+
+#[derive(Serialize)]
+struct FrontRow {
+    dim: usize,
+    contender: String,
+    time: f64,
+    t_scaled: f64,
+    z: f64,
+}
+
+fn front_rows(check: &SolversCheck) -> Vec<FrontRow> {
+    check
+        .dam_breaks
+        .iter()
+        .flat_map(|r| {
+            let label = r.contender.label(r.sound_speed);
+            let rate = r.run.scales.t_rate();
+            r.run
+                .front_curve()
+                .into_iter()
+                .map(move |(t_scaled, z)| FrontRow {
+                    dim: r.run.case.dim,
+                    contender: label.clone(),
+                    time: t_scaled / rate,
+                    t_scaled,
+                    z,
+                })
+        })
+        .collect()
+}
+
+#[derive(Serialize)]
+struct ColumnRow {
+    dim: usize,
+    resolution: usize,
+    contender: String,
+    solver: &'static str,
+    form: &'static str,
+    sound_speed: f64,
+    fluid_particles: usize,
+    steps: u64,
+    outcome: &'static str,
+    l2_interior: Option<f64>,
+    l2_wall: Option<f64>,
+    l2_surface: Option<f64>,
+    centre_drop_over_h: Option<f64>,
+    core_mean_density_minus_1: Option<f64>,
+    gradient_ratio: Option<f64>,
+    max_speed_over_sqrt_gh: Option<f64>,
+    profile_change: Option<f64>,
+}
+
+fn column_row(c: &ColumnResult) -> ColumnRow {
+    let m = c.run.metrics;
+    ColumnRow {
+        dim: c.run.case.dim,
+        resolution: c.run.case.resolution,
+        contender: c.contender.label(c.sound_speed),
+        solver: c.contender.solver.as_str(),
+        form: c.contender.form.as_str(),
+        sound_speed: c.sound_speed,
+        fluid_particles: c.run.fluid_particles,
+        steps: c.run.steps,
+        outcome: c.run.outcome.as_str(),
+        l2_interior: m.map(|m| m.l2_interior),
+        l2_wall: m.map(|m| m.l2_wall),
+        l2_surface: m.map(|m| m.l2_surface),
+        centre_drop_over_h: c.centre_drop(),
+        core_mean_density_minus_1: m.map(|m| m.mean_density_ratio - 1.0),
+        gradient_ratio: m.map(|m| m.gradient_ratio),
+        max_speed_over_sqrt_gh: m.map(|m| m.max_speed_ratio),
+        profile_change: m.map(|m| m.profile_change),
+    }
+}
+
+fn dims(check: &SolversCheck) -> Vec<usize> {
+    check
+        .config
+        .dam_breaks
+        .iter()
+        .map(|&(dim, _)| dim)
+        .collect()
+}
+
+fn front_figure(check: &SolversCheck) -> MeasuredFigure {
+    let panels = dims(check)
+        .into_iter()
+        .map(|dim| MeasuredPanel {
+            panel: Panel {
+                title: format!("{dim}D dam break: the front"),
+                x_label: "T = t sqrt(2 g / a)".into(),
+                y_label: "Z = x_front / a".into(),
+                series: check
+                    .dam_breaks_in(dim)
+                    .enumerate()
+                    .map(|(colour, r)| Series {
+                        label: r.contender.label(r.sound_speed),
+                        points: r.run.front_curve(),
+                        colour,
+                    })
+                    .collect(),
+                y_range: Some(1.0..4.2),
+                ..Panel::default()
+            },
+            measured: check
+                .experiment
+                .front
+                .iter()
+                .map(|p| (p.time, p.value))
+                .collect(),
+            measured_label: "Martin & Moyce 1952".into(),
+            legend_left: true,
+        })
+        .collect();
+    MeasuredFigure {
+        title: "The dam break's front with each pressure solver".into(),
+        panels,
+        columns: 2,
+    }
+}
+
+fn cost_figure(check: &SolversCheck) -> LogLogFigure {
+    let panels = dims(check)
+        .into_iter()
+        .map(|dim| LogLogPanel {
+            panel: Panel {
+                title: format!("{dim}D dam break to t = {} s", check.config.end_time),
+                x_label: "wall time per simulated second (s), 2 threads".into(),
+                y_label: "mean compression max(0, rho/rho0 - 1)".into(),
+                series: check
+                    .dam_breaks_in(dim)
+                    .enumerate()
+                    .map(|(colour, r)| Series {
+                        label: r.contender.label(r.sound_speed),
+                        points: vec![(
+                            r.seconds_per_simulated_second(),
+                            r.tally.per_step(r.tally.compression),
+                        )],
+                        colour,
+                    })
+                    .collect(),
+                markers: true,
+                ..Panel::default()
+            },
+        })
+        .collect();
+    LogLogFigure {
+        title: "Cost against compression: WCSPH's sound speed against the implicit solvers".into(),
+        panels,
+        columns: 2,
+    }
+}
+
+fn column_figure(check: &SolversCheck) -> crate::plot::Figure {
+    let panels = check
+        .config
+        .columns
+        .iter()
+        .map(|s| {
+            let runs: Vec<&ColumnResult> = check.columns_in(s.dim).collect();
+            let scale = crate::checks::hydrostatic::Column::water().pressure_scale();
+            Panel {
+                title: format!("{}D column, H/dx = {}", s.dim, s.resolution),
+                x_label: "height y / H".into(),
+                y_label: "(p - rho0 g (H - y)) / (rho0 g H)".into(),
+                series: runs
+                    .iter()
+                    .enumerate()
+                    .map(|(colour, c)| Series {
+                        label: c.contender.label(c.sound_speed),
+                        points: c
+                            .run
+                            .profile
+                            .iter()
+                            .map(|b| (b.y, (b.pressure - b.reference) / scale))
+                            .collect(),
+                        colour,
+                    })
+                    .collect(),
+                y_range: Some(-0.3..0.3),
+                reference: Some((0.0, "incompressible water".into())),
+                ..Panel::default()
+            }
+        })
+        .collect();
+    crate::plot::Figure {
+        title: "The settled column's pressure error with each pressure solver".into(),
+        panels,
+        columns: 2,
+    }
+}
+
+fn summary_rows(check: &SolversCheck) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    for dim in dims(check) {
+        rows.push(cost_row(check, dim));
+        rows.push(low_sound_speed_row(check, dim));
+        rows.push(tolerance_row(check, dim));
+        rows.push(pairing_row(check, dim));
+    }
+    for s in &check.config.columns {
+        rows.push(column_summary_row(check, s.dim, s.resolution));
+    }
+    rows
+}
+
+/// "2D dam break (a/dx = 40, 3,200 fluid)".
+fn dam_break_title(check: &SolversCheck, dim: usize) -> String {
+    let run = check.dam_breaks_in(dim).next();
+    format!(
+        "{dim}D dam break (a/dx = {}, {} fluid particles, to t = {} s)",
+        run.map_or(0, |r| r.run.case.a_over_dx),
+        run.map_or(0, |r| r.fluid_particles),
+        check.config.end_time
+    )
+}
+
+/// "4.11 s/s, 636 steps" or how it failed.
+fn run_text(r: &SolverRun) -> String {
+    let outcome = match (&r.run.failure, r.run.left_tank()) {
+        (Some(_), _) => format!("stopped at t = {:.3} s (blow-up)", r.time),
+        (None, true) => "fluid left the tank".into(),
+        (None, false) => String::new(),
+    };
+    let cost = format!(
+        "{:.2} s per simulated s, {} steps",
+        r.seconds_per_simulated_second(),
+        r.run.steps
+    );
+    if outcome.is_empty() {
+        cost
+    } else {
+        format!("{cost}, {outcome}")
+    }
+}
+
+fn cost_row(check: &SolversCheck, dim: usize) -> SummaryRow {
+    let measured: Vec<String> = check
+        .dam_breaks_in(dim)
+        .map(|r| {
+            format!(
+                "{}: {} ({:.2}x)",
+                r.contender.label(r.sound_speed),
+                run_text(r),
+                speedup(check, r)
+            )
+        })
+        .collect();
+    SummaryRow::new(
+        NAME,
+        format!("{}: wall time per simulated second, 2 threads (times faster than WCSPH at the scene's c)", dam_break_title(check, dim)),
+        measured.join("; "),
+        "issue 14: SPlisHSPlasH's DFSPH finished this 2D scene 3.6-4x sooner than our WCSPH at c = 40 m/s".into(),
+        Verdict::Finding,
+    )
+}
+
+fn compression_text(r: &SolverRun) -> String {
+    format!(
+        "mean compression {:.2e} (largest particle {:.2e})",
+        r.tally.per_step(r.tally.compression),
+        r.tally.max_compression
+    )
+}
+
+fn low_sound_speed_row(check: &SolversCheck, dim: usize) -> SummaryRow {
+    let measured: Vec<String> = check
+        .dam_breaks_in(dim)
+        .filter(|r| r.contender.form == sph_core::PressureForm::DensityWeighted)
+        .map(|r| {
+            format!(
+                "{}: {}, {:.2} s per simulated s",
+                r.contender.label(r.sound_speed),
+                compression_text(r),
+                r.seconds_per_simulated_second()
+            )
+        })
+        .collect();
+    SummaryRow::new(
+        NAME,
+        format!("{}: what a low sound speed costs, against an implicit solver", dam_break_title(check, dim)),
+        measured.join("; "),
+        "the notes: a low c makes the water compressible and too dense; the implicit solvers hold 1e-3".into(),
+        Verdict::Finding,
+    )
+}
+
+/// Pass if every implicit run completed with its fluid in the tank and its solves' mean
+/// predicted compression within the tolerance, with no more than 1 % of its steps
+/// unconverged (the runs report those steps rather than stop: a step at the iteration cap
+/// is a cost of the settings, counted, not hidden).
+fn tolerance_row(check: &SolversCheck, dim: usize) -> SummaryRow {
+    let tolerance = sph_core::PressureSolve::default().density_tolerance;
+    let implicit: Vec<&SolverRun> = check
+        .dam_breaks_in(dim)
+        .filter(|r| r.contender.solver.is_implicit())
+        .collect();
+    let ok = implicit.iter().all(|r| {
+        let t = &r.tally;
+        r.is_sound()
+            && t.per_step(t.solve_error) <= tolerance
+            && (t.unconverged as f64) <= 0.01 * t.steps as f64
+    });
+    let measured: Vec<String> = implicit
+        .iter()
+        .map(|r| {
+            let t = &r.tally;
+            format!(
+                "{}: {:.2} iterations per step (max {}), divergence {:.2}; solves left {:.2e} (max {:.2e}); {} of {} steps unconverged; {}",
+                r.contender.label(r.sound_speed),
+                t.per_step(t.iterations as f64),
+                t.max_iterations,
+                t.per_step(t.divergence_iterations as f64),
+                t.per_step(t.solve_error),
+                t.max_solve_error,
+                t.unconverged,
+                t.steps,
+                compression_text(r)
+            )
+        })
+        .collect();
+    SummaryRow::new(
+        NAME,
+        format!(
+            "{}: the implicit solves hold their tolerance",
+            dam_break_title(check, dim)
+        ),
+        measured.join("; "),
+        format!(
+            "every implicit run completes, solves' mean predicted compression <= {tolerance:e}, at most 1 % of steps unconverged"
+        ),
+        Verdict::from_pass(ok && !implicit.is_empty()),
+    )
+}
+
+fn pairing_row(check: &SolversCheck, dim: usize) -> SummaryRow {
+    let measured: Vec<String> = check
+        .dam_breaks_in(dim)
+        .filter(|r| r.contender.solver.is_implicit())
+        .map(|r| {
+            let front = front_comparison(check, r)
+                .map_or("no front fit".into(), |c| format!("front RMS {:.3}", c.rms));
+            format!(
+                "{}: {:.2} iterations per step, {}, {front}",
+                r.contender.label(r.sound_speed),
+                r.tally.per_step(r.tally.iterations as f64),
+                compression_text(r)
+            )
+        })
+        .collect();
+    SummaryRow::new(
+        NAME,
+        format!("{}: the implicit solvers' pairing, form A against pressure-sum", dam_break_title(check, dim)),
+        measured.join("; "),
+        "issue 14: offer the pressure-sum pairing if well defined and measure the difference (front: Martin & Moyce Table 2, Z < 4)".into(),
+        Verdict::Finding,
+    )
+}
+
+fn column_summary_row(check: &SolversCheck, dim: usize, resolution: usize) -> SummaryRow {
+    let measured: Vec<String> = check
+        .columns_in(dim)
+        .map(|c| {
+            let label = c.contender.label(c.sound_speed);
+            match c.run.metrics {
+                Some(m) => format!(
+                    "{label}: {}, pressure error interior {:.3} / wall {:.3} / surface {:.3}, centre-of-mass drop {:.2e} H",
+                    c.run.outcome.as_str(),
+                    m.l2_interior,
+                    m.l2_wall,
+                    m.l2_surface,
+                    c.centre_drop().unwrap_or(f64::NAN)
+                ),
+                None => format!("{label}: {}", c.run.outcome.as_str()),
+            }
+        })
+        .collect();
+    SummaryRow::new(
+        NAME,
+        format!("{dim}D hydrostatic column, H/dx = {resolution}, muller set, linear-clamped: pressure error per region (relative L2) and compression (centre-of-mass drop)"),
+        measured.join("; "),
+        "against incompressible water rho0 g (H - y) (drop 0; the exact column of sound speed c drops g H / (3 c^2); the drop also counts the fluid settling closer to the floor, which the implicit solvers' wall term allows); Check 3's regions, window and settling criterion".into(),
+        Verdict::Finding,
+    )
+}
