@@ -21,7 +21,8 @@
 //!
 //! Flat sampling (every sample the same number of steps, so each covers about the same
 //! share of the window) with 10 samples; a step costs about 3 ms (WCSPH) to 50 ms (implicit)
-//! at 8k in 2D, and the whole 2D part takes about N minutes.
+//! at 8k in 2D, and the whole 2D part takes about 2 minutes (measured 2026-12-18, when IISPH
+//! blew up on the 64k and 512k blocks and DFSPH on the 512k block, so those were not timed).
 
 mod common;
 
