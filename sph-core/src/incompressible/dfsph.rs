@@ -79,10 +79,8 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
     total: &mut [f64],
 ) -> (u32, f64) {
     let fluid = particles.fluid_count();
-    if solve.max_iterations == 0 {
-        // Turned off: no pressure, but the error it would have started from is reported.
-        total.fill(0.0);
-        let error = sweep(
+    let measure = |passes: &mut ImplicitPasses<V>, particles: &Particles<V>| {
+        sweep(
             passes,
             list,
             k,
@@ -92,8 +90,12 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
             dt,
             solve.density,
             fluid,
-        );
-        return (0, error);
+        )
+    };
+    if solve.max_iterations == 0 {
+        // Turned off: no pressure, but the error it would have started from is reported.
+        total.fill(0.0);
+        return (0, measure(passes, particles));
     }
     // Warm start: half the previous sum, applied as a first correction (skipped when zero).
     let mut warm = false;
@@ -106,17 +108,7 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
         set_pressures(&mut passes.factors, form, &particles.density, |i| total[i]);
         passes.kick_with_pressure(list, k, form, particles, dt);
     }
-    let mut error = sweep(
-        passes,
-        list,
-        k,
-        form,
-        particles,
-        params,
-        dt,
-        solve.density,
-        fluid,
-    );
+    let mut error = measure(passes, particles);
     let mut iterations = 0;
     while (error > solve.tolerance || iterations < solve.min_iterations)
         && iterations < solve.max_iterations
@@ -125,17 +117,7 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
         for (p, s) in total.iter_mut().zip(&passes.sweep) {
             *p += s[0];
         }
-        error = sweep(
-            passes,
-            list,
-            k,
-            form,
-            particles,
-            params,
-            dt,
-            solve.density,
-            fluid,
-        );
+        error = measure(passes, particles);
         iterations += 1;
     }
     (iterations, error)
