@@ -1,8 +1,8 @@
 //! Atomic file output: write a temporary file beside the target, then rename it into place,
 //! so that an interrupted run never leaves a half-written result.
 
-use std::fs::{self, File};
-use std::io::{self, BufWriter, Write};
+use super::folder::{EntryKind, OutputFolder};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 /// A file or folder that could not be written, with the path and what to change.
@@ -28,6 +28,33 @@ pub enum OutputError {
         /// Why.
         source: io::Error,
     },
+    /// An entry the program writes into (a subfolder) is a link, a file or missing.
+    #[error(
+        "{path} is {}, not a folder: remove or rename it, or choose another output folder with --out",
+        match found { Some(EntryKind::Link) => "a link", Some(EntryKind::File) => "a file", Some(_) => "not a folder", None => "missing" }
+    )]
+    NotAFolder {
+        /// The entry.
+        path: PathBuf,
+        /// What it is (`None`: gone).
+        found: Option<EntryKind>,
+    },
+    /// The output folder is a link whose target does not exist.
+    #[error(
+        "output folder {path} is a link to {target}, which does not exist: create the folder it points to, remove the link, or choose another folder with --out"
+    )]
+    DanglingLink {
+        /// The link.
+        path: PathBuf,
+        /// What it points to.
+        target: PathBuf,
+    },
+    /// A file that must not be replaced exists.
+    #[error("{path} exists: choose another name, or remove it first (or pass --overwrite)")]
+    Exists {
+        /// The file.
+        path: PathBuf,
+    },
     /// A frame of a series was given a time that is not finite or not after the last frame's.
     #[error(
         "frame time {time} s for {series} is not finite or not after the previous frame's {previous} s (pass the simulation time, increasing from frame to frame)"
@@ -42,26 +69,16 @@ pub enum OutputError {
     },
 }
 
-/// The file [`ensure_folder`] creates and removes at once to check that a folder is writable:
-/// a fixed name ending in `.tmp`, so that one left by a kill in that instant is known as the
-/// program's own.
-pub const WRITE_PROBE: &str = ".write-probe.tmp";
-
 /// Creates `folder` (and its parents) if needed, and checks that files can be created in it.
 pub fn ensure_folder(folder: &Path) -> Result<(), OutputError> {
-    let create_error = |source| OutputError::CreateFolder {
-        path: folder.to_owned(),
-        source,
-    };
-    fs::create_dir_all(folder).map_err(create_error)?;
-    let probe = folder.join(WRITE_PROBE);
-    File::create(&probe).map_err(create_error)?;
-    fs::remove_file(&probe).map_err(create_error)
+    OutputFolder::create(folder)?.check_writable()
 }
 
-/// Writes `path` atomically: `write` fills a temporary file in the same folder, which is
-/// flushed and then renamed over `path`. On any error the temporary file is removed and
-/// `path` is left as it was.
+/// Writes `path` atomically: `write` fills a new temporary file in the same folder
+/// (`NAME.TAG.tmp`, created with `create_new`, so never through a link), which is flushed,
+/// synced and then renamed over `path`. On any error the temporary file is removed and
+/// `path` is left as it was. A link named `path` is replaced, its target left alone. See
+/// [`OutputFolder`] for a folder written many times.
 ///
 /// ```
 /// # let dir = tempfile::tempdir().unwrap();
@@ -73,51 +90,54 @@ pub fn write_atomically(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), OutputError> {
-    let temporary = temporary_path(path);
-    let result = write_then_rename(path, &temporary, write);
-    if result.is_err() {
-        // Best effort: the temporary file may not even exist.
-        let _ = fs::remove_file(&temporary);
-    }
-    result.map_err(|source| OutputError::Write {
-        path: path.to_owned(),
-        source,
-    })
+    let (folder, name) = parent_folder(path)?;
+    folder.write_atomically(&name, write).map(|_| ())
 }
 
-/// What [`temporary_path`] appends to a file's name.
-pub(super) const TEMPORARY_SUFFIX: &str = ".tmp";
-
-/// The temporary name used while `path` is written: `path` with `.tmp` appended
-/// (`frame_00017.vtk.tmp`), in the same folder so that the rename stays on one file system.
-///
-/// The name ends in `.tmp`, not in the real extension, so that no reader or `find -name
-/// '*.vtk'` takes a half-written file for a result. It is fixed (no process id), so that a
-/// temporary left by a killed run is recognisable as this file's and can be removed by the
-/// next run, and a rewrite of the same file simply truncates it. The price: two processes
-/// writing the same file at once share the temporary; they would overwrite each other's
-/// result anyway, so writing one output folder from two runs at once is not supported.
+/// Like [`write_atomically`], but an existing `path` (a file, a folder or a link) is never
+/// replaced: that is [`OutputError::Exists`], and nothing is written.
 ///
 /// ```
-/// use std::path::Path;
-/// let temporary = sph_core::io::temporary_path(Path::new("run/frames/frame_00017.vtk"));
-/// assert_eq!(temporary, Path::new("run/frames/frame_00017.vtk.tmp"));
+/// # let dir = tempfile::tempdir().unwrap();
+/// use sph_core::io::{OutputError, write_new_atomically};
+/// let path = dir.path().join("scene.toml");
+/// write_new_atomically(&path, |w| w.write_all(b"dim = 2")).unwrap();
+/// let again = write_new_atomically(&path, |w| w.write_all(b"dim = 3"));
+/// assert!(matches!(again, Err(OutputError::Exists { .. })));
+/// assert_eq!(std::fs::read_to_string(&path).unwrap(), "dim = 2");
 /// ```
-pub fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(TEMPORARY_SUFFIX);
-    PathBuf::from(name)
-}
-
-fn write_then_rename(
+pub fn write_new_atomically(
     path: &Path,
-    temporary: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
-) -> io::Result<()> {
-    let mut out = BufWriter::new(File::create(temporary)?);
-    write(&mut out)?;
-    out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-    fs::rename(temporary, path)
+) -> Result<(), OutputError> {
+    let (folder, name) = parent_folder(path)?;
+    folder.write_new_atomically(&name, write).map(|_| ())
+}
+
+/// The open folder of `path` and `path`'s file name.
+fn parent_folder(path: &Path) -> Result<(OutputFolder, String), OutputError> {
+    let write_error = |message: &str| OutputError::Write {
+        path: path.to_owned(),
+        source: io::Error::new(io::ErrorKind::InvalidInput, message.to_owned()),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| write_error("the path names no file"))?
+        .to_str()
+        .ok_or_else(|| write_error("the file name is not valid UTF-8"))?
+        .to_owned();
+    let parent = match path.parent() {
+        Some(parent) if !parent.as_os_str().is_empty() => parent,
+        _ => Path::new("."),
+    };
+    let folder = OutputFolder::open(parent).map_err(|e| match e {
+        OutputError::CreateFolder { source, .. } => OutputError::Write {
+            path: path.to_owned(),
+            source,
+        },
+        other => other,
+    })?;
+    Ok((folder, name))
 }
 
 #[cfg(test)]
@@ -125,31 +145,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_failed_write_leaves_the_old_file_and_no_temporary() {
+    fn a_missing_folder_is_an_error_naming_the_file() {
         let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("result.csv");
-        write_atomically(&path, |w| w.write_all(b"old")).unwrap();
-        let err = write_atomically(&path, |w| {
-            w.write_all(b"half")?;
-            Err(io::Error::other("interrupted"))
-        })
-        .unwrap_err();
+        let path = dir.path().join("no-such-folder/result.csv");
+        let err = write_atomically(&path, |w| w.write_all(b"x")).unwrap_err();
+        assert!(matches!(err, OutputError::Write { .. }), "{err:?}");
         assert!(err.to_string().contains("result.csv"), "{err}");
-        assert_eq!(fs::read_to_string(&path).unwrap(), "old");
-        assert_eq!(
-            fs::read_dir(dir.path()).unwrap().count(),
-            1,
-            "temporary file left behind"
-        );
     }
 
+    /// A link named like the result is replaced by the result; its target is kept.
     #[test]
-    fn an_unwritable_folder_is_a_clear_error() {
+    fn a_link_named_like_the_result_is_replaced_not_followed() {
         let dir = tempfile::tempdir().unwrap();
-        let file = dir.path().join("not-a-folder");
-        fs::write(&file, "x").unwrap();
-        let err = ensure_folder(&file.join("out")).unwrap_err();
-        assert!(matches!(err, OutputError::CreateFolder { .. }));
-        assert!(err.to_string().contains("--out"), "{err}");
+        let target = dir.path().join("target.txt");
+        std::fs::write(&target, "kept").unwrap();
+        let path = dir.path().join("result.csv");
+        std::os::unix::fs::symlink(&target, &path).unwrap();
+        write_atomically(&path, |w| w.write_all(b"new")).unwrap();
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "kept");
+        assert!(!std::fs::symlink_metadata(&path).unwrap().is_symlink());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "new");
     }
 }

@@ -30,10 +30,12 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 /// assert_eq!(text, "id,kind,x,y,vx,vy,density,pressure,mass\n0,fluid,0.5,1,0,0,1000,0,0.01\n");
 /// ```
 pub fn write_csv<V: Vector>(path: &Path, particles: &Particles<V>) -> Result<(), OutputError> {
-    write_atomically(path, |w| write_rows(w, particles))
+    write_atomically(path, |w| write_csv_rows(w, particles))
 }
 
-fn write_rows<V: Vector>(w: &mut dyn Write, particles: &Particles<V>) -> io::Result<()> {
+/// Writes the CSV of `particles` ([`write_csv`]'s header and rows) to `w`, for a file written
+/// through an [`OutputFolder`](super::OutputFolder).
+pub fn write_csv_rows<V: Vector>(w: &mut dyn Write, particles: &Particles<V>) -> io::Result<()> {
     let mut out = csv::Writer::from_writer(w);
     out.write_record(header::<V>(particles))?;
     for i in 0..particles.len() {

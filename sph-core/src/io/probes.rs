@@ -7,93 +7,119 @@
 //! in time order, the probes in their scene order at each time. Numbers are written in Rust's
 //! shortest round-trip form.
 
-use super::{OutputError, write_atomically};
+use super::{OutputError, OutputFolder};
 use crate::Vector;
 use crate::probes::{Probe, ProbeSample};
 use std::io::{self, Write};
-use std::path::Path;
+use std::marker::PhantomData;
+use std::path::PathBuf;
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// The samples of a list of probes over a run, kept in memory so that the whole file can be
-/// rewritten atomically (an interrupted run leaves the last complete file, never half a row).
+/// A probe time series written as it runs: rows are kept in memory only until the next
+/// [`commit`](Self::commit), which appends them to the file in one write and syncs it, so
+/// that memory and the cost of a commit follow the rows since the last one, not the whole
+/// run (the file used to be rewritten whole after every frame: quadratic in the run's
+/// length).
+///
+/// The file is created new (`create_new` through the folder's handle: never through a link)
+/// and its header written and synced at once. A kill between commits leaves the header and
+/// every row of the commits before it, each row whole. A kill inside a commit's write can
+/// leave that commit's rows cut short (a kernel may stop a write at a page boundary): the
+/// guarantee is that every row before the last commit is whole.
 ///
 /// ```
-/// use sph_core::{glam::DVec2, io::ProbeHistory, probes::{Probe, ProbeSample}};
+/// use sph_core::{glam::DVec2, io::{OutputFolder, ProbeFile}, probes::{Probe, ProbeSample}};
 /// # let dir = tempfile::tempdir().unwrap();
-/// let mut history = ProbeHistory::new(&[Probe::new("wall", [1.6, 0.05])]);
+/// let folder = OutputFolder::create(dir.path())?;
+/// let mut file = ProbeFile::create(&folder, "probes.csv", &[Probe::new("wall", [1.6, 0.05])])?;
 /// let wet = ProbeSample { pressure: 2500.0, velocity: DVec2::new(0.0, -0.5), kernel_sum: 0.5 };
-/// history.record(0.25, &[wet]);
-/// let path = dir.path().join("probes.csv");
-/// history.write_csv(&path).unwrap();
+/// file.record(0.25, &[wet]);
+/// file.commit()?;
 /// assert_eq!(
-///     std::fs::read_to_string(&path).unwrap(),
+///     std::fs::read_to_string(file.path())?,
 ///     "time,probe,x,y,pressure,vx,vy,kernel_sum,wet\n0.25,wall,1.6,0.05,2500,0,-0.5,0.5,true\n"
 /// );
+/// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-#[derive(Debug, Clone)]
-pub struct ProbeHistory<V> {
+#[derive(Debug)]
+pub struct ProbeFile<V> {
     probes: Vec<Probe>,
-    times: Vec<f64>,
-    /// `samples[k * probes.len() + i]` is probe i at `times[k]`.
-    samples: Vec<ProbeSample<V>>,
+    /// Rows recorded since the last commit, as CSV text.
+    pending: Vec<u8>,
+    file: cap_std::fs::File,
+    path: PathBuf,
+    dim: PhantomData<V>,
 }
 
-impl<V: Vector> ProbeHistory<V> {
-    /// No samples yet of `probes` (positions of `V::DIM` coordinates).
-    pub fn new(probes: &[Probe]) -> Self {
-        Self {
+impl<V: Vector> ProbeFile<V> {
+    /// Creates the new file `name` in `folder` for `probes` (positions of `V::DIM`
+    /// coordinates) and writes its header. An existing entry `name` is an error.
+    pub fn create(
+        folder: &OutputFolder,
+        name: &str,
+        probes: &[Probe],
+    ) -> Result<Self, OutputError> {
+        let path = folder.join(name);
+        let write_error = |source| OutputError::Write {
+            path: path.clone(),
+            source,
+        };
+        let file = folder.create_file(name).map_err(write_error)?;
+        let mut probe_file = Self {
             probes: probes.to_vec(),
-            times: Vec::new(),
-            samples: Vec::new(),
-        }
+            pending: Vec::new(),
+            file,
+            path: path.clone(),
+            dim: PhantomData,
+        };
+        write_record(&mut probe_file.pending, &header::<V>()).map_err(write_error)?;
+        probe_file.commit()?;
+        Ok(probe_file)
     }
 
-    /// Adds the samples of every probe at simulation time `time` (s), in probe order.
+    /// Adds the samples of every probe at simulation time `time` (s), in probe order, to the
+    /// rows of the next commit.
     ///
     /// # Panics
     /// If `samples` does not hold one sample per probe.
     pub fn record(&mut self, time: f64, samples: &[ProbeSample<V>]) {
         assert_eq!(samples.len(), self.probes.len(), "one sample per probe");
-        self.times.push(time);
-        self.samples.extend_from_slice(samples);
+        for (probe, sample) in self.probes.iter().zip(samples) {
+            // Writing into a Vec cannot fail.
+            let _ = write_record(&mut self.pending, &row(time, probe, sample));
+        }
+    }
+
+    /// Appends the rows recorded since the last commit in one write and syncs the file.
+    pub fn commit(&mut self) -> Result<(), OutputError> {
+        let result = self
+            .file
+            .write_all(&self.pending)
+            .and_then(|()| self.file.sync_data());
+        self.pending.clear();
+        result.map_err(|source| OutputError::Write {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &std::path::Path {
+        &self.path
     }
 
     /// The probes.
     pub fn probes(&self) -> &[Probe] {
         &self.probes
     }
+}
 
-    /// The sampling times (s).
-    pub fn times(&self) -> &[f64] {
-        &self.times
-    }
-
-    /// The samples of every probe at the `k`-th sampling time, in probe order.
-    ///
-    /// # Panics
-    /// If `k >= self.times().len()`.
-    pub fn samples_at(&self, k: usize) -> &[ProbeSample<V>] {
-        let n = self.probes.len();
-        &self.samples[k * n..(k + 1) * n]
-    }
-
-    /// Writes every sample to the CSV file `path` (atomically: the old file stays if anything
-    /// fails).
-    pub fn write_csv(&self, path: &Path) -> Result<(), OutputError> {
-        write_atomically(path, |w| self.write_rows(w))
-    }
-
-    fn write_rows(&self, w: &mut dyn Write) -> io::Result<()> {
-        let mut out = csv::Writer::from_writer(w);
-        out.write_record(header::<V>())?;
-        for (k, &time) in self.times.iter().enumerate() {
-            for (probe, sample) in self.probes.iter().zip(self.samples_at(k)) {
-                out.write_record(row(time, probe, sample))?;
-            }
-        }
-        out.flush()
-    }
+/// One CSV record (quoted where needed) appended to `out`.
+fn write_record(out: &mut Vec<u8>, fields: &[String]) -> io::Result<()> {
+    let mut writer = csv::Writer::from_writer(out);
+    writer.write_record(fields)?;
+    writer.flush()
 }
 
 fn header<V: Vector>() -> Vec<String> {

@@ -39,7 +39,11 @@ pub fn write_vtk<V: Vector>(path: &Path, particles: &Particles<V>) -> Result<(),
     write_atomically(path, |w| write_legacy(w, particles))
 }
 
-fn write_legacy<V: Vector>(w: &mut dyn Write, particles: &Particles<V>) -> io::Result<()> {
+/// Writes `particles` as one legacy VTK file to `w`.
+pub(super) fn write_legacy<V: Vector>(
+    w: &mut dyn Write,
+    particles: &Particles<V>,
+) -> io::Result<()> {
     let n = particles.len();
     let cell_count = i32::try_from(n).map_err(|_| {
         io::Error::new(

@@ -292,26 +292,36 @@ fn names(folder: &Path) -> Vec<String> {
 }
 
 /// Readers, and `find -name '*.vtk'`, take any file that ends in `.vtk`: a file being written
-/// must not (it was `.frame_00017.vtk.PID.tmp.vtk`, and a reader picked up an empty one). A
-/// stale temporary of a killed run is reused, not left beside the result.
+/// must not (it was `.frame_00017.vtk.PID.tmp.vtk`, and a reader picked up an empty one). It
+/// is `NAME.TAG.tmp`, a new file of its own: a file named like another writer's temporary
+/// (here the old fixed `NAME.tmp`) is neither reused nor removed.
 #[test]
 fn a_file_being_written_shows_only_as_a_tmp_temporary() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("frame_00017.vtk");
-    fs::write(dir.path().join("frame_00017.vtk.tmp"), "").unwrap();
+    fs::write(dir.path().join("frame_00017.vtk.tmp"), "someone's").unwrap();
     let mut during = Vec::new();
     write_atomically(&path, |w| {
         during = names(dir.path());
         w.write_all(b"frame")
     })
     .unwrap();
-    assert_eq!(during, ["frame_00017.vtk.tmp"], "folder during the write");
+    assert_eq!(during.len(), 2, "folder during the write: {during:?}");
+    let temporary = during.iter().find(|n| *n != "frame_00017.vtk.tmp").unwrap();
+    assert!(
+        temporary.starts_with("frame_00017.vtk.") && temporary.ends_with(".tmp"),
+        "{temporary}"
+    );
     assert_eq!(
         names(dir.path()),
-        ["frame_00017.vtk"],
+        ["frame_00017.vtk", "frame_00017.vtk.tmp"],
         "folder after the write (control: the real name appears)"
     );
     assert_eq!(fs::read_to_string(&path).unwrap(), "frame");
+    assert_eq!(
+        fs::read_to_string(dir.path().join("frame_00017.vtk.tmp")).unwrap(),
+        "someone's"
+    );
 }
 
 #[test]
