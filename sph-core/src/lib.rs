@@ -44,6 +44,7 @@
 pub mod boundary;
 pub mod continuity;
 pub mod diagnostics;
+pub mod domain;
 mod eos;
 pub mod forces;
 pub mod geometry;
@@ -62,9 +63,11 @@ mod scene;
 mod solver;
 pub mod survival;
 mod viscosity;
+pub mod warnings;
 
 pub use boundary::ReflectingBox;
 pub use continuity::{DensityDiffusion, DensityFormulation};
+pub use domain::Domain;
 pub use eos::Eos;
 pub use geometry::Geometry;
 pub use incompressible::{OnNonConvergence, PressureSolve, PressureSolver, SolveKind, SolveReport};

@@ -106,9 +106,19 @@ impl<V: Vector> Particles<V> {
     /// If `order.len() != self.len()` (in debug builds also if it is not a permutation).
     pub fn permute(&mut self, order: &[usize], scratch: &mut PermuteScratch<V>) {
         assert_eq!(order.len(), self.len(), "permutation length");
+        self.keep_only(order, scratch);
+    }
+
+    /// Keeps only the particles `order` lists, old particle `order[k]` becoming particle `k`
+    /// (every array moves together, ids included); the others are dropped. With the scratch
+    /// buffers grown to size, nothing is allocated.
+    ///
+    /// # Panics
+    /// If an index is out of range (in debug builds also if one is listed twice).
+    pub fn keep_only(&mut self, order: &[usize], scratch: &mut PermuteScratch<V>) {
         debug_assert!(
-            is_permutation(order, &mut scratch.seen),
-            "order must be a permutation"
+            is_injection(order, self.len(), &mut scratch.seen),
+            "order must list distinct particles"
         );
         permute_vec(&mut self.position, order, &mut scratch.vectors);
         permute_vec(&mut self.velocity, order, &mut scratch.vectors);
@@ -137,9 +147,9 @@ fn permute_vec<T: Copy>(values: &mut Vec<T>, order: &[usize], scratch: &mut Vec<
     std::mem::swap(values, scratch);
 }
 
-fn is_permutation(order: &[usize], seen: &mut Vec<bool>) -> bool {
+fn is_injection(order: &[usize], len: usize, seen: &mut Vec<bool>) -> bool {
     seen.clear();
-    seen.resize(order.len(), false);
+    seen.resize(len, false);
     order
         .iter()
         .all(|&i| i < seen.len() && !std::mem::replace(&mut seen[i], true))
@@ -172,5 +182,25 @@ mod tests {
         assert_eq!(p.kind[0], Kind::Wall);
         assert_eq!(p.id, vec![2, 0, 3, 1], "each id moves with its particle");
         assert_eq!(p.fluid_count(), 3);
+    }
+
+    #[test]
+    fn keep_only_drops_the_unlisted_and_keeps_ids() {
+        let mut p = Particles::<DVec2>::new();
+        for i in 0..4 {
+            p.push(
+                Kind::Fluid,
+                DVec2::splat(i as f64),
+                DVec2::ZERO,
+                1.0 + i as f64,
+                1000.0,
+            );
+        }
+        let mut scratch = PermuteScratch::default();
+        p.keep_only(&[0, 3], &mut scratch);
+        assert_eq!(p.len(), 2);
+        assert_eq!(p.id, vec![0, 3]);
+        assert_eq!(p.mass, vec![1.0, 4.0]);
+        assert_eq!(p.position[1], DVec2::splat(3.0));
     }
 }

@@ -19,7 +19,7 @@ use crate::incompressible::{
 use crate::neighbours::{GridError, NeighbourGrid};
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
 use crate::periodic::PeriodicBox;
-use crate::{Eos, Kind, Particles, PermuteScratch, Vector};
+use crate::{Domain, Eos, Kind, Particles, PermuteScratch, Vector};
 use rayon::prelude::*;
 use sph_kernels::{KernelSet, KernelSetVisitor};
 
@@ -66,7 +66,7 @@ pub enum StepError {
     },
     /// The simulation blew up.
     #[error(
-        "blow-up at step {step} (t = {time:.4e} s): particle {particle} at {} has {quantity}; {hint}",
+        "blow-up at step {step} (t = {time:.4e} s): particle id {id} (index {particle}) at {} has {quantity}; {hint}",
         Sci3(position)
     )]
     BlowUp {
@@ -76,6 +76,8 @@ pub enum StepError {
         time: f64,
         /// Index of the particle in the current (cell-sorted) order.
         particle: usize,
+        /// Its stable id ([`Particles::id`]), the one the frames carry.
+        id: u32,
         /// Its position, as far as it is known.
         position: [f64; 3],
         /// What went bad, with its value and the bound it crossed.
@@ -101,6 +103,25 @@ pub enum StepError {
         min_dt: f64,
         /// What made the bound collapse and what to change.
         cause: String,
+    },
+    /// More fluid particles left the domain than it allows ([`Domain`]).
+    #[error(
+        "step {step} (t = {time:.4e} s): {excluded} of the {fluid} fluid particles ({:.3} %) have left the domain {} to {}, more than its max_excluded_fraction = {limit}: the water is leaving the tank (raise its walls, enlarge [domain], or raise domain.max_excluded_fraction)",
+        100.0 * *excluded as f64 / (*fluid).max(1) as f64, Sci3(&domain.min), Sci3(&domain.max)
+    )]
+    TooManyExcluded {
+        /// The step number.
+        step: u64,
+        /// Simulation time (s).
+        time: f64,
+        /// Fluid particles excluded so far.
+        excluded: u64,
+        /// Fluid particles at the first step.
+        fluid: usize,
+        /// The allowed fraction.
+        limit: f64,
+        /// The domain.
+        domain: Domain,
     },
     /// There is no fluid to simulate.
     #[error("the scene has no fluid particles: add a fluid block")]
@@ -163,15 +184,18 @@ impl std::fmt::Display for BlowUpQuantity {
             Self::NonFinitePosition(c) => write!(f, "a position component of {c}"),
             Self::NonFiniteVelocity(c) => write!(f, "a velocity component of {c}"),
             Self::NonFiniteDensity(rho) => write!(f, "density {rho}"),
-            Self::Speed { speed, limit } => write!(
-                f,
-                "speed {speed:.3e} m/s, above max_speed = {limit:.3e} m/s"
-            ),
-            Self::MeanDensityError { ratio, mean, limit } => write!(
-                f,
-                "rho/rho0 = {ratio:.3e}, the largest error, and the mean |rho/rho0 - 1| over the \
-                 fluid is {mean:.3e}, above max_density_error = {limit:.3e}"
-            ),
+            Self::Speed { speed, limit } => {
+                let (speed, limit) = distinct(speed, limit);
+                write!(f, "speed {speed} m/s, above max_speed = {limit} m/s")
+            }
+            Self::MeanDensityError { ratio, mean, limit } => {
+                let (mean, limit) = distinct(mean, limit);
+                write!(
+                    f,
+                    "rho/rho0 = {ratio:.3e}, the largest error, and the mean |rho/rho0 - 1| over \
+                     the fluid is {mean}, above max_density_error = {limit}"
+                )
+            }
         }
     }
 }
@@ -196,7 +220,7 @@ pub enum BlowUpHint {
         /// The bound at the last healthy step (s).
         bound: f64,
         /// Which bound.
-        limit: &'static str,
+        limit: BoundKind,
     },
     /// The fluid moved faster than the sound speed at the last healthy step: the weakly
     /// compressible model needs c of about 10 times the flow speed.
@@ -225,9 +249,10 @@ impl std::fmt::Display for BlowUpHint {
             ),
             Self::TimeStepAboveBound { dt, bound, limit } => write!(
                 f,
-                "the fixed dt = {dt:.3e} s is {:.3} times the stable bound {bound:.3e} s ({limit}): \
+                "the fixed dt = {dt:.3e} s is {:.3} times the stable bound {bound:.3e} s ({}): \
                  lower dt or use an adaptive step",
-                dt / bound
+                dt / bound,
+                limit.formula()
             ),
             Self::SoundSpeedBelowFlow { speed, sound_speed } => write!(
                 f,
@@ -238,6 +263,16 @@ impl std::fmt::Display for BlowUpHint {
             Self::General => write!(f, "lower dt (or cfl) or raise viscosity"),
         }
     }
+}
+
+/// `a` and `b` in scientific notation with the fewest digits (at least 4) that tell them apart,
+/// so that a value just above its limit does not print as equal to it.
+fn distinct(a: f64, b: f64) -> (String, String) {
+    let at = |digits: usize| (format!("{a:.digits$e}"), format!("{b:.digits$e}"));
+    (3..17)
+        .map(at)
+        .find(|(a, b)| a != b)
+        .unwrap_or_else(|| at(16))
 }
 
 /// Three numbers in scientific notation, `(x, y, z)`.
@@ -285,6 +320,14 @@ pub struct Solver<V> {
     density_rate: Vec<f64>,
     /// The densities at the start of a density update that is iterated.
     density_start: Vec<f64>,
+    /// Fluid particles leave the run outside it ([`Domain`]).
+    domain: Option<Domain>,
+    /// The particles a step keeps when some left the domain.
+    kept: Vec<usize>,
+    /// Fluid particles excluded so far.
+    excluded: u64,
+    /// Fluid particles at the first step (the base of the excluded fraction).
+    initial_fluid: Option<usize>,
     step: u64,
     time: f64,
     forces_current: bool,
@@ -301,10 +344,47 @@ impl<V: Vector> Solver<V> {
             implicit: ImplicitPasses::default(),
             density_rate: Vec::new(),
             density_start: Vec::new(),
+            domain: None,
+            kept: Vec::new(),
+            excluded: 0,
+            initial_fluid: None,
             step: 0,
             time: 0.0,
             forces_current: false,
         })
+    }
+
+    /// The same solver in the domain `domain`: after every drift, fluid particles outside it
+    /// are removed from the particle arrays (see [`crate::domain`]), and a step after which
+    /// more than its `max_excluded_fraction` of the fluid has left is
+    /// [`StepError::TooManyExcluded`].
+    ///
+    /// ```
+    /// use sph_core::{Domain, Kind, Params, Particles, Solver, glam::DVec2};
+    /// // Two lone particles: no density limit (their density is far below rho0).
+    /// let params = Params { h: 0.1, gravity: 0.0, max_density_error: Some(1e9), ..Params::default() };
+    /// let mut particles = Particles::<DVec2>::new();
+    /// particles.push(Kind::Fluid, DVec2::new(0.5, 0.5), DVec2::ZERO, 1.0, 1000.0);
+    /// particles.push(Kind::Fluid, DVec2::new(0.99, 0.5), DVec2::new(50.0, 0.0), 1.0, 1000.0);
+    /// let domain = Domain::new([0.0; 3], [1.0, 1.0, 0.0], 0.5);
+    /// let mut solver = Solver::new(&params)?.with_domain(domain);
+    /// solver.step(&mut particles, &params)?;
+    /// assert_eq!((particles.len(), particles.id[0], solver.excluded()), (1, 0, 1));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn with_domain(mut self, domain: Domain) -> Self {
+        self.domain = Some(domain);
+        self
+    }
+
+    /// The domain, if the solver has one.
+    pub fn domain(&self) -> Option<&Domain> {
+        self.domain.as_ref()
+    }
+
+    /// Fluid particles excluded so far (they left the domain).
+    pub fn excluded(&self) -> u64 {
+        self.excluded
     }
 
     /// The same solver in the periodic box `domain`: neighbours are found across its periodic
@@ -404,8 +484,13 @@ impl<V: Vector> Solver<V> {
         particles: &mut Particles<V>,
         params: &Params,
     ) -> Result<StepReport, StepError> {
-        if particles.fluid_count() == 0 {
+        let fluid = particles.fluid_count();
+        if fluid == 0 {
             return Err(StepError::NoFluid);
+        }
+        if self.domain.is_some() && self.initial_fluid.is_none() {
+            self.initial_fluid = Some(fluid);
+            self.kept.reserve(particles.len());
         }
         if params.solver.is_implicit() {
             return self.implicit_step(particles, params);
@@ -433,6 +518,7 @@ impl<V: Vector> Solver<V> {
                     self.advance_density(particles, params, dt);
                 }
                 drift(particles, params, self.grid.periodic_box(), dt);
+                self.exclude_outside(particles, params, dt)?;
                 self.forces_current = false;
             }
             Integrator::Leapfrog => {
@@ -441,6 +527,7 @@ impl<V: Vector> Solver<V> {
                     self.advance_density(particles, params, 0.5 * dt);
                 }
                 drift(particles, params, self.grid.periodic_box(), dt);
+                self.exclude_outside(particles, params, dt)?;
                 // Check before the forces are evaluated on a state that may be broken.
                 check_blow_up(particles, params, self.step + 1, self.time + dt, hint)?;
                 let density_dt = if continuity { 0.5 * dt } else { 0.0 };
@@ -485,6 +572,7 @@ impl<V: Vector> Solver<V> {
             self.non_convergence(params, SolveKind::Density, iterations, density_error)?;
         }
         drift(particles, params, self.grid.periodic_box(), dt);
+        self.exclude_outside(particles, params, dt)?;
         // The neighbours and densities of the new positions, for the blow-up check (a
         // broken state stops here, before a solve iterates on it) and the next step.
         self.refresh_implicit(particles, params);
@@ -555,7 +643,8 @@ impl<V: Vector> Solver<V> {
         if params.reorder_interval > 0 && self.step % params.reorder_interval as u64 == 0 {
             self.grid.par_build(&particles.position);
             particles.permute(self.grid.sort_order(), &mut self.scratch);
-            self.implicit.permute(self.grid.sort_order());
+            self.implicit
+                .permute(self.grid.sort_order(), particles.len());
         }
         self.grid.par_build(&particles.position);
         self.passes.find_neighbours(&self.grid, particles);
@@ -616,6 +705,51 @@ impl<V: Vector> Solver<V> {
             rate: &mut self.density_rate,
         };
         params.kernel_set.visit::<V, _>(params.h, pass);
+    }
+
+    /// Removes the fluid particles that the drift took out of the domain (if there is one),
+    /// keeping the others in their order with the implicit solvers' stored pressures; an
+    /// error if too many have left. `dt` is the step's, for the error's time.
+    ///
+    /// A particle faster than the blow-up limit (`max_speed`) is not excluded: a runaway
+    /// that leaves the domain is a blow-up, and the step's blow-up check reports it as one.
+    fn exclude_outside(
+        &mut self,
+        particles: &mut Particles<V>,
+        params: &Params,
+        dt: f64,
+    ) -> Result<(), StepError> {
+        let Some(domain) = self.domain else {
+            return Ok(());
+        };
+        let limit = params.speed_limit();
+        let outside = |i: usize| {
+            particles.kind[i] == Kind::Fluid
+                && domain.excludes(particles.position[i])
+                && particles.velocity[i].length() <= limit
+        };
+        let n = particles.len();
+        if !(0..n).into_par_iter().any(outside) {
+            return Ok(());
+        }
+        self.kept.clear();
+        self.kept.extend((0..n).filter(|&i| !outside(i)));
+        self.excluded += (n - self.kept.len()) as u64;
+        particles.keep_only(&self.kept, &mut self.scratch);
+        self.implicit.permute(&self.kept, n);
+        self.forces_current = false;
+        let fluid = self.initial_fluid.unwrap_or(n);
+        if self.excluded as f64 > domain.max_excluded_fraction * fluid as f64 {
+            return Err(StepError::TooManyExcluded {
+                step: self.step + 1,
+                time: self.time + dt,
+                excluded: self.excluded,
+                fluid,
+                limit: domain.max_excluded_fraction,
+                domain,
+            });
+        }
+        Ok(())
     }
 
     fn choose_dt(
@@ -781,7 +915,7 @@ fn blow_up_hint<V: Vector>(
     if let Some(hint) = clamped_wall_hint(particles, params) {
         return hint;
     }
-    let (bound, limit) = bounds.limit();
+    let (bound, limit) = bounds.smallest();
     if let TimeStep::Fixed { dt, .. } = params.time_step
         && dt > bound
     {
@@ -811,6 +945,7 @@ fn check_blow_up<V: Vector>(
         step,
         time,
         particle,
+        id: particles.id[particle],
         position: particles.position[particle].embed3().to_array(),
         quantity,
         hint: hint(particles),

@@ -34,9 +34,9 @@ pub struct ImplicitPasses<V> {
 
 impl<V: Vector> ImplicitPasses<V> {
     /// Reorders the stored pressures with the particles (`order` as in
-    /// [`Particles::permute`]).
-    pub fn permute(&mut self, order: &[usize]) {
-        if self.divergence_pressure.len() == order.len() {
+    /// [`Particles::keep_only`], of the `len` particles before it).
+    pub fn permute(&mut self, order: &[usize], len: usize) {
+        if self.divergence_pressure.len() == len {
             self.permuted.clear();
             self.permuted
                 .extend(order.iter().map(|&old| self.divergence_pressure[old]));

@@ -268,6 +268,7 @@ fn a_step_far_above_the_bound_is_reported_as_a_blow_up() {
         step,
         time,
         particle,
+        id,
         position,
         quantity,
         hint,
@@ -291,6 +292,7 @@ fn a_step_far_above_the_bound_is_reported_as_a_blow_up() {
         Kind::Fluid,
         "particle {particle} must be fluid"
     );
+    assert_eq!(particles.id[particle], id, "the id is the named particle's");
     // The named quantity of the named particle is what went wrong.
     let (x, v) = (particles.position[particle], particles.velocity[particle]);
     let limit = scene.params.speed_limit();
@@ -322,8 +324,8 @@ fn a_step_far_above_the_bound_is_reported_as_a_blow_up() {
     );
     assert!(
         message.contains(&format!("step {step}"))
-            && message.contains(&format!("particle {particle}")),
-        "the message must name step {step} and particle {particle}: {message:?}"
+            && message.contains(&format!("particle id {id} (index {particle})")),
+        "the message must name step {step} and particle {id} (index {particle}): {message:?}"
     );
     for part in [quantity.to_string(), hint.to_string()] {
         assert!(
