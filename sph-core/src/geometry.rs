@@ -168,6 +168,20 @@ impl Geometry {
         }
     }
 
+    /// The fluid's size along each axis (m) as the scene asks for it: the column's width
+    /// with its height, the dam break's block, the blob's diameter.
+    pub fn fluid_size(&self, dim: usize) -> Vec<f64> {
+        match self {
+            Geometry::Column(c) => {
+                let mut size = c.width.clone();
+                size.insert(1.min(size.len()), c.height);
+                size
+            }
+            Geometry::DamBreak(d) => d.fluid.clone(),
+            Geometry::Blob(b) => vec![2.0 * b.radius; dim],
+        }
+    }
+
     /// Fluid particle counts along each axis at spacing `dx` in `dim` dimensions (the blob's
     /// bounding block), as floats so that a huge geometry gives a large number, not an
     /// overflow.

@@ -1,7 +1,7 @@
 //! Simulation parameters, their validation, and the time-step bounds.
 
 use crate::continuity::{DensityDiffusion, DensityFormulation};
-use crate::incompressible::{PressureSolve, PressureSolver};
+use crate::incompressible::{MAX_SOLVE_ITERATIONS, PressureSolve, PressureSolver};
 use crate::lattice::for_each_point_around_origin;
 use crate::{Eos, PressureForm, ReflectingBox, Viscosity};
 use serde::{Deserialize, Serialize};
@@ -568,6 +568,21 @@ impl Params {
         )?;
         if s.max_iterations == 0 {
             return problem("needs pressure_solve.max_iterations >= 1 (100 is usual)");
+        }
+        if s.max_iterations > MAX_SOLVE_ITERATIONS
+            || s.max_divergence_iterations > MAX_SOLVE_ITERATIONS
+        {
+            return problem(
+                "allows at most 10000 iterations per solve (pressure_solve.max_iterations and \
+                 max_divergence_iterations; 100 is usual): a solve that has not converged by \
+                 then will not, so lower the cap or loosen the tolerance",
+            );
+        }
+        if s.min_iterations > s.max_iterations {
+            return problem(
+                "needs pressure_solve.min_iterations <= max_iterations (the minimum would be \
+                 cut to the maximum): lower min_iterations or raise max_iterations",
+            );
         }
         if !(s.relaxation > 0.0 && s.relaxation <= 1.0) {
             return problem("needs pressure_solve.relaxation in (0, 1] (0.5 is usual)");

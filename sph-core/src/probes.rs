@@ -98,6 +98,13 @@ impl Probe {
     }
 }
 
+/// The most probes a scene may list: a run samples each of them every probe interval, and
+/// writes a row for each (DualSPHysics' examples use tens to hundreds of gauges).
+pub const MAX_PROBES: usize = 10_000;
+
+/// The longest probe name (bytes): it is written on every row of the probes' file.
+pub const MAX_PROBE_NAME_BYTES: usize = 100;
+
 /// A list of probes that cannot be sampled: names the probe and says what to change.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ProbeError {
@@ -106,6 +113,25 @@ pub enum ProbeError {
     EmptyName {
         /// Its place in the list.
         index: usize,
+    },
+    /// More probes than [`MAX_PROBES`].
+    #[error("{count} probes: at most {MAX_PROBES} may be listed (sample fewer points)")]
+    TooMany {
+        /// How many the scene lists.
+        count: usize,
+    },
+    /// A name longer than [`MAX_PROBE_NAME_BYTES`].
+    #[error(
+        "probes[{index}] has a name of {length} bytes, {:?}...: use at most {MAX_PROBE_NAME_BYTES} (it is written on every row)",
+        start
+    )]
+    LongName {
+        /// Its place in the list.
+        index: usize,
+        /// The name's length in bytes.
+        length: usize,
+        /// Its first characters.
+        start: String,
     },
     /// Two probes share a name.
     #[error("probes[{index}] is named {name:?} like probes[{first}]: give each probe its own name")]
@@ -163,24 +189,41 @@ pub enum ProbeError {
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
-/// Checks `probes` for a run in `dim` dimensions: non-empty unique names, `dim` finite
-/// coordinates each, and, if there is a tank of inner size `tank` (its inner faces at 0 and
-/// `tank[a]` on each axis), every probe inside it or on a face. The first problem in list
-/// order is the error.
+/// Checks `probes` for a run in `dim` dimensions: at most [`MAX_PROBES`], non-empty unique
+/// names of at most [`MAX_PROBE_NAME_BYTES`], `dim` finite coordinates each, and, if there is
+/// a tank of inner size `tank` (its inner faces at 0 and `tank[a]` on each axis), every probe
+/// inside it or on a face. The first problem in list order is the error. Linear in the
+/// number of probes (names are looked up in a hash map).
 pub fn validate_probes(
     probes: &[Probe],
     dim: usize,
     tank: Option<&[f64]>,
 ) -> Result<(), ProbeError> {
+    if probes.len() > MAX_PROBES {
+        return Err(ProbeError::TooMany {
+            count: probes.len(),
+        });
+    }
+    let mut seen = std::collections::HashMap::with_capacity(probes.len());
     for (index, probe) in probes.iter().enumerate() {
         let name = || probe.name.clone();
         if probe.name.is_empty() {
             return Err(ProbeError::EmptyName { index });
         }
-        if let Some(first) = probes[..index].iter().position(|p| p.name == probe.name) {
+        if probe.name.len() > MAX_PROBE_NAME_BYTES {
+            let start = probe.name.chars().take(20).collect();
+            let length = probe.name.len();
+            return Err(ProbeError::LongName {
+                index,
+                length,
+                start,
+            });
+        }
+        if let Some(&first) = seen.get(probe.name.as_str()) {
             let name = name();
             return Err(ProbeError::DuplicateName { index, first, name });
         }
+        seen.insert(probe.name.as_str(), index);
         let position = || probe.position.clone();
         if probe.position.len() != dim {
             let (name, position) = (name(), position());

@@ -24,7 +24,9 @@
 //! ```
 
 use crate::continuity::{DensityFormulation, hydrostatic_density};
+use crate::domain::{DEFAULT_MAX_EXCLUDED_FRACTION, Domain, DomainTable};
 use crate::geometry::{Blob, Geometry};
+use crate::incompressible::PressureSolver;
 use crate::lattice::block_points;
 use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
 use crate::probes::{Probe, ProbeError, validate_probes};
@@ -107,7 +109,14 @@ pub struct Scene {
     /// `damping`, see [`relaxation`](crate::relaxation)); default none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub relax: Option<Relaxation>,
+    /// The box fluid particles may not leave (a `[domain]` table with optional `min`, `max`
+    /// and `max_excluded_fraction`; default: the tank's, see [`Scene::domain`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain: Option<DomainTable>,
 }
+
+/// The largest scene file read (64 MB).
+pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
 
 /// Probe samples over a run when the scene gives no `probe_interval`.
 pub const DEFAULT_PROBE_SAMPLES: f64 = 1000.0;
@@ -141,9 +150,19 @@ pub struct Limits {
     /// Neighbours per particle, default 1000 (h up to 17.8 dx in 2D, 6.2 dx in 3D; SPH
     /// practice is 1.5 to 4 dx, 7 to 50 neighbours in 2D and 14 to 270 in 3D).
     pub max_neighbours: f64,
-    /// Steps, estimated as `end_time` over the first step's bound, default 1e6 (a 10 s dam
-    /// break at the example's resolution takes about 1.2e5).
+    /// Steps, estimated as `end_time` (plus the `[relax]` phase's time) over the first step's
+    /// bound, default 1e6 (a 10 s dam break at the example's resolution takes about 1.2e5).
     pub max_steps: f64,
+    /// Frames after the initial one (the scene's `frames` or `--frames`), default 1e4 (a
+    /// frame every 0.1 ms of a 1 s run).
+    pub max_frames: f64,
+    /// Bytes of output (frames and probe rows, at most one frame and one probe sample per
+    /// estimated step), default 1e10 (10 GB).
+    pub max_output_bytes: f64,
+    /// Pressure-solve iterations over the run at the cap of every step (`max_iterations`,
+    /// plus `max_divergence_iterations` for DFSPH, times the estimated steps), default 1e8:
+    /// the worst case an implicit run may reach before its iteration caps end every solve.
+    pub max_solve_iterations: f64,
 }
 
 impl Default for Limits {
@@ -152,9 +171,20 @@ impl Default for Limits {
             max_particles: 1e7,
             max_neighbours: 1e3,
             max_steps: 1e6,
+            max_frames: 1e4,
+            max_output_bytes: 1e10,
+            max_solve_iterations: 1e8,
         }
     }
 }
+
+/// Bytes of one particle in a VTK frame: position, velocity, density, pressure and mass as
+/// f64 (9 x 8), kind and id (2 x 4), and its vertex cell (3 x 4).
+const FRAME_BYTES_PER_PARTICLE: f64 = 92.0;
+
+/// Bytes of one number in a CSV row (Rust's shortest round-trip form of an f64 is at most 24
+/// characters, and a comma).
+const CSV_NUMBER_BYTES: f64 = 25.0;
 
 /// What a scene will cost, estimated from its geometry and parameters before anything is
 /// allocated (see [`Scene::estimate`]).
@@ -173,6 +203,13 @@ pub struct SceneEstimate {
     pub initial_dt: f64,
     /// `end_time / initial_dt`, rounded up: the steps of a run whose step stays that size.
     pub steps: f64,
+    /// The `[relax]` phase's time over `initial_dt`, rounded up (0 without one).
+    pub relax_steps: f64,
+    /// Pressure-solve iterations if every solve of every step ran to its cap (0 for WCSPH).
+    pub solve_iterations: f64,
+    /// Bytes of frames and probe rows the run writes (at most one frame and one probe
+    /// sample per step).
+    pub output_bytes: f64,
 }
 
 impl SceneEstimate {
@@ -276,10 +313,12 @@ pub enum SceneError {
     },
     /// More steps than [`Limits::max_steps`].
     #[error(
-        "this scene needs about {:.3e} steps (end_time = {end_time:.3e} s over a first step of \
-         {:.3e} s); the limit is limits.max_steps = {limit:.3e}: shorten end_time, check \
-         sound_speed, gravity and time_step, or raise limits.max_steps",
-        estimate.steps, estimate.initial_dt
+        "this scene needs about {:.3e} steps ({:.3e} of end_time = {end_time:.3e} s and {:.3e} \
+         of [relax], over a first step of {:.3e} s); the limit is limits.max_steps = \
+         {limit:.3e}: shorten end_time or relax.time, check sound_speed, gravity and \
+         time_step, or raise limits.max_steps",
+        estimate.steps + estimate.relax_steps, estimate.steps, estimate.relax_steps,
+        estimate.initial_dt
     )]
     TooManySteps {
         /// The scene's estimate.
@@ -289,6 +328,32 @@ pub enum SceneError {
         /// The limit.
         limit: f64,
     },
+    /// More frames, output or solve iterations than the limits allow.
+    #[error("this scene asks for about {value:.3e} {what}; the limit is {limit:.3e}: {fix}")]
+    TooLarge {
+        /// What, with the limit's name.
+        what: &'static str,
+        /// The scene's value.
+        value: f64,
+        /// The limit.
+        limit: f64,
+        /// What to change.
+        fix: &'static str,
+    },
+    /// The `[domain]` table is invalid or does not hold the fluid.
+    #[error("[domain]: {0}")]
+    Domain(String),
+}
+
+impl SceneError {
+    fn too_much(what: &'static str, value: f64, limit: f64, fix: &'static str) -> Self {
+        SceneError::TooLarge {
+            what,
+            value,
+            limit,
+            fix,
+        }
+    }
 }
 
 /// A byte count in decimal units, `2.2 GB` (scientific notation past exabytes).
@@ -318,11 +383,35 @@ impl Scene {
         Self::parse(text, Path::new("<string>"))
     }
 
-    /// Reads, parses and validates a scene file.
+    /// Reads, parses and validates a scene file of at most [`MAX_SCENE_FILE_BYTES`]: a
+    /// longer one (`/dev/zero`) is refused after reading that much, and one that is not
+    /// UTF-8 names the line of the first bad byte.
     pub fn from_file(path: &Path) -> Result<Self, SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        use std::io::Read;
+        let read_error = |source| SceneError::Read {
             path: path.to_owned(),
             source,
+        };
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|file| file.take(MAX_SCENE_FILE_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(read_error)?;
+        let parse_error = |message: String| SceneError::Parse {
+            path: path.to_owned(),
+            message,
+        };
+        if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
+            return Err(parse_error(format!(
+                "longer than {} MB: a scene file is a few kB of TOML (is this the right file?)",
+                MAX_SCENE_FILE_BYTES >> 20
+            )));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let valid = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = valid.iter().filter(|&&b| b == b'\n').count() + 1;
+            parse_error(format!(
+                "line {line} is not valid UTF-8 text: save the scene file as UTF-8"
+            ))
         })?;
         Self::parse(&text, path)
     }
@@ -359,6 +448,12 @@ impl Scene {
             ("limits.max_particles", self.limits.max_particles),
             ("limits.max_neighbours", self.limits.max_neighbours),
             ("limits.max_steps", self.limits.max_steps),
+            ("limits.max_frames", self.limits.max_frames),
+            ("limits.max_output_bytes", self.limits.max_output_bytes),
+            (
+                "limits.max_solve_iterations",
+                self.limits.max_solve_iterations,
+            ),
         ] {
             positive(name, value)?;
         }
@@ -374,6 +469,7 @@ impl Scene {
         self.params.check_spacing(self.spacing, self.dim)?;
         self.validate_geometry()?;
         validate_probes(&self.probes, self.dim, self.geometry.tank().as_deref())?;
+        self.validate_domain()?;
         self.check_size()?;
         match self.dim {
             2 => self.check_mass::<glam::DVec2>(),
@@ -410,14 +506,157 @@ impl Scene {
         let initial_dt = self
             .params
             .initial_step(self.dim, speed, self.params.gravity.abs());
+        let steps = (self.end_time / initial_dt).ceil();
+        let relax_steps = self
+            .relax
+            .map_or(0.0, |relax| (relax.duration(self) / initial_dt).ceil());
         SceneEstimate {
             fluid_particles,
             wall_particles,
             memory_bytes: (fluid_particles + wall_particles) * bytes_per_particle(self.dim) as f64,
             neighbours: lattice_neighbours(self.params.h / self.spacing, self.dim),
             initial_dt,
-            steps: (self.end_time / initial_dt).ceil(),
+            steps,
+            relax_steps,
+            solve_iterations: self.solve_iterations(steps + relax_steps),
+            output_bytes: self.output_bytes(steps, fluid_particles + wall_particles),
         }
+    }
+
+    /// Pressure-solve iterations over `steps` steps at every solve's cap.
+    fn solve_iterations(&self, steps: f64) -> f64 {
+        let solve = &self.params.pressure_solve;
+        let per_step = match self.params.solver {
+            PressureSolver::Wcsph => 0.0,
+            PressureSolver::Iisph => f64::from(solve.max_iterations),
+            PressureSolver::Dfsph => {
+                f64::from(solve.max_iterations) + f64::from(solve.max_divergence_iterations)
+            }
+        };
+        per_step * steps
+    }
+
+    /// Bytes of the frames (at most one per step) and the probe rows (at most one sample per
+    /// step) of a run of `steps` steps with `particles` particles.
+    fn output_bytes(&self, steps: f64, particles: f64) -> f64 {
+        let frames = (self.frames as f64).min(steps) + 1.0;
+        let samples = (self.end_time / self.probe_sampling_interval()).min(steps) + 1.0;
+        let columns = (4 + 2 * self.dim) as f64;
+        let row: f64 = self
+            .probes
+            .iter()
+            .map(|p| p.name.len() as f64 + columns * CSV_NUMBER_BYTES)
+            .sum();
+        frames * particles * FRAME_BYTES_PER_PARTICLE + samples * row
+    }
+
+    /// The box the fluid may not leave: `[domain]`'s `min` and `max` if given, otherwise the
+    /// tank's outer walls (its inner box widened by the wall layers) plus h on every side
+    /// and the bottom, and above the tank's top the height `max_speed^2 / (2 g)` that a
+    /// particle below the blow-up speed limit can rise to (a tank's height without gravity):
+    /// a particle beyond the walls falls outside the tank for ever, while spray above it
+    /// falls back in, so only the first leaves. None for a blob without `min` and `max`. Its
+    /// `max_excluded_fraction` is the table's, default [`DEFAULT_MAX_EXCLUDED_FRACTION`].
+    pub fn domain(&self) -> Option<Domain> {
+        let table = self.domain.clone().unwrap_or_default();
+        let fraction = table
+            .max_excluded_fraction
+            .unwrap_or(DEFAULT_MAX_EXCLUDED_FRACTION);
+        let corner = |values: &[f64]| {
+            let mut c = [0.0; 3];
+            c[..values.len().min(3)].copy_from_slice(&values[..values.len().min(3)]);
+            c
+        };
+        if let (Some(min), Some(max)) = (&table.min, &table.max) {
+            return Some(Domain::new(corner(min), corner(max), fraction));
+        }
+        let tank = self.geometry.tank()?;
+        let outside = self.wall_layers() as f64 * self.spacing + self.params.h;
+        let g = self.params.gravity.abs();
+        let rise = if g > 0.0 {
+            self.run_params().speed_limit().powi(2) / (2.0 * g)
+        } else {
+            tank[1]
+        };
+        let mut min = [-outside; 3];
+        let mut max = corner(&tank);
+        for (axis, value) in max.iter_mut().enumerate().take(self.dim) {
+            *value += if axis == 1 { rise } else { outside };
+        }
+        min[self.dim..].fill(0.0);
+        if let Some(low) = &table.min {
+            min = corner(low);
+        }
+        if let Some(high) = &table.max {
+            max = corner(high);
+        }
+        Some(Domain::new(min, max, fraction))
+    }
+
+    /// `[domain]`: corners of D finite coordinates with min < max, a fraction in [0, 1], a
+    /// blob's domain given whole, and the fluid's initial block inside the domain.
+    fn validate_domain(&self) -> Result<(), SceneError> {
+        let Some(table) = &self.domain else {
+            return Ok(());
+        };
+        let problem = |text: String| Err(SceneError::Domain(text));
+        for (name, corner) in [("min", &table.min), ("max", &table.max)] {
+            if let Some(values) = corner
+                && (values.len() != self.dim || !values.iter().all(|v| v.is_finite()))
+            {
+                return problem(format!(
+                    "domain.{name} = {values:?}: give {} finite coordinates in metres",
+                    self.dim
+                ));
+            }
+        }
+        if let Some(f) = table.max_excluded_fraction
+            && !(0.0..=1.0).contains(&f)
+        {
+            return problem(format!(
+                "domain.max_excluded_fraction = {f:?}: use a fraction from 0 to 1 (default {DEFAULT_MAX_EXCLUDED_FRACTION})"
+            ));
+        }
+        let Some(domain) = self.domain() else {
+            return problem(
+                "a blob has no tank: give both domain.min and domain.max (or leave [domain] out)"
+                    .into(),
+            );
+        };
+        if let Some(axis) = (0..self.dim).find(|&a| domain.min[a] >= domain.max[a]) {
+            return problem(format!(
+                "min[{axis}] = {} is not below max[{axis}] = {}: make min the lower corner",
+                domain.min[axis], domain.max[axis]
+            ));
+        }
+        let (low, high) = self.fluid_box();
+        if let Some(axis) =
+            (0..self.dim).find(|&a| low[a] < domain.min[a] || high[a] > domain.max[a])
+        {
+            return problem(format!(
+                "the fluid spans {} to {} m on axis {axis}, outside the domain's {} to {} m: \
+                 enlarge the domain so that it holds the fluid",
+                low[axis], high[axis], domain.min[axis], domain.max[axis]
+            ));
+        }
+        Ok(())
+    }
+
+    /// The fluid's initial bounding box (m): the block from the origin, or the blob's
+    /// bounding block about it.
+    fn fluid_box(&self) -> ([f64; 3], [f64; 3]) {
+        let size = self.geometry.fluid_size(self.dim);
+        let mut low = [0.0; 3];
+        let mut high = [0.0; 3];
+        for axis in 0..self.dim {
+            if matches!(self.geometry, Geometry::Blob(_)) {
+                low[axis] = -size[axis] / 2.0;
+                high[axis] = size[axis] / 2.0;
+            } else {
+                high[axis] = size[axis];
+            }
+        }
+        (low, high)
     }
 
     /// The estimate against the limits.
@@ -439,12 +678,38 @@ impl Scene {
                 limit: limits.max_neighbours,
             });
         }
-        if above(estimate.steps, limits.max_steps) {
+        if above(estimate.steps + estimate.relax_steps, limits.max_steps) {
             return Err(SceneError::TooManySteps {
                 estimate,
                 end_time: self.end_time,
                 limit: limits.max_steps,
             });
+        }
+        if above(self.frames as f64, limits.max_frames) {
+            return Err(SceneError::too_much(
+                "frames (limits.max_frames)",
+                self.frames as f64,
+                limits.max_frames,
+                "ask for fewer frames (frames or --frames), or raise limits.max_frames",
+            ));
+        }
+        if above(estimate.output_bytes, limits.max_output_bytes) {
+            return Err(SceneError::too_much(
+                "bytes of frames and probe rows (limits.max_output_bytes)",
+                estimate.output_bytes,
+                limits.max_output_bytes,
+                "write fewer frames, sample the probes less often (probe_interval) or list \
+                 fewer, or raise limits.max_output_bytes",
+            ));
+        }
+        if above(estimate.solve_iterations, limits.max_solve_iterations) {
+            return Err(SceneError::too_much(
+                "pressure-solve iterations at the caps (limits.max_solve_iterations)",
+                estimate.solve_iterations,
+                limits.max_solve_iterations,
+                "lower pressure_solve.max_iterations (or max_divergence_iterations), shorten \
+                 the run, or raise limits.max_solve_iterations",
+            ));
         }
         Ok(())
     }

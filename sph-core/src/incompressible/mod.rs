@@ -138,6 +138,12 @@ pub enum OnNonConvergence {
     Warn,
 }
 
+/// The most iterations a solve may be given (`pressure_solve.max_iterations` and
+/// `max_divergence_iterations`): a solve that has not converged in 10^4 Jacobi sweeps (100
+/// times the default cap) will not, and a step with 10^4 sweeps of 10^5 particles already
+/// takes minutes on two cores.
+pub const MAX_SOLVE_ITERATIONS: u32 = 10_000;
+
 /// The implicit solvers' settings, `pressure_solve = { ... }` in a scene's `[params]`; the
 /// defaults are SPlisHSPlasH's shipped dam-break settings (0.1 % on both errors, 2 to 100
 /// iterations of the density solve, 1 to 100 of the divergence solve).

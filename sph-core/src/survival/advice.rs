@@ -701,6 +701,7 @@ fn advised_scene(
         probes,
         probe_interval: None,
         relax,
+        domain: None,
     }
 }
 
