@@ -9,7 +9,7 @@
 
 use crate::progress::Progress;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::io::{OutputError, write_atomically};
+use sph_core::io::{OutputError, write_atomically, write_new_atomically};
 use sph_core::survival::advice::{Advice, AdviceRequest, Shape};
 use sph_core::survival::calibration::{CalibrationOptions, Settled};
 use sph_core::{BoundKind, Scene, SceneError, Solver, StepBounds, StepError, StepReport, Vector};
@@ -581,9 +581,15 @@ pub fn scene_file(advice: &Advice, command: &str) -> String {
     )
 }
 
-/// Writes `text` to `path` atomically.
-pub fn write_scene(path: &Path, text: &str) -> Result<(), OutputError> {
-    write_atomically(path, |w| w.write_all(text.as_bytes()))
+/// Writes `text` to `path` atomically; an existing `path` is [`OutputError::Exists`] unless
+/// `overwrite` (which replaces it, or a link of that name, never writing through the link).
+pub fn write_scene(path: &Path, text: &str, overwrite: bool) -> Result<(), OutputError> {
+    let write = |w: &mut dyn std::io::Write| w.write_all(text.as_bytes());
+    if overwrite {
+        write_atomically(path, write)
+    } else {
+        write_new_atomically(path, write)
+    }
 }
 
 /// The request as a command line, for the scene file's header.

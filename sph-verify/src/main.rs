@@ -14,6 +14,7 @@ use sph_verify::progress::Progress;
 use sph_verify::report::Report;
 use sph_verify::simulate::{RunOutput, run_scene};
 use std::path::{Path, PathBuf};
+use std::process::ExitCode;
 
 /// Runs sph-lab's verification checks and writes CSV tables (results/), plots as PNG and SVG
 /// (plots/) and results/summary.md into the output folder. The subcommands are built in
@@ -31,8 +32,10 @@ struct Cli {
 }
 
 /// Runs a scene file: VTK frames + ParaView series (frames/frame.pvd), probes.csv (if the
-/// scene lists [[probes]]), final.csv and summary.csv in the output folder, replacing those of
-/// a previous run there. A folder that holds anything else is refused (see --overwrite).
+/// scene lists [[probes]]), final.csv and summary.csv in the output folder, with
+/// sph-run.manifest listing them, replacing those of a previous run there. Only files a
+/// manifest lists are ever replaced or removed; a folder that holds anything else is refused
+/// (see --overwrite).
 #[derive(Debug, Args)]
 struct SimulateArgs {
     /// The scene file (TOML; examples in data/scenes/).
@@ -42,8 +45,9 @@ struct SimulateArgs {
     #[arg(long, value_parser = frame_count())]
     frames: Option<usize>,
     /// Write into an output folder that holds files simulate did not write: they are kept,
-    /// and only simulate's own files (frames/frame_NNNNN.vtk, frames/frame.pvd, probes.csv,
-    /// final.csv, summary.csv) are replaced.
+    /// and only the files its manifest lists are replaced. A file with a name simulate
+    /// writes (summary.csv, final.csv, probes.csv, frames/) that no manifest lists is refused
+    /// even so.
     #[arg(long)]
     overwrite: bool,
 }
@@ -96,9 +100,14 @@ struct AdviseArgs {
     /// within 0.5 % of rho0).
     #[arg(long)]
     no_calibrate: bool,
-    /// Write the parameter set as a scene file (atomically), for `sph-verify simulate`.
+    /// Write the parameter set as a scene file (atomically), for `sph-verify simulate`. An
+    /// existing file is refused unless --overwrite is given.
     #[arg(long, value_name = "SCENE.toml")]
     write: Option<PathBuf>,
+    /// With --write: replace an existing file (a link of that name is replaced, its target
+    /// left alone).
+    #[arg(long, requires = "write")]
+    overwrite: bool,
 }
 
 /// `--dim`: 2 or 3.
@@ -159,14 +168,71 @@ fn default_out() -> PathBuf {
         .map_or_else(|| PathBuf::from("data"), |root| root.join("data"))
 }
 
-fn main() -> anyhow::Result<()> {
+/// Runs the command; a failure prints `error: MESSAGE` and each further cause once (never a
+/// backtrace, whatever `RUST_BACKTRACE` says) and exits 1; a usage error exits 2 (clap).
+fn main() -> ExitCode {
     let matches = command().get_matches();
-    let cli = Cli::from_arg_matches(&matches)?;
-    match matches.subcommand() {
-        Some((SIMULATE, args)) => simulate(&SimulateArgs::from_arg_matches(args)?, cli.out),
-        Some((ADVISE, args)) => advise(&AdviseArgs::from_arg_matches(args)?),
-        chosen => run_checks(chosen.map_or(ALL, |(name, _)| name), cli),
+    let parsed = Cli::from_arg_matches(&matches).and_then(|cli| {
+        let chosen = match matches.subcommand() {
+            Some((SIMULATE, args)) => Chosen::Simulate(SimulateArgs::from_arg_matches(args)?),
+            Some((ADVISE, args)) => Chosen::Advise(AdviseArgs::from_arg_matches(args)?),
+            chosen => Chosen::Checks(chosen.map_or(ALL, |(name, _)| name).to_owned()),
+        };
+        Ok((cli, chosen))
+    });
+    let (cli, chosen) = match parsed {
+        Ok(parsed) => parsed,
+        Err(error) => error.exit(),
+    };
+    let result = match chosen {
+        Chosen::Simulate(args) => simulate(&args, cli.out),
+        Chosen::Advise(args) => advise(&args),
+        Chosen::Checks(name) => run_checks(&name, cli),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprint!("{}", error_report(&error));
+            ExitCode::FAILURE
+        }
     }
+}
+
+/// What the command line asked for.
+enum Chosen {
+    Simulate(SimulateArgs),
+    Advise(AdviseArgs),
+    Checks(String),
+}
+
+/// `error: MESSAGE`, then `  caused by: CAUSE` for each cause in the chain whose text the
+/// lines before do not already hold (an error that quotes its source would print it twice),
+/// one line each, with control characters escaped.
+fn error_report(error: &anyhow::Error) -> String {
+    let mut shown = Vec::new();
+    let mut report = String::new();
+    for (k, cause) in error.chain().enumerate() {
+        let text = escape_controls(&cause.to_string());
+        if shown.iter().any(|earlier: &String| earlier.contains(&text)) {
+            continue;
+        }
+        let label = if k == 0 { "error" } else { "  caused by" };
+        report.push_str(&format!("{label}: {text}\n"));
+        shown.push(text);
+    }
+    report
+}
+
+/// `text` with control characters other than newline and tab shown as escapes (`\u{0}`), so
+/// that raw bytes of a file never reach the terminal.
+fn escape_controls(text: &str) -> String {
+    text.chars()
+        .flat_map(|c| match c {
+            '\n' | '\t' => vec![c],
+            c if c.is_control() => c.escape_unicode().collect(),
+            c => vec![c],
+        })
+        .collect()
 }
 
 /// Runs the check `chosen` (every check for `all`) into the report folder and says where the
@@ -216,7 +282,8 @@ fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
     let s = run_scene(&scene, &output, &progress)?;
     println!(
         "{name}: {}D, {} fluid + {} wall particles, {} steps to t = {:.3} s, \
-         mean |rho/rho0 - 1| = {:.2e}, max {:.2e}, max speed {:.3} m/s, {:.1} s wall ({:.2} ms/step)",
+         mean |rho/rho0 - 1| = {:.2e}, max {:.2e}, max speed {:.3} m/s, {} left the domain, \
+         {:.1} s wall ({:.2} ms/step)",
         s.dim,
         s.fluid_particles,
         s.wall_particles,
@@ -225,6 +292,7 @@ fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
         s.mean_density_error,
         s.max_density_error,
         s.max_speed,
+        s.excluded_particles,
         s.wall_time,
         s.ms_per_step
     );
@@ -285,7 +353,8 @@ fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
     let timing = time_steps(advice.scene()).context("timing the scene's first steps")?;
     print!("{}", advice_table(&advice, timing.as_ref()));
     if let Some(path) = &args.write {
-        sph_verify::advise::write_scene(path, &scene_file(&advice, &command_line(&request)))?;
+        let text = scene_file(&advice, &command_line(&request));
+        sph_verify::advise::write_scene(path, &text, args.overwrite)?;
         println!(
             "scene: {} (run: sph-verify simulate {})",
             path.display(),

@@ -55,6 +55,14 @@ impl Progress {
         }
     }
 
+    /// Prints `warning: MESSAGE` on standard error, above the bar if it is shown.
+    pub fn warn(&self, message: &str) {
+        match &self.0 {
+            Some(bar) if !bar.is_hidden() => bar.println(format!("warning: {message}")),
+            _ => eprintln!("warning: {message}"),
+        }
+    }
+
     /// Ends the bar, leaving its last state on screen.
     pub fn finish(&self) {
         if let Some(bar) = &self.0 {

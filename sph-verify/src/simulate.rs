@@ -2,21 +2,28 @@
 //! a `[relax]` table: [`sph_core::relaxation`]), writing VTK frames with a ParaView
 //! series file, the probes' time series (if the scene lists `[[probes]]`), the final state as
 //! CSV, and a run summary into a [`RunFolder`], which first removes the previous run's files
-//! there (and only those).
+//! there (and only those its manifest lists).
 //!
-//! `probes.csv` ([`ProbeHistory`]'s columns) holds a sample of every probe at t = 0 and at the
-//! end of the first step at or after each multiple of the scene's probe interval; it is
-//! rewritten atomically after every frame and at the end, so an interrupted run leaves the
-//! samples up to its last frame.
+//! Before the run, the scene's warnings ([`sph_core::warnings`]) are printed; they go into
+//! `summary.csv` too. Fluid particles that leave the scene's domain ([`Scene::domain`]) are
+//! taken out of the run and counted. A run that fails (a blow-up, too many particles lost, an
+//! unconverged solve) still writes `summary.csv`, with `outcome = failed` and the error, but
+//! no `final.csv`: a broken state is never written as data.
+//!
+//! `probes.csv` ([`ProbeFile`]'s columns) holds a sample of every probe at t = 0 and at the
+//! end of the first step at or after each multiple of the scene's probe interval; the rows
+//! are appended and synced at every frame and at the end, so an interrupted run leaves the
+//! samples up to its last frame, every row whole.
 
 use crate::progress::Progress;
-use crate::run_folder::{RunFolder, RunFolderError};
+use crate::run_folder::{RunFolder, RunFolderError, RunPlan};
 use serde::Serialize;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::io::{OutputError, ProbeHistory, write_atomically, write_csv};
+use sph_core::io::{OutputError, ProbeFile, write_csv_rows};
 use sph_core::probes::{ProbeError, ProbeSampler};
+use sph_core::relaxation::RelaxReport;
 use sph_core::{Kind, Params, Particles, Scene, SceneError, Solver, StepError, StepReport, Vector};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// A run that could not be completed.
@@ -25,7 +32,7 @@ pub enum SimulateError {
     /// The scene is invalid.
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// A step failed (blow-up, time step above the bound).
+    /// A step failed (blow-up, time step above the bound, too many particles lost).
     #[error(transparent)]
     Step(#[from] StepError),
     /// The output folder holds something else, or the previous run cannot be removed.
@@ -93,6 +100,14 @@ pub struct RunSummary {
     pub solve_divergence_error: f64,
     /// Steps whose solves did not reach their tolerance (`on_non_convergence = "warn"`).
     pub unconverged_steps: u64,
+    /// Fluid particles that left the domain and were taken out of the run.
+    pub excluded_particles: u64,
+    /// `completed`, or `failed` (then `error` says why).
+    pub outcome: &'static str,
+    /// The error that ended a failed run (empty for a completed one).
+    pub error: String,
+    /// The scene's warnings ([`Scene::warnings`]), separated by ` | ` (empty if none).
+    pub warnings: String,
 }
 
 /// Where a run writes.
@@ -102,20 +117,30 @@ pub struct RunOutput {
     pub folder: PathBuf,
     /// Number of frames over the run (plus the initial one); `None`: the scene's.
     pub frames: Option<usize>,
-    /// Write into a folder that holds entries this command does not write (they are left as
-    /// they are); without it such a folder is refused ([`RunFolderError::Foreign`]).
+    /// Write into a folder that holds entries this command did not write (they are left as
+    /// they are); without it such a folder is refused ([`RunFolderError::Foreign`]). A file
+    /// with a name the run writes is refused either way ([`RunFolderError::Collision`]).
     pub overwrite: bool,
 }
 
-/// Runs `scene` to its end time and writes its output.
+/// Runs `scene` to its end time and writes its output. A failed run's error is returned
+/// after its summary is written.
 pub fn run_scene(
     scene: &Scene,
     output: &RunOutput,
     progress: &Progress,
 ) -> Result<RunSummary, SimulateError> {
+    let mut scene = scene.clone();
+    if let Some(frames) = output.frames {
+        if frames == 0 {
+            return Err(SimulateError::NoFrames);
+        }
+        scene.frames = frames;
+        scene.validate()?;
+    }
     match scene.dim {
-        2 => run::<DVec2>(scene, output, progress),
-        _ => run::<DVec3>(scene, output, progress),
+        2 => run::<DVec2>(&scene, output, progress),
+        _ => run::<DVec3>(&scene, output, progress),
     }
 }
 
@@ -191,109 +216,187 @@ fn run<V: Vector>(
     progress: &Progress,
 ) -> Result<RunSummary, SimulateError> {
     let start = Instant::now();
-    let frames = output.frames.unwrap_or(scene.frames);
-    if frames == 0 {
-        return Err(SimulateError::NoFrames);
-    }
-    let params = &scene.run_params();
+    let params = scene.run_params();
     let mut particles = scene.build::<V>()?;
-    let mut solver = Solver::<V>::new(params)?;
-    let folder = RunFolder::prepare(&output.folder, output.overwrite)?;
-    let mut series = folder.frame_series()?;
-    let frame_interval = scene.end_time / frames as f64;
-    let estimate = scene.estimate();
-
-    let relaxed = match scene.relaxation() {
-        Some(phase) => {
-            progress.set_message(&format!("relaxing for {:.3e} s", phase.time));
-            Some(phase.run(&mut solver, &mut particles, |_, _| {})?)
-        }
-        None => None,
-    };
-    let mut probes = ProbeLog::new(scene, params, folder.probes_csv())?;
-    solver.compute_forces(&mut particles, params);
-    series.write_frame(&particles, 0.0)?;
-    probes.sample_if_due(&particles, 0.0);
-    probes.write()?;
-    progress.set_message(&format!(
-        "{:.0} particles, ~{:.0} steps",
-        estimate.particles(),
-        estimate.steps
-    ));
-    let mut stats = Stats::default();
-    let mut next_frame = frame_interval;
-    let ticks = 1000;
-    progress.set_length(ticks);
-    while solver.time() < scene.end_time {
-        let report = solver.step(&mut particles, params)?;
-        stats.record(&particles, params.rho0);
-        stats.solves.record(&report);
-        probes.sample_if_due(&particles, report.time);
-        if report.time >= next_frame * (1.0 - 1e-12) {
-            series.write_frame(&particles, report.time)?;
-            probes.write()?;
-            next_frame += frame_interval;
-        }
-        progress
-            .set_position((report.time / scene.end_time * ticks as f64).min(ticks as f64) as u64);
+    let mut solver = Solver::<V>::new(&params)?;
+    if let Some(domain) = scene.domain() {
+        solver = solver.with_domain(domain);
     }
-    progress.finish();
-    probes.write()?;
-    write_csv(&folder.final_csv(), &particles)?;
-    let wall_time = start.elapsed().as_secs_f64();
-    let solves = stats.solves;
-    let summary = RunSummary {
-        dim: V::DIM,
-        fluid_particles: particles.fluid_count(),
-        wall_particles: particles.len() - particles.fluid_count(),
-        steps: solver.steps(),
-        sim_time: solver.time(),
-        mean_density_error: stats.mean_sum / stats.samples.max(1) as f64,
-        max_density_error: stats.max_density_error,
-        max_speed: stats.max_speed,
-        frames: series.len(),
-        wall_time,
-        ms_per_step: 1e3 * wall_time
-            / (solver.steps() + relaxed.map_or(0, |r| r.steps)).max(1) as f64,
-        probes: scene.probes.len(),
-        relax_steps: relaxed.map_or(0, |r| r.steps),
-        relax_time: relaxed.map_or(0.0, |r| r.time),
-        relax_kinetic_ratio: relaxed.map_or(0.0, |r| {
-            r.final_kinetic_energy / r.peak_kinetic_energy.max(f64::MIN_POSITIVE)
-        }),
-        solver: params.solver.to_string(),
-        iterations_per_step: solves.per_step(solves.iterations as f64),
-        max_iterations: solves.max_iterations,
-        divergence_iterations_per_step: solves.per_step(solves.divergence_iterations as f64),
-        solve_density_error: solves.per_step(solves.density_error_sum),
-        max_solve_density_error: solves.max_density_error,
-        solve_divergence_error: solves.per_step(solves.divergence_error_sum),
-        unconverged_steps: solves.unconverged,
+    let warnings: Vec<String> = scene.warnings().iter().map(ToString::to_string).collect();
+    for warning in &warnings {
+        progress.warn(warning);
+    }
+    let plan = RunPlan {
+        frames: scene.frames,
+        probes: !scene.probes.is_empty(),
     };
-    write_summary(&folder.summary_csv(), &summary)?;
+    let folder = RunFolder::prepare(&output.folder, plan, output.overwrite)?;
+    let mut run = Run {
+        scene,
+        params: &params,
+        stats: Stats::default(),
+        relaxed: None,
+        frames: 0,
+    };
+    let result = run.go(&mut solver, &mut particles, &folder, progress);
+    progress.finish();
+    let summary = run.summary(&solver, &particles, start, &warnings, result.as_ref().err());
+    let written = folder.write_summary(|w| write_summary(w, &summary));
+    result?;
+    written?;
     Ok(summary)
 }
 
-/// The probes of a run: the sampler, the samples so far, when the next is due and where they
-/// are written. A scene without probes samples and writes nothing.
+/// One run of a scene: what it has done so far.
+struct Run<'a> {
+    scene: &'a Scene,
+    params: &'a Params,
+    stats: Stats,
+    relaxed: Option<RelaxReport>,
+    /// Frames written.
+    frames: usize,
+}
+
+impl Run<'_> {
+    /// Relaxes (with `[relax]`), then runs to the end time, writing frames, probe rows and
+    /// the final state.
+    fn go<V: Vector>(
+        &mut self,
+        solver: &mut Solver<V>,
+        particles: &mut Particles<V>,
+        folder: &RunFolder,
+        progress: &Progress,
+    ) -> Result<(), SimulateError> {
+        let (scene, params) = (self.scene, self.params);
+        let estimate = scene.estimate();
+        let relax_time = scene.relaxation().map_or(0.0, |phase| phase.time);
+        // The bar runs over the relaxation's time and then the run's, in thousandths.
+        let ticks = 1000;
+        let total = relax_time + scene.end_time;
+        let tick = |time: f64| (time / total * ticks as f64).min(ticks as f64) as u64;
+        progress.set_length(ticks);
+        if let Some(phase) = scene.relaxation() {
+            progress.set_message(&format!(
+                "relaxing for {:.3e} s (~{:.0} steps)",
+                phase.time, estimate.relax_steps
+            ));
+            let on_step =
+                |_: &Particles<V>, step: &StepReport| progress.set_position(tick(step.time));
+            self.relaxed = Some(phase.run(solver, particles, on_step)?);
+        }
+        let mut series = folder.frame_series()?;
+        let mut probes = ProbeLog::new(scene, params, folder)?;
+        solver.compute_forces(particles, params);
+        series.write_frame(particles, 0.0)?;
+        self.frames = series.len();
+        probes.sample_if_due(particles, 0.0);
+        probes.commit()?;
+        let frame_interval = scene.end_time / scene.frames as f64;
+        let mut next_frame = frame_interval;
+        let message = |excluded: u64| {
+            format!(
+                "{:.0} particles, ~{:.0} steps, {excluded} left the domain",
+                estimate.particles(),
+                estimate.steps
+            )
+        };
+        progress.set_message(&message(0));
+        let mut excluded = solver.excluded();
+        while solver.time() < scene.end_time {
+            let report = solver.step(particles, params)?;
+            self.stats.record(particles, params.rho0);
+            self.stats.solves.record(&report);
+            probes.sample_if_due(particles, report.time);
+            if report.time >= next_frame * (1.0 - 1e-12) {
+                series.write_frame(particles, report.time)?;
+                self.frames = series.len();
+                probes.commit()?;
+                next_frame += frame_interval;
+            }
+            if solver.excluded() != excluded {
+                excluded = solver.excluded();
+                progress.set_message(&message(excluded));
+            }
+            progress.set_position(tick(relax_time + report.time));
+        }
+        probes.commit()?;
+        folder.write_final(|w| write_csv_rows(w, particles))?;
+        Ok(())
+    }
+
+    /// The summary of the run so far; `error` for a run that failed.
+    fn summary<V: Vector>(
+        &self,
+        solver: &Solver<V>,
+        particles: &Particles<V>,
+        start: Instant,
+        warnings: &[String],
+        error: Option<&SimulateError>,
+    ) -> RunSummary {
+        let wall_time = start.elapsed().as_secs_f64();
+        let (stats, solves, relaxed) = (&self.stats, self.stats.solves, self.relaxed);
+        let relax_steps = relaxed.map_or(0, |r| r.steps);
+        RunSummary {
+            dim: V::DIM,
+            fluid_particles: particles.fluid_count(),
+            wall_particles: particles.len() - particles.fluid_count(),
+            steps: solver.steps(),
+            sim_time: solver.time(),
+            mean_density_error: stats.mean_sum / stats.samples.max(1) as f64,
+            max_density_error: stats.max_density_error,
+            max_speed: stats.max_speed,
+            frames: self.frames,
+            wall_time,
+            ms_per_step: 1e3 * wall_time / (solver.steps() + relax_steps).max(1) as f64,
+            probes: self.scene.probes.len(),
+            relax_steps,
+            relax_time: relaxed.map_or(0.0, |r| r.time),
+            relax_kinetic_ratio: relaxed.map_or(0.0, |r| {
+                r.final_kinetic_energy / r.peak_kinetic_energy.max(f64::MIN_POSITIVE)
+            }),
+            solver: self.params.solver.to_string(),
+            iterations_per_step: solves.per_step(solves.iterations as f64),
+            max_iterations: solves.max_iterations,
+            divergence_iterations_per_step: solves.per_step(solves.divergence_iterations as f64),
+            solve_density_error: solves.per_step(solves.density_error_sum),
+            max_solve_density_error: solves.max_density_error,
+            solve_divergence_error: solves.per_step(solves.divergence_error_sum),
+            unconverged_steps: solves.unconverged,
+            excluded_particles: solver.excluded(),
+            outcome: if error.is_some() {
+                "failed"
+            } else {
+                "completed"
+            },
+            error: error.map_or_else(String::new, ToString::to_string),
+            warnings: warnings.join(" | "),
+        }
+    }
+}
+
+/// The probes of a run: the sampler, the file, when the next sample is due. A scene without
+/// probes samples and writes nothing.
 struct ProbeLog<V> {
     sampler: ProbeSampler<V>,
-    history: ProbeHistory<V>,
+    file: Option<ProbeFile<V>>,
     /// Time between samples (s).
     interval: f64,
     /// The next sampling time (s).
     next: f64,
-    path: PathBuf,
 }
 
 impl<V: Vector> ProbeLog<V> {
-    fn new(scene: &Scene, params: &Params, path: PathBuf) -> Result<Self, ProbeError> {
+    fn new(scene: &Scene, params: &Params, folder: &RunFolder) -> Result<Self, SimulateError> {
+        let file = if scene.probes.is_empty() {
+            None
+        } else {
+            Some(folder.probe_file(&scene.probes)?)
+        };
         Ok(Self {
             sampler: ProbeSampler::new(&scene.probes, params)?,
-            history: ProbeHistory::new(&scene.probes),
+            file,
             interval: scene.probe_sampling_interval(),
             next: 0.0,
-            path,
         })
     }
 
@@ -301,10 +404,11 @@ impl<V: Vector> ProbeLog<V> {
     /// to the first multiple of the interval after `time` (every step, if the interval is too
     /// small for that multiple to be told from `time`).
     fn sample_if_due(&mut self, particles: &Particles<V>, time: f64) {
-        if self.sampler.probes().is_empty() || time < self.next * (1.0 - 1e-12) {
+        let Some(file) = &mut self.file else { return };
+        if time < self.next * (1.0 - 1e-12) {
             return;
         }
-        self.history.record(time, self.sampler.sample(particles));
+        file.record(time, self.sampler.sample(particles));
         let multiple = ((time / self.interval) * (1.0 + 1e-12)).floor() + 1.0;
         self.next = multiple * self.interval;
         if !self.next.is_finite() {
@@ -312,19 +416,15 @@ impl<V: Vector> ProbeLog<V> {
         }
     }
 
-    /// Rewrites `probes.csv` with every sample so far (nothing without probes).
-    fn write(&self) -> Result<(), OutputError> {
-        if self.sampler.probes().is_empty() {
-            return Ok(());
-        }
-        self.history.write_csv(&self.path)
+    /// Appends the rows sampled since the last commit to `probes.csv` (nothing without
+    /// probes).
+    fn commit(&mut self) -> Result<(), OutputError> {
+        self.file.as_mut().map_or(Ok(()), ProbeFile::commit)
     }
 }
 
-fn write_summary(path: &Path, summary: &RunSummary) -> Result<(), OutputError> {
-    write_atomically(path, |w| {
-        let mut table = csv::Writer::from_writer(w);
-        table.serialize(summary).map_err(std::io::Error::other)?;
-        table.flush()
-    })
+fn write_summary(w: &mut dyn std::io::Write, summary: &RunSummary) -> std::io::Result<()> {
+    let mut table = csv::Writer::from_writer(w);
+    table.serialize(summary).map_err(std::io::Error::other)?;
+    table.flush()
 }

@@ -328,6 +328,7 @@ impl ColumnCase {
             probe_interval: None,
             relax: None,
             wall_mass: None,
+            domain: None,
         }
     }
 

@@ -440,7 +440,8 @@ fn failed_step(error: &StepError) -> Option<u64> {
         StepError::BlowUp { step, .. }
         | StepError::TimeStepTooLarge { step, .. }
         | StepError::StepCollapsed { step, .. }
-        | StepError::PressureSolve { step, .. } => Some(step),
+        | StepError::PressureSolve { step, .. }
+        | StepError::TooManyExcluded { step, .. } => Some(step),
         StepError::Params(_) | StepError::NoFluid => None,
     }
 }

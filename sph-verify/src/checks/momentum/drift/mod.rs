@@ -740,6 +740,7 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
         probe_interval: None,
         relax: None,
         wall_mass: None,
+        domain: None,
     };
     scene.validate().map_err(|e| e.to_string())?;
     let mut particles = scene.build::<V>().map_err(|e| e.to_string())?;
