@@ -71,7 +71,18 @@ const RUN_PARTICLES: f64 = 30_000.0;
 /// Steps per accepted scene.
 const RUN_STEPS: u64 = 3;
 
-/// The example scenes and the reliability report's base scene.
+/// A base scene with probes, a relaxation and an implicit solve, for the mutations of those
+/// tables.
+const TABLES_SEED: &str = "dim = 2\nspacing = 0.04\nend_time = 0.004\nframes = 2\n\
+    probe_interval = 0.001\n[geometry]\nkind = \"dam-break\"\nfluid = [0.4, 0.8]\n\
+    tank = [1.6, 1.0]\n[params]\nh = 0.08\nrho0 = 1000.0\nsound_speed = 40.0\n\
+    kernel_set = \"muller\"\nsolver = \"dfsph\"\n\
+    pressure_solve = { max_iterations = 50, max_divergence_iterations = 20 }\n\
+    time_step = { kind = \"adaptive\", max_dt = 1e-3 }\n[relax]\ntime = 0.003\n\
+    [[probes]]\nname = \"wall-0.1\"\nposition = [1.6, 0.1]\n\
+    [[probes]]\nname = \"wall-0.3\"\nposition = [1.6, 0.3]\n";
+
+/// The example scenes, the reliability report's base scene and [`TABLES_SEED`].
 fn seeds() -> Vec<String> {
     let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
     let mut texts: Vec<String> = std::fs::read_dir(&folder)
@@ -88,6 +99,7 @@ fn seeds() -> Vec<String> {
          time_step = { kind = \"adaptive\", max_dt = 1e-3 }\n"
             .to_owned(),
     );
+    texts.push(TABLES_SEED.to_owned());
     texts
 }
 
@@ -143,6 +155,11 @@ const HOSTILE: &[&str] = &[
     "{ kind = \"artificial\", alpha = 1e9, beta = 0.0 }",
     "{ kind = \"none\" }",
     "1979-05-27T07:32:00Z",
+    "4294967295",
+    "10001",
+    "{ density_tolerance = 1e-300, max_iterations = 4294967295, on_non_convergence = \"warn\" }",
+    "{ min_iterations = 200, max_iterations = 10 }",
+    "{ max_iterations = 10000, max_divergence_iterations = 10000 }",
 ];
 
 /// Lines that may be inserted: garbage, tables, opt-ins to huge limits, odd options.
@@ -167,6 +184,24 @@ const INSERTS: &[&str] = &[
     "cfl = 100.0",
     "frames = 0",
     "frames = 1000000",
+    // [relax], pressure_solve and probes: the inputs that hung a run or its validation.
+    "[relax]\ntime = 1e9",
+    "[relax]\ntime = 1000.0",
+    "[relax]\ntime = 0.002\ndamping = 1e3",
+    "[relax]\ndamping = -1.0",
+    "solver = \"iisph\"",
+    "solver = \"dfsph\"",
+    "pressure_solve = { density_tolerance = 1e-300, max_iterations = 4294967295, on_non_convergence = \"warn\" }",
+    "pressure_solve = { min_iterations = 200, max_iterations = 10 }",
+    "pressure_solve = { max_iterations = 10000, on_non_convergence = \"warn\" }",
+    "[[probes]]\nname = \"p\"\nposition = [0.1, 0.1]",
+    "[[probes]]\nname = \"p\"\nposition = [0.1, 0.1]\n[[probes]]\nname = \"p\"\nposition = [0.2, 0.1]",
+    "[[probes]]\nname = \"\"\nposition = [0.1, 0.1]",
+    "[[probes]]\nname = \"p\"\nposition = [1e300, 0.1]",
+    "probe_interval = 1e-300",
+    "[domain]\nmax_excluded_fraction = 0.0",
+    "[domain]\nmin = [-1.0, -1.0]\nmax = [0.1, 0.1]",
+    "[limits]\nmax_frames = 1e300\nmax_output_bytes = 1e300\nmax_solve_iterations = 1e300",
 ];
 
 /// Numeric scale factors.
@@ -256,7 +291,10 @@ fn outcome(text: &str) -> String {
         Err(error) => return format!("rejected: {}", variant(&error)),
     };
     let estimate = scene.estimate();
-    if estimate.particles() > RUN_PARTICLES {
+    // An implicit step may sweep its particles up to its iteration caps (at most 2 x 10^4):
+    // the work of a step, not the particle count alone, sizes what runs in the budget.
+    let sweeps = 1.0 + estimate.solve_iterations / (estimate.steps + estimate.relax_steps).max(1.0);
+    if estimate.particles() * sweeps > RUN_PARTICLES {
         return "accepted, too large to run here".to_owned();
     }
     let result = match scene.dim {
@@ -269,6 +307,8 @@ fn outcome(text: &str) -> String {
     }
 }
 
+/// Builds the scene and takes [`RUN_STEPS`] steps of its relaxation (if it has one, with the
+/// phase's parameters) and [`RUN_STEPS`] of the run, in its domain.
 fn run<V: Vector>(scene: &Scene) -> Result<(), StepError> {
     let params = scene.run_params();
     let mut particles = scene
@@ -278,6 +318,14 @@ fn run<V: Vector>(scene: &Scene) -> Result<(), StepError> {
     // overflowed to infinity before; the fuzz test found it).
     let mut solver = Solver::<V>::new(&params)
         .unwrap_or_else(|e| panic!("a validated scene's run parameters must be valid: {e}"));
+    if let Some(domain) = scene.domain() {
+        solver = solver.with_domain(domain);
+    }
+    if let Some(phase) = scene.relaxation() {
+        for _ in 0..RUN_STEPS {
+            solver.step(&mut particles, &phase.params)?;
+        }
+    }
     for _ in 0..RUN_STEPS {
         solver.step(&mut particles, &params)?;
     }
@@ -297,6 +345,8 @@ fn variant(error: &SceneError) -> &'static str {
         SceneError::TooManyParticles { .. } => "too many particles",
         SceneError::TooManyNeighbours { .. } => "too many neighbours",
         SceneError::TooManySteps { .. } => "too many steps",
+        SceneError::TooLarge { .. } => "too large",
+        SceneError::Domain(_) => "domain",
     }
 }
 
@@ -308,6 +358,7 @@ fn step_variant(error: &StepError) -> &'static str {
         StepError::StepCollapsed { .. } => "step collapsed",
         StepError::NoFluid => "no fluid",
         StepError::PressureSolve { .. } => "pressure solve",
+        StepError::TooManyExcluded { .. } => "too many excluded",
     }
 }
 
@@ -364,4 +415,12 @@ fn mutated_scene_files_give_a_scene_or_a_typed_error_within_budget() {
         parse >= INPUTS / 20,
         "only {parse} parse errors: {counts:?}"
     );
+    // The tables' mutations reach the validation of each (the probe, domain and size errors).
+    for outcome in [
+        "rejected: probe",
+        "rejected: domain",
+        "rejected: too many steps",
+    ] {
+        assert!(counts.contains_key(outcome), "no {outcome:?}: {counts:?}");
+    }
 }

@@ -193,8 +193,9 @@ fn a_column_at_rest_stays_at_rest_at_a_1_ms_step() {
 ///   falls faster than the speed bound within 0.08 s.
 #[test]
 fn a_column_whose_solve_is_capped_misses_the_tolerance_and_falls() {
-    let capped = "pressure_solve = { max_iterations = 1, on_non_convergence = \"warn\" }";
-    let weak = "pressure_solve = { max_iterations = 1, relaxation = 0.01, \
+    let capped = "pressure_solve = { min_iterations = 1, max_iterations = 1, \
+                  on_non_convergence = \"warn\" }";
+    let weak = "pressure_solve = { min_iterations = 1, max_iterations = 1, relaxation = 0.01, \
                 on_non_convergence = \"warn\" }";
     for solver in IMPLICIT {
         let scene = column(2, solver, 2e-3, capped);
@@ -491,7 +492,8 @@ fn a_solve_that_does_not_converge_is_an_error_or_a_reported_warning() {
         )]);
     for (solver, kind, limit, field, tight, reachable) in cases {
         let what = format!("{solver}, {kind} solve");
-        let capped = format!("{limit} = 1, {field} = {tight:e}");
+        // One iteration: the density solve's minimum (default 2) lowered with it.
+        let capped = format!("min_iterations = 1, {limit} = 1, {field} = {tight:e}");
         let error = first_step(solver, &capped).expect_err(&what);
         let message = error.to_string();
         let StepError::PressureSolve {
@@ -561,8 +563,18 @@ fn invalid_implicit_settings_are_typed_param_errors() {
         ),
         (
             "solver = \"dfsph\"\npressure_solve = { max_iterations = 0 }",
-            "solver = \"dfsph\"\npressure_solve = { max_iterations = 1 }",
+            "solver = \"dfsph\"\npressure_solve = { min_iterations = 1, max_iterations = 1 }",
             "pressure_solve.max_iterations >= 1",
+        ),
+        (
+            "solver = \"dfsph\"\npressure_solve = { min_iterations = 200, max_iterations = 10 }",
+            "solver = \"dfsph\"\npressure_solve = { min_iterations = 10, max_iterations = 10 }",
+            "min_iterations <= max_iterations",
+        ),
+        (
+            "solver = \"dfsph\"\npressure_solve = { max_divergence_iterations = 10001 }",
+            "solver = \"dfsph\"\npressure_solve = { max_divergence_iterations = 10000 }",
+            "at most 10000 iterations",
         ),
         (
             "solver = \"dfsph\"\npressure_solve = { relaxation = 1.5 }",

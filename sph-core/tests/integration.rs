@@ -15,6 +15,7 @@ mod integration {
     mod physics;
     mod probes;
     mod relaxation;
+    mod reliability;
     mod scene;
     mod survival;
 }

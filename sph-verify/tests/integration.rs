@@ -13,6 +13,7 @@ mod integration {
     mod kernels;
     mod momentum;
     mod registry;
+    mod reliability;
     mod report;
     mod simulate;
     mod solvers;

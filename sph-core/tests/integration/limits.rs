@@ -137,8 +137,12 @@ fn fine_spacings_are_refused_with_their_memory() {
         estimate.particles() * bytes_per_particle(2) as f64
     );
     assert_mentions(&message, &["3.207e7 particles", "11.5 GB"]);
-    // control: raising the limit opts in (validation only; nothing is built)
-    accepted(&with_limit(&at_1e4, "max_particles = 4e7"));
+    // control: raising the limits opts in (validation only; nothing is built). Its 51
+    // default frames of 3.2e7 particles are 1.5e11 bytes, so the output limit is raised too.
+    accepted(&with_limit(
+        &at_1e4,
+        "max_particles = 4e7\nmax_output_bytes = 2e11",
+    ));
 }
 
 /// The reproducer of the hang: `h = 1e6` summed (2 ceil(h/dx) + 1)^2 = 2.5e15 lattice points.
@@ -236,7 +240,7 @@ fn runs_of_too_many_steps_are_refused_with_the_estimate() {
             ),
             other => panic!("{new}: expected TooManySteps, got {other:?}"),
         }
-        assert_mentions(&message, &["steps (end_time = ", "limits.max_steps"]);
+        assert_mentions(&message, &["of end_time = ", "limits.max_steps"]);
     }
     // The base scene's estimate: end_time over the CFL bound at rest, 0.2 h / c = 4e-4 s
     // (gravity's force bound 0.25 sqrt(h/g) = 0.0226 s is larger).

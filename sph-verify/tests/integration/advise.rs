@@ -301,25 +301,59 @@ fn bad_arguments_exit_non_zero_naming_the_option() {
     }
 }
 
+/// The options do what they say: `--shape dam-break --kernel-set wendland-c2 --dim 3` writes
+/// a 3D dam-break scene with that kernel set (the control: the defaults write a 2D column
+/// with the default set); `--overwrite` without `--write` is a usage error (exit 2). (This
+/// replaces a test that only read `--help`, which clap writes from the options anyway.)
 #[test]
-fn help_explains_every_option() {
-    let output = run(&["advise", "--help"]);
-    assert_success(&output);
-    let help = text(&output.stdout);
-    for option in [
+fn the_shape_kernel_set_and_dimension_options_reach_the_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene_of = |name: &str, extra: &[&str]| {
+        let path = dir.path().join(name);
+        let mut all = vec![
+            "advise",
+            "--volume",
+            "1",
+            "--particles",
+            "500",
+            "--no-calibrate",
+        ];
+        all.extend_from_slice(extra);
+        all.extend_from_slice(&["--write", path.to_str().unwrap()]);
+        assert_success(&run(&all));
+        sph_core::Scene::from_file(&path).unwrap()
+    };
+    let chosen = scene_of(
+        "chosen.toml",
+        &[
+            "--shape",
+            "dam-break",
+            "--kernel-set",
+            "wendland-c2",
+            "--dim",
+            "3",
+        ],
+    );
+    assert_eq!(chosen.dim, 3);
+    assert!(matches!(chosen.geometry, sph_core::Geometry::DamBreak(_)));
+    assert_eq!(
+        chosen.params.kernel_set,
+        sph_core::kernels::KernelSetName::WendlandC2
+    );
+    let default = scene_of("default.toml", &[]);
+    assert_eq!(default.dim, sph_core::survival::advice::DEFAULT_DIM);
+    assert!(matches!(default.geometry, sph_core::Geometry::Column(_)));
+    assert_eq!(
+        default.params.kernel_set,
+        sph_core::survival::advice::DEFAULT_KERNEL_SET
+    );
+    let usage = run(&[
+        "advise",
         "--volume",
+        "1",
         "--particles",
-        "--dim",
-        "--kernel-set",
-        "--sound-speed",
-        "--shape",
-        "--h-over-dx",
-        "--density-variation",
-        "--no-calibrate",
-        "--write",
-        "dam-break",
-        "wendland-c2",
-    ] {
-        assert!(help.contains(option), "help mentions {option}:\n{help}");
-    }
+        "500",
+        "--overwrite",
+    ]);
+    assert_eq!(usage.status.code(), Some(2), "{}", text(&usage.stderr));
 }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 /// A 2D column of 10 x 10 particles, 0.01 s (about 25 adaptive steps).
-const COLUMN: &str = r#"
+pub(super) const COLUMN: &str = r#"
 dim = 2
 spacing = 0.01
 end_time = 0.01
@@ -27,7 +27,7 @@ gravity = 9.81
 time_step = { kind = "adaptive", max_dt = 1e-3 }
 "#;
 
-const END_TIME: f64 = 0.01;
+pub(super) const END_TIME: f64 = 0.01;
 
 /// Time between the probe samples of [`with_probes`].
 const PROBE_INTERVAL: f64 = 0.002;
@@ -36,7 +36,7 @@ const PROBE_INTERVAL: f64 = 0.002;
 /// at rest from the first sample) and three probes: in the water, on the left wall's face, and
 /// in the air above the water (0.125 m is the tank's top, 0.03 m above the top particle row,
 /// more than h).
-fn with_probes() -> String {
+pub(super) fn with_probes() -> String {
     COLUMN
         .replace(
             "frames = 5\n",
@@ -60,7 +60,7 @@ position = [0.05, 0.125]
 }
 
 /// The rows of `probes.csv`, checking its header: (time, probe, pressure, kernel_sum, wet).
-fn probe_rows(path: &Path) -> Vec<(f64, String, f64, f64, bool)> {
+pub(super) fn probe_rows(path: &Path) -> Vec<(f64, String, f64, f64, bool)> {
     let mut reader =
         csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     assert_eq!(
@@ -97,19 +97,19 @@ fn probe_rows(path: &Path) -> Vec<(f64, String, f64, f64, bool)> {
         .collect()
 }
 
-fn sph_verify(args: &[&std::ffi::OsStr]) -> Output {
+pub(super) fn sph_verify(args: &[&std::ffi::OsStr]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_sph-verify"))
         .args(args)
         .output()
         .expect("the sph-verify binary runs")
 }
 
-fn text(bytes: &[u8]) -> String {
+pub(super) fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
 
 /// `sph-verify simulate SCENE --out OUT ARGS...`.
-fn simulate(scene: &Path, out: &Path, args: &[&str]) -> Output {
+pub(super) fn simulate(scene: &Path, out: &Path, args: &[&str]) -> Output {
     let mut all = vec![
         "simulate".as_ref(),
         scene.as_os_str(),
@@ -120,7 +120,7 @@ fn simulate(scene: &Path, out: &Path, args: &[&str]) -> Output {
     sph_verify(&all)
 }
 
-fn assert_success(output: &Output) {
+pub(super) fn assert_success(output: &Output) {
     assert!(
         output.status.success(),
         "exit {:?}\nstdout: {}\nstderr: {}",
@@ -132,7 +132,7 @@ fn assert_success(output: &Output) {
 
 /// A run refused for the foreign `entry` in `folder`: non-zero exit, and a message that names
 /// both and says how to go on.
-fn assert_refused(output: &Output, folder: &Path, entry: &str) {
+pub(super) fn assert_refused(output: &Output, folder: &Path, entry: &str) {
     let stderr = text(&output.stderr);
     assert!(!output.status.success(), "exit {:?}", output.status);
     assert!(
@@ -144,7 +144,7 @@ fn assert_refused(output: &Output, folder: &Path, entry: &str) {
 }
 
 /// The sorted entry names of `folder`.
-fn names(folder: &Path) -> Vec<String> {
+pub(super) fn names(folder: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(folder)
         .unwrap_or_else(|e| panic!("{}: {e}", folder.display()))
         .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
@@ -153,14 +153,14 @@ fn names(folder: &Path) -> Vec<String> {
     names
 }
 
-fn write_scene(dir: &Path, name: &str, contents: &str) -> PathBuf {
+pub(super) fn write_scene(dir: &Path, name: &str, contents: &str) -> PathBuf {
     let path = dir.join(name);
     std::fs::write(&path, contents).unwrap();
     path
 }
 
 /// The (time, file) entries of a .pvd collection.
-fn pvd_entries(pvd: &Path) -> Vec<(f64, String)> {
+pub(super) fn pvd_entries(pvd: &Path) -> Vec<(f64, String)> {
     let xml = std::fs::read_to_string(pvd).unwrap_or_else(|e| panic!("{}: {e}", pvd.display()));
     let attribute = |line: &str, name: &str| -> String {
         let start = line
@@ -178,6 +178,20 @@ fn pvd_entries(pvd: &Path) -> Vec<(f64, String)> {
             (time, attribute(line, "file"))
         })
         .collect()
+}
+
+/// The value of column `name` in the single data row of the summary.csv `path`.
+pub(super) fn summary_field(path: &Path, name: &str) -> String {
+    let mut reader =
+        csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let headers = reader.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.unwrap()).collect();
+    assert_eq!(rows.len(), 1, "rows of {}", path.display());
+    let k = headers
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name} in {headers:?}"));
+    rows[0][k].to_owned()
 }
 
 /// The single data row of summary.csv, by column name.
@@ -333,21 +347,6 @@ fn a_missing_scene_file_exits_non_zero_with_its_path() {
 }
 
 #[test]
-fn help_exits_zero_and_lists_simulate() {
-    let output = sph_verify(&["--help".as_ref()]);
-    assert!(output.status.success(), "exit {:?}", output.status);
-    let stdout = text(&output.stdout);
-    assert!(stdout.contains("simulate"), "{stdout}");
-    let output = sph_verify(&["simulate".as_ref(), "--help".as_ref()]);
-    assert!(output.status.success(), "exit {:?}", output.status);
-    let stdout = text(&output.stdout);
-    assert!(
-        stdout.contains("--frames") && stdout.contains("--out"),
-        "{stdout}"
-    );
-}
-
-#[test]
 fn run_scene_returns_the_summary_it_writes() {
     let dir = tempfile::tempdir().unwrap();
     let scene = Scene::from_toml_str(COLUMN).unwrap();
@@ -413,12 +412,13 @@ fn a_blow_up_is_an_error_and_writes_no_final_state() {
         message.contains("blow-up at step") && message.contains("particle"),
         "{message}"
     );
-    for file in ["final.csv", "summary.csv"] {
-        assert!(
-            !output.folder.join(file).exists(),
-            "{file} written after a blow-up"
-        );
-    }
+    let summary_csv = output.folder.join("summary.csv");
+    assert_eq!(summary_field(&summary_csv, "outcome"), "failed");
+    assert_eq!(summary_field(&summary_csv, "error"), message);
+    assert!(
+        !output.folder.join("final.csv").exists(),
+        "final.csv written after a blow-up"
+    );
 }
 
 /// The default output folder is the same for every run of a scene (data/runs/NAME), so a run
@@ -445,12 +445,16 @@ fn a_failed_run_leaves_no_stale_results_of_an_earlier_run() {
     };
     scene.end_time = 100.0 * dt;
     run_scene(&scene, &output, &Progress::hidden()).unwrap_err();
-    for file in ["final.csv", "summary.csv"] {
-        assert!(
-            !output.folder.join(file).exists(),
-            "{file} of the earlier run is still there after the failed run"
-        );
-    }
+    assert!(
+        !output.folder.join("final.csv").exists(),
+        "final.csv of the earlier run is still there after the failed run"
+    );
+    let summary_csv = output.folder.join("summary.csv");
+    assert_eq!(
+        summary_field(&summary_csv, "outcome"),
+        "failed",
+        "summary.csv is the failed run's, not the earlier one's"
+    );
 }
 
 /// `--out DIR` deleted `DIR/frames/` recursively: a user's `frames/notes.txt` was lost.
@@ -464,7 +468,7 @@ fn a_users_file_in_frames_makes_a_rerun_refuse_and_survives_overwrite() {
     std::fs::write(&notes, "my notes").unwrap();
 
     let refused = simulate(&scene, &out, &["--frames", "2"]);
-    assert_refused(&refused, &out.join("frames"), "notes.txt");
+    assert_refused(&refused, &out, "frames/notes.txt");
     assert!(
         out.join("summary.csv").is_file(),
         "a refused run removes nothing of the previous one"
@@ -498,14 +502,9 @@ fn an_output_folder_with_foreign_files_is_refused_and_left_untouched() {
     let out = dir.path().join("home");
     std::fs::create_dir(&out).unwrap();
     std::fs::write(out.join("thesis.tex"), "text").unwrap();
-    std::fs::write(out.join("final.csv"), "not mine to keep").unwrap();
     let output = simulate(&scene, &out, &[]);
     assert_refused(&output, &out, "thesis.tex");
-    assert_eq!(
-        names(&out),
-        ["final.csv", "thesis.tex"],
-        "nothing written or removed"
-    );
+    assert_eq!(names(&out), ["thesis.tex"], "nothing written or removed");
 }
 
 /// The control of the two above: the command's own previous output is not foreign, and a
@@ -522,7 +521,10 @@ fn a_rerun_into_its_own_output_needs_no_overwrite_and_leaves_no_old_frame() {
         "control: 4 frames + .pvd"
     );
     assert_success(&simulate(&scene, &out, &["--frames", "1"]));
-    assert_eq!(names(&out), ["final.csv", "frames", "summary.csv"]);
+    assert_eq!(
+        names(&out),
+        ["final.csv", "frames", "sph-run.manifest", "summary.csv"]
+    );
     assert_eq!(
         names(&out.join("frames")),
         ["frame.pvd", "frame_00000.vtk", "frame_00001.vtk"]
@@ -608,28 +610,35 @@ fn a_clean_up_stopped_at_the_final_state_leaves_no_summary() {
 }
 
 /// Temporaries were named `.frame_00017.vtk.22063.tmp.vtk`, which readers take for frames;
-/// now `NAME.tmp`, and a killed run's are removed by the next run (they are not foreign).
+/// now `NAME.TAG.tmp`. A killed run's temporaries carry its manifest's tag, so the next run
+/// removes them; files that merely end in `.tmp` are not ours (the control: they are foreign,
+/// refused, and kept).
 #[test]
-fn stale_temporaries_are_removed_and_a_run_leaves_none() {
+fn a_killed_runs_temporaries_are_removed_and_a_run_leaves_none() {
     let dir = tempfile::tempdir().unwrap();
     let scene = write_scene(dir.path(), "column.toml", COLUMN);
     let out = dir.path().join("run");
-    std::fs::create_dir_all(out.join("frames")).unwrap();
+    assert_success(&simulate(&scene, &out, &["--frames", "2"]));
+    let manifest = std::fs::read_to_string(out.join("sph-run.manifest")).unwrap();
+    let tag = manifest
+        .lines()
+        .find_map(|line| line.strip_prefix("tag "))
+        .expect("the manifest names its temporaries' tag");
+    // What a kill in the middle of writes would leave.
     let stale = [
-        "frames/frame_00007.vtk.tmp",
-        "frames/frame.pvd.tmp",
-        "final.csv.tmp",
-        "summary.csv.tmp",
-        "probes.csv.tmp",
-        // the writability probe, left by a kill in the instant between its create and remove
-        ".write-probe.tmp",
-        "frames/.write-probe.tmp",
+        format!("frames/frame_00001.vtk.{tag}.tmp"),
+        format!("frames/frame.pvd.{tag}.tmp"),
+        format!("summary.csv.{tag}.tmp"),
+        format!(".write-probe.{tag}.tmp"),
     ];
-    for name in stale {
+    for name in &stale {
         std::fs::write(out.join(name), "").unwrap();
     }
     assert_success(&simulate(&scene, &out, &["--frames", "2"]));
-    assert_eq!(names(&out), ["final.csv", "frames", "summary.csv"]);
+    assert_eq!(
+        names(&out),
+        ["final.csv", "frames", "sph-run.manifest", "summary.csv"]
+    );
     assert_eq!(
         names(&out.join("frames")),
         [
@@ -638,6 +647,15 @@ fn stale_temporaries_are_removed_and_a_run_leaves_none() {
             "frame_00001.vtk",
             "frame_00002.vtk"
         ]
+    );
+    // The control: a user's `summary.csv.tmp` is no temporary of ours.
+    std::fs::write(out.join("summary.csv.tmp"), "mine").unwrap();
+    let refused = simulate(&scene, &out, &["--frames", "2"]);
+    assert_refused(&refused, &out, "summary.csv.tmp");
+    assert_success(&simulate(&scene, &out, &["--frames", "2", "--overwrite"]));
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.csv.tmp")).unwrap(),
+        "mine"
     );
 }
 
@@ -783,10 +801,19 @@ fn probes_csv_is_removed_by_a_rerun_and_in_listing_order() {
     assert_success(&simulate(&with, &out, &["--frames", "1"]));
     assert_eq!(
         names(&out),
-        ["final.csv", "frames", "probes.csv", "summary.csv"]
+        [
+            "final.csv",
+            "frames",
+            "probes.csv",
+            "sph-run.manifest",
+            "summary.csv"
+        ]
     );
     assert_success(&simulate(&without, &out, &["--frames", "1"]));
-    assert_eq!(names(&out), ["final.csv", "frames", "summary.csv"]);
+    assert_eq!(
+        names(&out),
+        ["final.csv", "frames", "sph-run.manifest", "summary.csv"]
+    );
 
     clean_up_blocked_at(
         &with_probes(),
