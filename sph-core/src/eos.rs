@@ -133,6 +133,42 @@ mod tests {
         }
     }
 
+    /// Point checks against the laws, by hand at rho0 = 1000 kg/m^3, c = 15 m/s (c^2 = 225):
+    /// linear `c^2 (rho - rho0)` = 225 x 20 = 4500 Pa at 1020 and -2250 Pa at 990; Tait
+    /// (gamma = 7) `rho0 c^2/7 ((rho/rho0)^7 - 1)` with 1.02^7 = 1.14868566764928 (exact, 14
+    /// decimals) gives 225000/7 x 0.14868566764928 = 4779.182174441143 Pa, and with
+    /// 0.99^7 = 0.93206534790699 (exact), -2183.6138172753213 Pa. The inverse maps each back. The
+    /// bound 1e-12 relative is round-off (a few ulps of a powf and three products). These fail a
+    /// wrong c^2 used in both directions, which [`density_inverts_pressure`] cannot see.
+    #[test]
+    fn pressure_and_its_inverse_match_hand_values_of_the_laws() {
+        let (rho0, c) = (1000.0, 15.0);
+        let tait = Eos::Tait { gamma: 7.0 };
+        for (eos, rho, p) in [
+            (Eos::Linear, 1020.0, 4500.0),
+            (Eos::Linear, 990.0, -2250.0),
+            (Eos::LinearClamped, 1020.0, 4500.0),
+            (Eos::LinearClamped, 990.0, 0.0),
+            (tait, 1020.0, 4779.182174441143),
+            (tait, 990.0, -2183.6138172753213),
+        ] {
+            let got = eos.pressure(rho, rho0, c);
+            assert!(
+                (got - p).abs() <= 1e-12 * p.abs(),
+                "{eos:?} at {rho}: p = {got} Pa, by hand {p} Pa (bound: 1e-12 relative, round-off)"
+            );
+            if p != 0.0 {
+                let back = eos.density(p, rho0, c);
+                assert!(
+                    (back - rho).abs() <= 1e-12 * rho,
+                    "{eos:?}: density({p}) = {back}, by hand {rho} (bound: 1e-12 relative)"
+                );
+            }
+        }
+    }
+
+    /// The round trip density(pressure(rho)) = rho to 1e-9 kg/m^3 (round-off of a powf pair);
+    /// on its own it would pass a wrong c^2 used both ways: the hand values above pin the law.
     #[test]
     fn density_inverts_pressure() {
         for eos in [Eos::Linear, Eos::Tait { gamma: 7.0 }] {

@@ -1,4 +1,5 @@
-//! Continuity density: the pair structure of the rate, rest, a uniform compression at the
+//! Continuity density: a pair's rate against its closed form, a block in uniform motion
+//! (free fall, with a kicked particle as the control), a uniform compression at the
 //! analytic rate (with a flipped velocity difference as the control), the hydrostatic
 //! correction of the diffusion (Molteni & Colagrossi's term as the control), the pairing of
 //! the forms in the energy balance, and the scene options.
@@ -34,64 +35,122 @@ fn rates<V: Vector>(p: &Particles<V>, params: &Params) -> Vec<f64> {
     rate
 }
 
-/// Two fluid particles of different mass and density closing in: by `gradW_ji = -gradW_ij`
-/// and `v_ji = -v_ij` the pair's contributions satisfy `rate_i / m_j = rate_j / m_i`
-/// (mass-weighted form) and `rate_i / (rho_i V_j) = rate_j / (rho_j V_i)` (volume-weighted):
-/// the pair terms are one symmetric quantity, so no mass or volume is created by a pair.
+/// Two fluid particles of different mass and density closing in, against the closed form by
+/// hand. With `x_ij = x_i - x_j = (-0.012, -0.004)` m, `r = sqrt(1.6e-4)` = 0.012649 m,
+/// `q = r/h` = 0.63246 and the cubic spline written out here (`K = 40/(7 pi h^2)`,
+/// `dW/dr = -6 K/h (1 - q)^2` for q > 1/2: -1.8429e5), `v_ij = (0.5, 0.05)` m/s gives
+/// `X = v_ij . gradW_ij = dW/dr (v_ij . x_ij)/r` = 9.0329e4 1/s^2, and the rates are
+/// `m_j X`, `m_i X` (mass-weighted: 6323.0 and 9936.1) or `rho_i V_j X`, `rho_j V_i X`
+/// (volume-weighted: 6516.6 and 9641.0) kg/m^2/s. Bound 1e-12 relative: round-off of the two
+/// evaluations (a few ulps each). A wrong kernel constant, sign, velocity difference or
+/// weight fails it; the pair symmetry alone (the old test) passed most of these.
 #[test]
-fn a_closing_pair_changes_density_by_one_symmetric_pair_term() {
+fn a_closing_pair_changes_density_by_the_closed_form() {
+    let (x_j, v_i, v_j) = (
+        DVec2::new(0.012, 0.004),
+        DVec2::new(0.3, 0.1),
+        DVec2::new(-0.2, 0.05),
+    );
+    let (m, rho) = ([0.11, 0.07], [1010.0, 980.0]);
+    let x_ij = -x_j;
+    let r = x_ij.length();
+    let q = r / H;
+    let norm = 40.0 / (7.0 * std::f64::consts::PI * H * H);
+    assert!(q > 0.5 && q < 1.0, "the outer piece: q = {q}");
+    let dw_dr = -6.0 * norm / H * (1.0 - q) * (1.0 - q);
+    let x = dw_dr * (v_i - v_j).dot(x_ij) / r;
+    assert!((x - 9.0329e4).abs() < 0.0001e4, "the hand figure: {x}");
     for form in [PressureForm::DensityWeighted, PressureForm::PressureSum] {
         let mut p = Particles::<DVec2>::new();
-        p.push(Kind::Fluid, DVec2::ZERO, DVec2::new(0.3, 0.1), 0.11, RHO0);
-        p.push(
-            Kind::Fluid,
-            DVec2::new(0.012, 0.004),
-            DVec2::new(-0.2, 0.05),
-            0.07,
-            RHO0,
-        );
-        p.density = vec![1010.0, 980.0];
-        let r = rates(&p, &params(form));
-        let (m, rho) = (&p.mass, &p.density);
-        let (left, right) = match ContinuityForm::paired_with(form) {
-            ContinuityForm::MassWeighted => (r[0] / m[1], r[1] / m[0]),
-            ContinuityForm::VolumeWeighted => (
-                r[0] / (rho[0] * m[1] / rho[1]),
-                r[1] / (rho[1] * m[0] / rho[0]),
-            ),
+        p.push(Kind::Fluid, DVec2::ZERO, v_i, m[0], RHO0);
+        p.push(Kind::Fluid, x_j, v_j, m[1], RHO0);
+        p.density = rho.to_vec();
+        let got = rates(&p, &params(form));
+        let expected = match ContinuityForm::paired_with(form) {
+            ContinuityForm::MassWeighted => [m[1] * x, m[0] * x],
+            ContinuityForm::VolumeWeighted => {
+                [rho[0] * m[1] / rho[1] * x, rho[1] * m[0] / rho[0] * x]
+            }
         };
-        assert!(r[0] > 0.0, "closing in compresses: {r:?}");
-        assert!(
-            (left - right).abs() < 1e-12 * left.abs(),
-            "{form:?}: {left} vs {right}"
-        );
+        for a in 0..2 {
+            assert!(
+                (got[a] - expected[a]).abs() < 1e-12 * expected[a],
+                "{form:?}, particle {a}: rate {} against the closed form {} (bound 1e-12 \
+                 relative: round-off)",
+                got[a],
+                expected[a]
+            );
+        }
     }
 }
 
-/// A block at rest, without gravity, keeps its initial density to round-off under both
-/// integrators (every rate is zero), and the total mass is that of its particles.
+/// A block moving as a whole, falling under gravity from a uniform velocity v0, without
+/// pressure (linear law at rho0) or viscosity: every `v_ij` is exactly zero (every particle
+/// gets the same kicks, bit for bit), so every density stays exactly rho0, and each particle
+/// follows the integrator's free fall: leapfrog (velocity Verlet) is exact for a constant
+/// acceleration, `x0 + v0 t - g t^2/2`; symplectic Euler (`v += dt a; x += dt v`) adds
+/// `-g dt t/2`, `x0 + v0 t - g dt^2 n (n + 1)/2` after n steps. Bound 1e-12 m: round-off of
+/// 50 additions to coordinates of order 0.1 m (50 x 1.4e-17 m). Control: one particle given a
+/// different velocity changes its neighbours' densities (a rate using `v_i` instead of
+/// `v_i - v_j` would fail the first part; one of the wrong order in dt the second).
 #[test]
-fn a_block_at_rest_keeps_its_density() {
-    for integrator in [Integrator::SymplecticEuler, Integrator::Leapfrog] {
+fn a_block_in_uniform_motion_keeps_its_density_and_falls_freely() {
+    let (v0, g, dt, steps) = (DVec2::new(0.7, 0.4), 9.81, 1e-4, 50);
+    let block = |kick: Option<usize>| {
         let mut p = Particles::<DVec2>::new();
         for x in block_points(DVec2::ZERO, &[12, 12], DX) {
-            p.push(Kind::Fluid, x, DVec2::ZERO, RHO0 * DX * DX, RHO0);
+            p.push(Kind::Fluid, x, v0, RHO0 * DX * DX, RHO0);
         }
-        let mass: f64 = p.mass.iter().sum();
+        if let Some(i) = kick {
+            p.velocity[i] += DVec2::new(0.1, 0.0);
+        }
+        p
+    };
+    for integrator in [Integrator::SymplecticEuler, Integrator::Leapfrog] {
         let params = Params {
             integrator,
+            gravity: g,
             time_step: TimeStep::Fixed {
-                dt: 1e-4,
+                dt,
                 allow_unstable: false,
             },
             ..params(PressureForm::PressureSum)
         };
-        let mut solver = Solver::new(&params).unwrap();
-        for _ in 0..50 {
-            solver.step(&mut p, &params).unwrap();
-        }
-        assert!(p.density.iter().all(|&rho| rho == RHO0), "{integrator:?}");
+        let run = |mut p: Particles<DVec2>| {
+            let mut solver = Solver::new(&params).unwrap();
+            for _ in 0..steps {
+                solver.step(&mut p, &params).unwrap();
+            }
+            p
+        };
+        let start = block(None);
+        let mass: f64 = start.mass.iter().sum();
+        let p = run(start.clone());
+        assert!(
+            p.density.iter().all(|&rho| rho == RHO0),
+            "{integrator:?}: a density moved in uniform motion"
+        );
         assert_eq!(p.mass.iter().sum::<f64>(), mass);
+        let (n, t) = (steps as f64, steps as f64 * dt);
+        let fall = match integrator {
+            Integrator::Leapfrog => 0.5 * g * t * t,
+            Integrator::SymplecticEuler => g * dt * dt * n * (n + 1.0) / 2.0,
+        };
+        let worst = (0..p.len())
+            .map(|i| {
+                let x0 = start.position[start.id.iter().position(|&id| id == p.id[i]).unwrap()];
+                (p.position[i] - (x0 + v0 * t - DVec2::new(0.0, fall))).length()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-12,
+            "{integrator:?}: {worst:e} m off the free fall (bound 1e-12 m: round-off)"
+        );
+        let kicked = run(block(Some(70)));
+        assert!(
+            kicked.density.iter().filter(|&&rho| rho != RHO0).count() > 1,
+            "control: a particle moving against the block must change densities"
+        );
     }
 }
 
