@@ -80,6 +80,79 @@ struct Run {
     above_tolerance: u32,
     /// Steps reported as not converged.
     unconverged: u32,
+    /// The largest [`predicted_compression`] of any step, recomputed here.
+    max_measured_error: f64,
+    /// Steps whose recomputed compression is above the density tolerance.
+    measured_above_tolerance: u32,
+}
+
+/// The mean predicted compression of the velocities a step applied, recomputed from the
+/// states before and after it, not read from the solver: both solvers drift by
+/// `x_{n+1} = x_n + dt u` with the velocity u their density solve leaves (symplectic Euler;
+/// DFSPH's divergence solve comes after the drift), so `u = (x_{n+1} - x_n)/dt`, and the
+/// density it predicts is `rho_i + dt sum_j m_j (u_i - u_j) . gradW_ij` at the old positions,
+/// `rho_i = sum_j m_j W_ij` summed here too (the density kernel, walls included, self
+/// included; the pressure kernel's gradient, walls at u = 0). The measure is the mean over the
+/// fluid of `max(0, rho_pred - rho0)/rho0`. Particles are matched by id (the solver may
+/// reorder them).
+fn predicted_compression<V: Vector>(
+    before: &Particles<V>,
+    after: &Particles<V>,
+    params: &Params,
+    dt: f64,
+) -> f64 {
+    struct Predicted<'a, V> {
+        before: &'a Particles<V>,
+        u: &'a [V],
+        grid: &'a neighbours::NeighbourGrid<V>,
+        dt: f64,
+    }
+    impl<V: Vector> KernelSetVisitor<V> for Predicted<'_, V> {
+        type Output = Vec<f64>;
+        fn visit<S: KernelSet<V>>(self, set: S) -> Vec<f64> {
+            let (w, g, p) = (set.density(), set.pressure(), self.before);
+            (0..p.len())
+                .map(|i| {
+                    let (mut rho, mut rate) = (0.0, 0.0);
+                    self.grid.for_each_neighbour(i, |j, r_ij, r2| {
+                        rho += p.mass[j] * w.w(r2.sqrt());
+                        if j != i {
+                            rate += p.mass[j] * (self.u[i] - self.u[j]).dot(g.grad_w(r_ij));
+                        }
+                    });
+                    rho + self.dt * rate
+                })
+                .collect()
+        }
+    }
+    let index: std::collections::HashMap<u32, usize> = after
+        .id
+        .iter()
+        .enumerate()
+        .map(|(k, &id)| (id, k))
+        .collect();
+    let u: Vec<V> = (0..before.len())
+        .map(|i| match before.kind[i] {
+            Kind::Fluid => (after.position[index[&before.id[i]]] - before.position[i]) * (1.0 / dt),
+            Kind::Wall => V::ZERO,
+        })
+        .collect();
+    let mut grid = neighbours::NeighbourGrid::new(params.h);
+    grid.build(&before.position);
+    let predicted = params.kernel_set.visit::<V, _>(
+        params.h,
+        Predicted {
+            before,
+            u: &u,
+            grid: &grid,
+            dt,
+        },
+    );
+    let sum: f64 = (0..before.len())
+        .filter(|&i| before.kind[i] == Kind::Fluid)
+        .map(|i| (predicted[i] - params.rho0).max(0.0) / params.rho0)
+        .sum();
+    sum / before.fluid_count() as f64
 }
 
 /// Runs `scene` (with its run parameters) to its end time, every step's report checked for
@@ -94,8 +167,11 @@ fn run_scene<V: Vector>(scene: &Scene) -> Run {
         max_density_error: 0.0,
         above_tolerance: 0,
         unconverged: 0,
+        max_measured_error: 0.0,
+        measured_above_tolerance: 0,
     };
     while solver.time() < scene.end_time {
+        let before = particles.clone();
         let report = solver
             .step(&mut particles, &params)
             .unwrap_or_else(|e| panic!("{}D {}: {e}", V::DIM, params.solver));
@@ -109,6 +185,10 @@ fn run_scene<V: Vector>(scene: &Scene) -> Run {
         run.above_tolerance +=
             u32::from(solve.density_error > params.pressure_solve.density_tolerance);
         run.unconverged += u32::from(!solve.converged);
+        let measured = predicted_compression(&before, &particles, &params, report.dt);
+        run.max_measured_error = run.max_measured_error.max(measured);
+        run.measured_above_tolerance +=
+            u32::from(measured > params.pressure_solve.density_tolerance);
     }
     run
 }
@@ -120,14 +200,17 @@ fn run_scene<V: Vector>(scene: &Scene) -> Run {
 /// allows is eta H = 0.25 mm, whose fall `sqrt(2 g eta H)` = 0.07 m/s would be the bound of a
 /// perfect solve, and the runs below reach 2 to 4 times that (the fastest particles are
 /// beside the side walls, and a 10 times tighter tolerance does not slow them: particle-scale
-/// rearrangement along the walls, not the tolerance).
+/// rearrangement along the walls, not the tolerance). So the bound is a physical scale
+/// chosen above the measured speeds (0.32 to 0.39 m/s, see [`a_column_at_rest_stays_at_rest`]),
+/// not derived from the method; the weak-solve control shows a falling column exceeds it.
 fn rest_speed_bound(scene: &Scene) -> f64 {
     (2.0 * scene.params.gravity * scene.spacing).sqrt()
 }
 
 /// The claims of a column at rest: no particle above [`rest_speed_bound`], and every step's
-/// mean predicted compression within the density tolerance (the solver's claim, reported as
-/// converged).
+/// mean predicted compression within the density tolerance: as the solver reports it (and
+/// converged), and as [`predicted_compression`] recomputes it from the velocities the step
+/// applied.
 fn assert_at_rest<V: Vector>(scene: &Scene) {
     let run = run_scene::<V>(scene);
     let (bound, tolerance) = (
@@ -150,12 +233,23 @@ fn assert_at_rest<V: Vector>(scene: &Scene) {
         run.max_density_error,
         run.unconverged
     );
+    assert!(
+        run.measured_above_tolerance == 0,
+        "{what}: recomputed from the applied velocities, {} steps above the density tolerance \
+         {tolerance:e} (largest {:.3e}; the solver reported at most {:.3e})",
+        run.measured_above_tolerance,
+        run.max_measured_error,
+        run.max_density_error
+    );
 }
 
 /// 2D with both solvers and 3D with DFSPH (IISPH's 3D column reaches 0.43 m/s, within its
-/// 0.63 m/s bound too, at twice the cost), 0.5 s at the 2 ms step: 250 steps each. Measured:
-/// 2D 0.154 m/s (IISPH) and 0.222 m/s (DFSPH), 3D 0.271 m/s (DFSPH); largest errors just
-/// below 1e-3. Controls: [`a_column_whose_solve_is_capped_misses_the_tolerance_and_falls`].
+/// 0.63 m/s bound too, at twice the cost), 0.5 s at the 2 ms step: 250 steps each. Measured
+/// (this branch, 2026-12-21; an earlier note said 0.154, 0.222 and 0.271 m/s): 2D 0.322 m/s
+/// (IISPH) and 0.376 m/s (DFSPH), 3D 0.391 m/s (DFSPH); largest errors just below 1e-3, as
+/// reported and as recomputed (DFSPH's agree to 1e-17; IISPH's recomputed error is a little
+/// lower, 9.970e-4 against 9.99989e-4, since it reports the error of the pressure before its
+/// last update). Controls: [`a_column_whose_solve_is_capped_misses_the_tolerance_and_falls`].
 #[test]
 fn a_column_at_rest_stays_at_rest() {
     for solver in IMPLICIT {
@@ -176,7 +270,7 @@ fn a_column_at_rest_stays_at_rest() {
 /// up to 1.4 % above rho0 while the mean stays below 0.1 %. It is the same with
 /// `reorder_interval = 0` (bit for bit) and gone with density_tolerance = 1e-4 (0.16 m/s).
 /// With the walls' term from the fluid particle's own pressure only (Akinci's factor 1, a
-/// constraint force) both stay below the bound: 0.38 m/s at most, in the first 0.06 s.
+/// constraint force) both stay below the bound: 0.384 m/s at most, in the first 0.06 s.
 #[test]
 fn a_column_at_rest_stays_at_rest_at_a_1_ms_step() {
     for solver in IMPLICIT {
@@ -188,7 +282,8 @@ fn a_column_at_rest_stays_at_rest_at_a_1_ms_step() {
 
 /// Controls of the column at rest, one for each of its claims, on the 2D column:
 /// - capped at one iteration (and going on with a warning), the solve misses its tolerance:
-///   measured in 247 (IISPH) and 230 (DFSPH) of 250 steps, errors up to 4.9e-2 and 1.2e-2;
+///   measured in 246 (IISPH) and 247 (DFSPH) of 250 steps, errors up to 5.0e-2 and 3.5e-2
+///   (the same as recomputed from the applied velocities);
 /// - with a solve too weak to hold the column (one iteration at relaxation 0.01), the fluid
 ///   falls faster than the speed bound within 0.08 s.
 #[test]
@@ -211,6 +306,13 @@ fn a_column_whose_solve_is_capped_misses_the_tolerance_and_falls() {
         assert_eq!(
             run.unconverged, run.above_tolerance,
             "control, {solver}: the steps above the tolerance are those reported as not converged"
+        );
+        assert!(
+            run.measured_above_tolerance > 0 && run.max_measured_error > tolerance,
+            "control, {solver} capped at one iteration: recomputed, {} steps above {tolerance:e} \
+             (largest {:.3e}): the recomputed measure would not see a missed tolerance",
+            run.measured_above_tolerance,
+            run.max_measured_error
         );
 
         let mut scene = column(2, solver, 2e-3, weak);
@@ -628,11 +730,37 @@ fn example_scenes() -> Vec<PathBuf> {
     files
 }
 
-/// `steps` steps of `scene`; panics (naming `what`) on an error, a missing solve report or a
-/// non-finite state.
+/// The fluid's total momentum `sum m v`, and `sum m |v|` (the scale of its round-off).
+fn fluid_momentum<V: Vector>(p: &Particles<V>) -> (V, f64) {
+    (0..p.len())
+        .filter(|&i| p.kind[i] == Kind::Fluid)
+        .fold((V::ZERO, 0.0), |(sum, scale), i| {
+            (
+                sum + p.velocity[i] * p.mass[i],
+                scale + p.mass[i] * p.velocity[i].length(),
+            )
+        })
+}
+
+/// `steps` steps of `scene`; panics (naming `what`) on an error, a missing solve report, a
+/// non-finite state, or a momentum that gravity and the walls cannot explain. Fluid pairs
+/// exchange equal and opposite forces (pressure, viscosity), so only gravity and the walls
+/// change the fluid's momentum P; the walls only push the fluid away from them (the
+/// constraint force from the fluid particle's own pressure, see `sph_core::incompressible`),
+/// and in these scenes the fluid starts at rest on a floor or in free space, so:
+/// - without walls (the blob, without gravity) P is conserved: `|P(t) - P(0)| <= 1e-12 sum m|v|`,
+///   the round-off of the pair sums (a few hundred ulps of each particle's term);
+/// - with walls, nothing pulls the fluid down faster than gravity:
+///   `P_y(t) - P_y(0) >= -M g t (1 + 1e-12)`.
 fn run_steps<V: Vector>(scene: &Scene, steps: u32, what: &str) {
     let params = scene.run_params();
     let mut particles = scene.build::<V>().unwrap();
+    let (start, _) = fluid_momentum(&particles);
+    let mass: f64 = (0..particles.len())
+        .filter(|&i| particles.kind[i] == Kind::Fluid)
+        .map(|i| particles.mass[i])
+        .sum();
+    let walled = particles.fluid_count() < particles.len();
     let mut solver = Solver::<V>::new(&params).unwrap();
     for step in 1..=steps {
         let report = solver
@@ -651,14 +779,38 @@ fn run_steps<V: Vector>(scene: &Scene, steps: u32, what: &str) {
             && particles.pressure[i].is_finite()),
         "{what}: a non-finite state after {steps} steps"
     );
+    let (end, scale) = fluid_momentum(&particles);
+    let t = solver.time();
+    if walled {
+        let floor = -mass * params.gravity * t * (1.0 + 1e-12);
+        let change = end.component(1) - start.component(1);
+        assert!(
+            change >= floor,
+            "{what}: the fluid's vertical momentum changed by {change:.6e} kg m/s in {t:.3e} s, \
+             more downward than gravity's -M g t = {floor:.6e}"
+        );
+    } else {
+        assert_eq!(
+            params.gravity, 0.0,
+            "{what}: a free scene here has no gravity"
+        );
+        let change = (end - start).length();
+        assert!(
+            change <= 1e-12 * scale,
+            "{what}: the momentum of a free fluid changed by {change:.3e} kg m/s, above 1e-12 \
+             sum m|v| = {:.3e} (round-off)",
+            1e-12 * scale
+        );
+    }
 }
 
 /// Every example scene runs a few steps with both solvers (symplectic Euler, max_dt = 2 ms,
 /// on_non_convergence = "warn": the convergence is the column's and the failure test's
 /// concern, here it is that each scene type runs): 5 steps in 2D, 2 in 3D (the 3D dam break
 /// has 16,000 fluid particles). Scenes with continuity density get the typed error instead,
-/// from the scene and from the solver. Control: the test sees every kind of scene (a
-/// column, a dam break, a blob, 2D and 3D, a continuity scene).
+/// from the scene and from the solver. Each run's momentum is bounded by gravity and the walls
+/// ([`run_steps`]). Control: the test sees every kind of scene (a column, a dam break, a
+/// blob, 2D and 3D, a continuity scene).
 #[test]
 fn every_example_scene_runs_with_both_solvers() {
     let files = example_scenes();

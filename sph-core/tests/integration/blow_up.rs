@@ -237,32 +237,136 @@ fn blow_up_limits_follow_the_scenes_own_scale() {
     assert_eq!(params.density_error_limit(), 0.5);
 }
 
-/// Healthy runs of the example scenes stay below their blow-up limits: the blob to its end,
-/// the dam break through its collapse and first impact (0.3 s), the column for 0.5 s. (The
-/// full runs, and the 3D dam break, are in the README: they take a minute.)
+/// What a healthy run measured: its steps and a physical quantity of each scene.
+#[derive(Debug, Default)]
+struct Healthy {
+    steps: u64,
+    /// The largest fluid speed after any step (m/s).
+    max_speed: f64,
+    /// The largest front position (largest fluid x) after any step (m).
+    max_front: f64,
+    /// The largest |vertical centre-of-mass velocity| of the fluid after any step (m/s).
+    max_centre_speed: f64,
+    /// |P(end) - P(0)| of the fluid (kg m/s).
+    momentum_change: f64,
+    /// `sum over steps of sum_i m_i |a_i| dt`: the scale of the momentum's round-off.
+    impulse_scale: f64,
+}
+
+fn run_healthy<V: Vector>(scene: &Scene) -> Healthy {
+    let params = scene.run_params();
+    let mut p = scene.build::<V>().unwrap();
+    let mut solver = Solver::<V>::new(&params).unwrap();
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == sph_core::Kind::Fluid)
+        .collect();
+    let mass: f64 = fluid.iter().map(|&i| p.mass[i]).sum();
+    let momentum = |p: &sph_core::Particles<V>| {
+        (0..p.len())
+            .filter(|&i| p.kind[i] == sph_core::Kind::Fluid)
+            .fold(V::ZERO, |sum, i| sum + p.velocity[i] * p.mass[i])
+    };
+    let start = momentum(&p);
+    let mut h = Healthy::default();
+    let clock = Instant::now();
+    while solver.time() < scene.end_time {
+        let report = solver
+            .step(&mut p, &params)
+            .unwrap_or_else(|e| panic!("{}D: {e}", V::DIM));
+        assert!(
+            clock.elapsed() < Duration::from_secs(60),
+            "time does not advance?"
+        );
+        h.steps += 1;
+        let fluid = || (0..p.len()).filter(|&i| p.kind[i] == sph_core::Kind::Fluid);
+        h.max_speed = fluid()
+            .map(|i| p.velocity[i].length())
+            .fold(h.max_speed, f64::max);
+        h.max_front = fluid()
+            .map(|i| p.position[i].component(0))
+            .fold(h.max_front, f64::max);
+        h.max_centre_speed = h
+            .max_centre_speed
+            .max((momentum(&p).component(1) / mass).abs());
+        h.impulse_scale += fluid()
+            .map(|i| p.mass[i] * p.acceleration[i].length() * report.dt)
+            .sum::<f64>();
+    }
+    h.momentum_change = (momentum(&p) - start).length();
+    h
+}
+
+/// Healthy runs of the example scenes stay below their blow-up limits, and within a physical
+/// bound each (the full runs, and the 3D dam break, are in the README: they take a minute):
+/// - the blob (no gravity, no walls, pressure-sum pairs, Muller viscosity: every pair force
+///   equal and opposite) keeps its momentum to round-off: `|P(t) - P(0)| <= 1e-13 sum over
+///   steps of sum m |a| dt`, each step's pair forces cancelling to a few hundred ulps of the
+///   forces they add up;
+/// - the dam break, through its collapse to 0.3 s (before the front reaches the far wall),
+///   stays below Ritter's front speed `U = 2 sqrt(g H)` (5.60 m/s at H = 0.8 m) plus the
+///   acoustic velocity `U^2/c` a weakly compressible fluid adds (see the density check's
+///   test): `U (1 + U/c)` = 6.39 m/s at c = 40 m/s;
+/// - the column (released from the lattice density, c = 20 m/s, H = 0.4 m) oscillates about
+///   its compressed state: for the exact linear-law column the largest kinetic energy, at the
+///   static state, is the work of gravity over the static drop `g H^2/(3 c^2)` less the
+///   elastic energy `M g^2 H^2/(6 c^2)` stored there, `M g^2 H^2/(6 c^2)`; so the centre of
+///   mass moves at most at `g H/(sqrt(3) c)` = 0.113 m/s (viscosity only slows it), to 0.5 s.
 #[test]
 fn healthy_example_runs_stay_below_the_limits() {
-    for (name, end_time) in [
-        ("blob_3d", None),
-        ("dam_break_2d", Some(0.3)),
-        ("column_2d", Some(0.5)),
-    ] {
+    let scene = |name: &str| {
         let file = example_scenes()
             .into_iter()
             .find(|f| f.file_stem().is_some_and(|s| s == name))
             .unwrap();
-        let mut scene = Scene::from_file(&file).unwrap();
-        if let Some(t) = end_time {
-            scene.end_time = t;
-        }
-        let budget = Duration::from_secs(60);
-        let steps = match scene.dim {
-            2 => run::<DVec2>(&scene, u64::MAX, budget),
-            _ => run::<DVec3>(&scene, u64::MAX, budget),
-        }
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(steps > 100, "{name}: {steps} steps");
-    }
+        Scene::from_file(&file).unwrap()
+    };
+    let blob = scene("blob_3d");
+    assert_eq!(blob.params.gravity, 0.0);
+    let run = run_healthy::<DVec3>(&blob);
+    eprintln!("blob: {run:?}");
+    assert!(run.steps > 100, "blob: {} steps", run.steps);
+    assert!(
+        run.momentum_change <= 1e-13 * run.impulse_scale,
+        "blob: the momentum changed by {:.3e} kg m/s, above 1e-13 of the summed impulses \
+         {:.3e} kg m/s (round-off)",
+        run.momentum_change,
+        run.impulse_scale
+    );
+
+    let mut dam = scene("dam_break_2d");
+    dam.end_time = 0.3;
+    let (g, c) = (dam.params.gravity, dam.params.sound_speed);
+    let ritter = 2.0 * (g * dam.geometry.fluid_height()).sqrt();
+    let bound = ritter * (1.0 + ritter / c);
+    let run = run_healthy::<DVec2>(&dam);
+    eprintln!("dam break: {run:?}; bound {bound:.3} m/s");
+    let tank = dam.geometry.tank().unwrap()[0];
+    assert!(
+        run.steps > 100 && run.max_front < tank - dam.spacing,
+        "dam break: {run:?}"
+    );
+    assert!(
+        run.max_speed < bound,
+        "dam break: {:.3} m/s above U (1 + U/c) = {bound:.3} m/s",
+        run.max_speed
+    );
+
+    let mut column = scene("column_2d");
+    column.end_time = 0.5;
+    let (g, c, height) = (
+        column.params.gravity,
+        column.params.sound_speed,
+        column.geometry.fluid_height(),
+    );
+    let bound = g * height / (3f64.sqrt() * c);
+    let run = run_healthy::<DVec2>(&column);
+    eprintln!("column: {run:?}; bound {bound:.4} m/s");
+    assert!(run.steps > 100, "column: {} steps", run.steps);
+    assert!(
+        run.max_centre_speed < bound,
+        "column: the centre of mass moved at {:.4} m/s, above g H/(sqrt(3) c) = {bound:.4} m/s",
+        run.max_centre_speed
+    );
 }
 
 /// `eos = tait`, `mass = 0.1` (16 times below the lattice mass), `wall_layers = 3`: the

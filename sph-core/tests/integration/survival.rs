@@ -12,7 +12,7 @@ use sph_core::survival::mass::{MassShortcut, mass_estimates};
 use sph_core::survival::rescale::{RescaleError, RescaleMode, rescale};
 use sph_core::survival::smoothing::{smoothing_at, smoothing_for_neighbours, volume_mass_crossing};
 use sph_core::survival::sound_speed::{density_variation, sound_speed_for, step_advice};
-use sph_core::{Params, Scene, SceneError};
+use sph_core::{BoundKind, Params, Scene, SceneError, Viscosity};
 use std::f64::consts::PI;
 
 /// The relaxation tests' 2D column (H = 0.16 m, 8 x 16 particles, Wendland C2, form A,
@@ -185,12 +185,60 @@ fn smoothing_for_a_neighbour_count_gives_about_that_many_lattice_neighbours() {
             4.0 * PI * r * r
         };
         assert!((a.neighbours as f64 - target).abs() < surface, "{a:?}");
-        // Check 1's figures at that h: lattice sum and gradient moment within 30 % of 1.
-        assert!(
-            (a.lattice_sum - 1.0).abs() < 0.3 && (a.gradient_moment - 1.0).abs() < 0.3,
-            "{a:?}"
-        );
+        // Check 1's figures at that h, against the lattice sums computed here from the cubic
+        // spline written out (bound 1e-12: round-off of a few hundred terms of order 1e-2).
+        let (sum, moment, neighbours) = cubic_lattice_figures(dim, r);
+        assert_eq!(a.neighbours, neighbours, "{a:?}");
+        for (what, got, want) in [
+            ("lattice sum", a.lattice_sum, sum),
+            ("gradient moment", a.gradient_moment, moment),
+        ] {
+            assert!(
+                (got - want).abs() < 1e-12,
+                "{dim}D, {target} neighbours: {what} {got} against {want} summed by hand \
+                 (bound 1e-12: round-off)"
+            );
+        }
     }
+}
+
+/// The cubic spline's lattice sum `sum_j W(r_j)`, gradient moment `sum_j x_j^2 |dW/dr|/r_j`
+/// and neighbour count `0 < r_j < h` on the unit lattice, support h, by brute force with the
+/// kernel written out (Monaghan & Lattanzio 1985 with support h: `f(q) = 6 (q^3 - q^2) + 1`
+/// inside q = 1/2, `2 (1 - q)^3` outside; `f'` = `18 q^2 - 12 q`, `-6 (1 - q)^2`;
+/// `K = 40/(7 pi h^2)` in 2D, `8/(pi h^3)` in 3D).
+fn cubic_lattice_figures(dim: usize, h: f64) -> (f64, f64, usize) {
+    let norm = if dim == 2 {
+        40.0 / (7.0 * PI * h * h)
+    } else {
+        8.0 / (PI * h.powi(3))
+    };
+    let reach = h.ceil() as i64;
+    let (mut sum, mut moment, mut neighbours) = (0.0, 0.0, 0);
+    let zs = if dim == 2 { 0..=0 } else { -reach..=reach };
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            for k in zs.clone() {
+                let (x, y, z) = (i as f64, j as f64, k as f64);
+                let r = (x * x + y * y + z * z).sqrt();
+                let q = r / h;
+                if q >= 1.0 {
+                    continue;
+                }
+                let (f, df) = if q <= 0.5 {
+                    (6.0 * (q * q * q - q * q) + 1.0, 18.0 * q * q - 12.0 * q)
+                } else {
+                    (2.0 * (1.0 - q).powi(3), -6.0 * (1.0 - q).powi(2))
+                };
+                sum += norm * f;
+                if r > 0.0 {
+                    moment += x * x * (-norm / h * df) / r;
+                    neighbours += 1;
+                }
+            }
+        }
+    }
+    (sum, moment, neighbours)
 }
 
 #[test]
@@ -224,22 +272,71 @@ fn the_mass_shortcuts_relate_to_the_lattice_mass_by_the_lattice_sum() {
     assert_eq!(three[1].mass, rho0 * dx.powi(3));
 }
 
+/// Sound speed and step advice against hand values. `c = v/sqrt(eta)`: 3 m/s at 1 % needs
+/// 30 m/s, 2 m/s at 4 % 10 m/s, 1 m/s at 1e-4 100 m/s; `(v/c)^2` of 2 m/s at 40 m/s is
+/// 0.0025. The defaults (h = 0.04 m, c = 20 m/s, lambda = 0.2, artificial alpha = 0.05,
+/// g = 9.81 m/s^2) at `v = sqrt(2 g 0.5 m)` = 3.1320920 m/s in 2D: CFL 0.2 x 0.04/(20 + v) =
+/// 3.4583988e-4 s (at rest 0.008/20 = 4e-4 s); viscous, with Monaghan's `nu = alpha c (h/2) /
+/// (2 (D + 2))` = 0.05 x 20 x 0.02/8 = 2.5e-3 m^2/s, 0.125 h^2/nu = 0.08 s (3D: nu = 2e-3,
+/// 0.1 s); force 0.25 sqrt(h/g) = 1.5963771e-2 s; so dt is the CFL's, and `(v/c)^2` =
+/// 9.81/400 = 0.024525. With Muller's mu = 1000 Pa s (nu = 1 m^2/s) the viscous bound
+/// 0.125 x 1.6e-3 = 2e-4 s is the smallest. Bound 1e-12 relative: round-off, with the hand
+/// figures typed to 8 digits checked to 1e-7.
 #[test]
-fn sound_speed_and_step_advice_match_their_formulas() {
-    let v = (2.0f64 * 9.81 * 0.5).sqrt();
-    for eta in [0.01, 0.001] {
-        let c = sound_speed_for(v, eta);
-        assert!((density_variation(c, v) - eta).abs() < 1e-15 * eta.max(1.0) * 10.0);
+fn sound_speed_and_step_advice_match_hand_values() {
+    let close = |got: f64, want: f64, tol: f64, what: &str| {
+        assert!(
+            (got - want).abs() <= tol * want.abs(),
+            "{what}: {got} against {want} by hand (bound {tol:e} relative)"
+        );
+    };
+    for (v, eta, c) in [(3.0, 0.01, 30.0), (2.0, 0.04, 10.0), (1.0, 1e-4, 100.0)] {
+        close(sound_speed_for(v, eta), c, 1e-12, "sound speed");
+        close(density_variation(c, v), eta, 1e-12, "density variation");
     }
+    close(
+        density_variation(40.0, 2.0),
+        0.0025,
+        1e-12,
+        "density variation",
+    );
+    let v = (2.0f64 * 9.81 * 0.5).sqrt();
+    close(v, 3.1320920, 1e-7, "free-fall speed");
     let params = Params {
         sound_speed: 20.0,
         ..Params::default()
     };
     let advice = step_advice(&params, 2, v);
-    assert_eq!(advice.in_motion, params.step_bounds(2, v, 9.81));
-    assert_eq!(advice.at_rest, params.step_bounds(2, 0.0, 9.81));
-    assert_eq!(advice.dt, advice.in_motion.smallest().0);
-    assert!(advice.in_motion.cfl < advice.at_rest.cfl);
+    let (moving, rest) = (advice.in_motion, advice.at_rest);
+    close(moving.cfl, 0.2 * 0.04 / (20.0 + v), 1e-12, "CFL in motion");
+    close(moving.cfl, 3.4583988e-4, 1e-7, "CFL in motion");
+    close(rest.cfl, 4e-4, 1e-12, "CFL at rest");
+    close(moving.viscous, 0.08, 1e-12, "viscous");
+    close(rest.viscous, 0.08, 1e-12, "viscous at rest");
+    close(moving.force, 0.25 * (0.04f64 / 9.81).sqrt(), 1e-12, "force");
+    close(moving.force, 1.5963771e-2, 1e-7, "force");
+    close(rest.force, moving.force, 1e-12, "force at rest");
+    close(advice.dt, moving.cfl, 1e-12, "dt");
+    assert_eq!(advice.limit, BoundKind::Cfl);
+    close(
+        advice.density_variation,
+        0.024525,
+        1e-12,
+        "density variation",
+    );
+    close(
+        step_advice(&params, 3, v).in_motion.viscous,
+        0.1,
+        1e-12,
+        "3D viscous",
+    );
+    let viscous = Params {
+        viscosity: Viscosity::Muller { mu: 1000.0 },
+        ..params
+    };
+    let advice = step_advice(&viscous, 2, v);
+    close(advice.dt, 2e-4, 1e-12, "Muller's viscous bound");
+    assert_eq!(advice.limit, BoundKind::Viscous);
 }
 
 /// The lattice mass of [`column`].
@@ -271,7 +368,8 @@ fn calibration_converges_at_a_high_sound_speed_by_making_the_column_shallower() 
     );
     // The density of a settled free-surface column is set by its weight, not by the mass:
     // the mass falls by a third (measured 0.65 of the lattice mass) for 0.3 % of density,
-    // and the column is a sixth shallower (measured 0.82 H against 0.99 H).
+    // and the column is a sixth shallower (measured 0.82 H against 0.99 H). The bounds 0.2
+    // and 0.1 are margins under these measured drops (0.35 and 0.17), not derived.
     let mass_drop = 1.0 - end.mass / start.mass;
     assert!(mass_drop > 0.2, "{mass_drop}");
     let height_drop = 1.0 - end.settled_height / start.settled_height;
