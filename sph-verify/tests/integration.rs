@@ -17,4 +17,5 @@ mod integration {
     mod simulate;
     mod solvers;
     mod survival;
+    mod table;
 }

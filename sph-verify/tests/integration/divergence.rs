@@ -18,6 +18,8 @@ use sph_verify::checks::divergence::{self, DivergenceCheckConfig, Operator};
 use sph_verify::checks::kernels::lattice_figures;
 use sph_verify::progress::Progress;
 
+use super::table::{Table, assert_printed, assert_same};
+
 /// A kernel whose gradient constant is off by 5 % (W itself is right).
 #[derive(Debug, Clone, Copy)]
 struct WrongGradient<K>(K);
@@ -440,6 +442,40 @@ fn the_report_writes_its_tables_plots_and_verdicts() {
             "column {column} missing from {header}"
         );
     }
+    // The tables hold the check's numbers, row by row, to their four printed digits.
+    let operators = Table::read(&dir.path().join("results/divergence.csv"));
+    assert_eq!(operators.len(), check.operators.len());
+    let of = |f: fn(&Errors) -> f64| -> Vec<f64> {
+        check.operators.iter().map(|r| f(&r.errors)).collect()
+    };
+    assert_printed("l2_error", &operators.numbers("l2_error"), &of(|e| e.l2));
+    assert_printed(
+        "linf_error",
+        &operators.numbers("linf_error"),
+        &of(|e| e.linf),
+    );
+    assert_printed(
+        "scale_factor",
+        &operators.numbers("scale_factor"),
+        &of(|e| e.scale_factor),
+    );
+    let particles: Vec<f64> = of(|e| e.particles as f64);
+    assert_same("particles", &operators.numbers("particles"), &particles);
+    let projections = Table::read(&dir.path().join("results/projection.csv"));
+    let regions: Vec<_> = check
+        .projections
+        .iter()
+        .flat_map(|p| p.projection.regions.iter())
+        .collect();
+    assert_eq!(projections.len(), regions.len());
+    let (before, after, u): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+        regions.iter().map(|f| f.div_before).collect(),
+        regions.iter().map(|f| f.div_after).collect(),
+        regions.iter().map(|f| f.u_error).collect(),
+    );
+    assert_printed("div_before", &projections.numbers("div_before"), &before);
+    assert_printed("div_after", &projections.numbers("div_after"), &after);
+    assert_printed("u_error", &projections.numbers("u_error"), &u);
     let summary = std::fs::read_to_string(dir.path().join("results/summary.md")).unwrap();
     assert!(summary.contains("notes' claim near a free surface"));
     assert!(!summary.contains("**FAIL**"), "{summary}");

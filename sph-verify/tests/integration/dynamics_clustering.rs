@@ -20,6 +20,8 @@ use sph_verify::progress::Progress;
 use sph_verify::report::{Report, Verdict};
 use std::sync::OnceLock;
 
+use super::table::{Table, assert_same};
+
 const DX: f64 = 0.01;
 
 /// Distances computed from lattice coordinates `(i + 1/2) dx` of up to ~20 dx carry a
@@ -300,7 +302,23 @@ fn a_run_gives_the_same_numbers_on_one_and_two_threads() {
             .expect("a thread pool")
             .install(|| clustering::run_case(&case, &config))
     };
-    assert_eq!(on(1), on(2));
+    let one = on(1);
+    assert_eq!(one, on(2));
+    // Controls: the comparison sees one ulp of one end position, and the seed's perturbation
+    // (other random velocities of the same size) changes the run.
+    let mut nudged = one.clone();
+    let last = nudged.end_positions.len() - 1;
+    nudged.end_positions[last].x = f64::from_bits(nudged.end_positions[last].x.to_bits() + 1);
+    assert_ne!(one, nudged, "control: a one-ulp change must be seen");
+    let reseeded = ClusteringConfig {
+        seed: config.seed + 1,
+        ..config.clone()
+    };
+    let other = clustering::run_case(&case, &reseeded);
+    assert_ne!(
+        one.end_positions, other.end_positions,
+        "control: another seed's velocities must change the run"
+    );
 }
 
 #[test]
@@ -324,6 +342,46 @@ fn the_report_writes_its_files_and_states_the_verdict_by_its_rule() {
             .join("plots/clustering_snapshots_dam_break.png")
             .exists()
     );
+    // The runs table holds the runs' numbers, row by row, to the bit; and the last sample's
+    // statistics are those of the end state's nearest-neighbour distances, recomputed here
+    // (the minimum, and the fraction below 0.5 dx), the minimum no larger than the closest
+    // fluid pair found by brute force (the statistics also count walls as neighbours).
+    let runs = Table::read(&dir.path().join("results/clustering_runs.csv"));
+    let ran = study();
+    assert_eq!(runs.len(), ran.runs.len());
+    let of =
+        |f: fn(&clustering::ClusteringRun) -> f64| -> Vec<f64> { ran.runs.iter().map(f).collect() };
+    for (name, expected) in [
+        ("max_close_fraction", of(|r| r.max_close_fraction())),
+        ("reached_time", of(|r| r.last().time)),
+        ("final_nn_min_over_dx", of(|r| r.last().statistics.min)),
+        ("final_nn_p5_over_dx", of(|r| r.last().statistics.p5)),
+        (
+            "final_close_fraction",
+            of(|r| r.last().statistics.close_fraction),
+        ),
+        ("fluid_particles", of(|r| r.fluid_particles as f64)),
+    ] {
+        assert_same(name, &runs.numbers(name), &expected);
+    }
+    for run in &ran.runs {
+        let stats = run.last().statistics;
+        let nearest = &run.end_nearest;
+        let min = nearest.iter().copied().fold(f64::INFINITY, f64::min);
+        let close = nearest.iter().filter(|&&d| d < 0.5).count() as f64 / nearest.len() as f64;
+        let mut pair = f64::INFINITY;
+        for (i, a) in run.end_positions.iter().enumerate() {
+            for b in &run.end_positions[..i] {
+                pair = pair.min(a.distance(*b) / run.dx);
+            }
+        }
+        assert!(
+            stats.min == min && stats.close_fraction == close && stats.min <= pair,
+            "{:?}: statistics {stats:?} against the recomputed minimum {min}, fraction \
+             {close}, closest fluid pair {pair}",
+            run.case
+        );
+    }
     let summary = std::fs::read_to_string(dir.path().join("results/summary.csv")).unwrap();
     let rows: Vec<sph_verify::report::SummaryRow> = csv::Reader::from_reader(summary.as_bytes())
         .deserialize()

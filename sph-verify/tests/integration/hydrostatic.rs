@@ -7,14 +7,16 @@ use sph_core::glam::DVec2;
 use sph_core::{DensityFormulation, Kind, PressureForm, Solver, Vector};
 use sph_kernels::{CubicSpline, Kernel, KernelName, KernelSetName};
 use sph_verify::checks::hydrostatic::{
-    self, Column, ColumnCase, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome, SETTLED_TOLERANCE,
-    convergence_order, write_hydrostatic_report,
+    self, Column, ColumnCase, ColumnMetrics, ColumnRun, H_OVER_DX, HydrostaticCheck, Outcome,
+    SETTLED_TOLERANCE, convergence_order, write_hydrostatic_report,
 };
 use sph_verify::checks::kernels::lattice_figures;
 use sph_verify::progress::Progress;
 use sph_verify::quadrature::{gauss_legendre, integrate};
 use sph_verify::report::Report;
 use std::process::Command;
+
+use super::table::{Table, assert_same};
 
 /// The test resolution: H/dx = 40 in 2D (400 fluid particles, about 1200 steps).
 const RESOLUTION: usize = 40;
@@ -414,6 +416,35 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
     assert_eq!(
         rows[0][h_over_dx].parse::<f64>().expect("number"),
         H_OVER_DX
+    );
+    // The table holds the runs' numbers, row by row, to the bit.
+    let numbers = Table::read(&dir.path().join("results/hydrostatic.csv"));
+    let metric = |f: fn(&ColumnMetrics) -> f64| -> Vec<f64> {
+        check
+            .runs
+            .iter()
+            .map(|r| r.metrics.as_ref().map_or(f64::NAN, f))
+            .collect()
+    };
+    for (name, expected) in [
+        ("l2_interior", metric(|m| m.l2_interior)),
+        ("l2_wall", metric(|m| m.l2_wall)),
+        ("l2_surface", metric(|m| m.l2_surface)),
+        ("mean_density_ratio", metric(|m| m.mean_density_ratio)),
+        ("gradient_ratio", metric(|m| m.gradient_ratio)),
+        ("compression_ratio", metric(|m| m.compression_ratio)),
+        ("max_speed_ratio", metric(|m| m.max_speed_ratio)),
+        ("peak_rise", metric(|m| m.peak_rise)),
+    ] {
+        assert_same(name, &numbers.numbers(name), &expected);
+    }
+    let steps: Vec<f64> = check.runs.iter().map(|r| r.steps as f64).collect();
+    assert_same("steps", &numbers.numbers("steps"), &steps);
+    assert!(
+        metric(|m| m.l2_interior)
+            .iter()
+            .all(|e| e.is_finite() && *e > 0.0),
+        "every run reached its window"
     );
     let summary =
         std::fs::read_to_string(dir.path().join("results/summary.md")).expect("summary readable");

@@ -14,6 +14,8 @@ use sph_verify::checks::solvers::{SolversCheck, SolversConfig, run, write_solver
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
 
+use super::table::{Table, assert_same};
+
 fn contender(solver: PressureSolver, sound_speed: SoundSpeed) -> Contender {
     Contender {
         solver,
@@ -122,7 +124,9 @@ fn the_tally_measures_the_compression_of_the_fluid() {
 /// against 1.5e-2 at a/dx = 20: the low c compresses the water by about (v/c)^2 / 10).
 /// Controls: WCSPH at the low c saves fewer steps than that (its step is still the sound
 /// speed's: measured 2.7x at a/dx = 40), and WCSPH at the notes' 1 m/s compresses more than
-/// the low c, so it misses the compression bound.
+/// the low c, so it misses the compression bound. The factors 5 and 3 are not derived: they
+/// are set from these measured runs (a tenth of the steps, a tenth of the compression) with
+/// room for a factor 2 either way.
 #[test]
 fn implicit_solvers_take_fewer_steps_and_compress_less_than_a_low_sound_speed() {
     let case = dam_break::case(2, 10);
@@ -185,12 +189,20 @@ fn implicit_solvers_take_fewer_steps_and_compress_less_than_a_low_sound_speed() 
 /// The column's compression measure follows the sound speed as the exact column's does:
 /// WCSPH at c = 10 sqrt(g H) drops its centre of mass by `g H / (3 c^2)` = 3.3e-3 H (within
 /// a factor 2: Check 3 measured 0.93 to 1.23 of the exact drop), and at the low
-/// c = 3 sqrt(2 g H) by (31.3/13.3)^2 = 5.5 times more (asked: more than 3 times; measured
-/// 5.4e-3 and 2.8e-2 at H/dx = 20). A measure off by more than a factor 2 fails the first,
-/// one blind to the compression (a constant, or the summation deficit of the surface) the
-/// second. (Not a compression measure for the implicit solvers: DFSPH's column, its density
-/// held to 1e-3, drops by 1.2e-2 H, its first layer settling to 0.2 dx above the floor
-/// instead of 0.5 dx; the report says so.)
+/// c = 3 sqrt(2 g H) by `g H / (3 c^2)` = 1/54 = 1.85e-2 H, (31.3/13.3)^2 = 5.5 times more
+/// (asked: more than 3 times; measured 5.4e-3 and 2.8e-2 at H/dx = 20). The factor-2 band and
+/// the 3 are margins on those measurements, not derived. Controls, run here: the two exact
+/// drops are 5.5 apart, more than the band's width 4, so each measured drop must fall outside
+/// the other sound speed's band (a measure off by a factor 2.3 or more, or blind to c, fails
+/// one of them); and the core's mean density, which counts the free surface's summation
+/// deficit, fails the band: the exact column's mean compression is `g H / (2 c^2)` = 5e-3 at
+/// c = 10 sqrt(g H), and the core reads -4.5e-3 (an expansion) there, +2.4e-2 at the low c.
+/// (An earlier note said such a measure fails the ratio instead; measured, it passes it, its
+/// excess being negative at the scene's c. A constant measure fails the ratio by construction,
+/// 1 < 3.)
+/// (Not a compression measure for the implicit solvers: DFSPH's column, its density held to
+/// 1e-3, drops by 1.2e-2 H, its first layer settling to 0.2 dx above the floor instead of
+/// 0.5 dx; the report says so.)
 #[test]
 fn the_columns_compression_follows_the_sound_speed() {
     let setting = ColumnSetting {
@@ -198,30 +210,57 @@ fn the_columns_compression_follows_the_sound_speed() {
         resolution: 20,
     };
     let progress = Progress::hidden();
-    let drop = |solver, sound_speed| {
-        let c = column::run(&contender(solver, sound_speed), setting, &progress);
-        c.centre_drop().expect("the column reaches its window")
-    };
-    let scene_c = drop(PressureSolver::Wcsph, SoundSpeed::Scene);
-    let low_c = drop(PressureSolver::Wcsph, SoundSpeed::Low);
-    let exact = 9.81 * 1.0 / (3.0 * 100.0 * 9.81);
+    let run =
+        |solver, sound_speed| column::run(&contender(solver, sound_speed), setting, &progress);
+    let scene_run = run(PressureSolver::Wcsph, SoundSpeed::Scene);
+    let low_run = run(PressureSolver::Wcsph, SoundSpeed::Low);
+    let drop = |c: &column::ColumnResult| c.centre_drop().expect("the column reaches its window");
+    let (scene_c, low_c) = (drop(&scene_run), drop(&low_run));
+    // g H / (3 c^2) with H = 1 m: c^2 = 100 g H and 18 g H.
+    let exact = 1.0 / (3.0 * 100.0);
+    let exact_low = 1.0 / (3.0 * 18.0);
+    let band = |e: f64| 0.5 * e..=2.0 * e;
     eprintln!(
         "centre drop: {scene_c:.3e} H at c = 10 sqrt(gH) (exact {exact:.3e}), {low_c:.3e} H at \
-         the low c"
+         the low c (exact {exact_low:.3e})"
     );
     assert!(
-        (0.5 * exact..=2.0 * exact).contains(&scene_c),
+        band(exact).contains(&scene_c),
         "drop {scene_c:.3e} against the exact {exact:.3e}"
     );
     assert!(
         low_c > 3.0 * scene_c,
         "low c: {low_c:.3e} against {scene_c:.3e}"
     );
+    assert!(
+        band(exact_low).contains(&low_c),
+        "low c: drop {low_c:.3e} against its exact {exact_low:.3e}"
+    );
+    assert!(
+        !band(exact).contains(&low_c) && !band(exact_low).contains(&scene_c),
+        "control: each drop must miss the other sound speed's band ({scene_c:.3e}, {low_c:.3e})"
+    );
+    let excess = |c: &column::ColumnResult| {
+        c.run
+            .metrics
+            .expect("the column reaches its window")
+            .mean_density_ratio
+            - 1.0
+    };
+    let (scene_excess, low_excess) = (excess(&scene_run), excess(&low_run));
+    eprintln!("core mean density - 1: {scene_excess:.3e} and {low_excess:.3e} at the low c");
+    let mean_compression = 1.0 / (2.0 * 100.0);
+    assert!(
+        !band(mean_compression).contains(&scene_excess),
+        "control: the core's mean density excess {scene_excess:.3e} must miss the band about the \
+         exact mean compression {mean_compression:.3e}"
+    );
 }
 
 /// The report writes its tables, plots and summary rows, one tolerance row per dimension
 /// with a verdict, at a tiny size (WCSPH and DFSPH, a/dx = 6 in 2D, to 0.05 s, a column at
-/// H/dx = 10).
+/// H/dx = 10). The tables are read back and compared with the check's result number by
+/// number, so a column written from the wrong field or a row from the wrong run fails.
 #[test]
 fn the_report_writes_its_files() {
     let mut config = SolversConfig::new(Size::Quick);
@@ -239,14 +278,52 @@ fn the_report_writes_its_files() {
     let out = tempfile::tempdir().unwrap();
     let report = Report::new(out.path()).unwrap();
     let files = write_solvers_report(&report, &check).unwrap();
-    for name in [
-        "solvers_runs.csv",
-        "solvers_front.csv",
-        "solvers_column.csv",
+    // The tables hold the check's numbers, row by row in run order (compared to the bit).
+    let runs = Table::read(&report.results().join("solvers_runs.csv"));
+    assert_eq!(runs.len(), check.dam_breaks.len());
+    let of_runs = |f: fn(&dam_break::SolverRun) -> f64| -> Vec<f64> {
+        check.dam_breaks.iter().map(f).collect()
+    };
+    for (column, expected) in [
+        ("steps", of_runs(|r| r.run.steps as f64)),
+        ("sound_speed", of_runs(|r| r.sound_speed)),
+        ("simulated_time", of_runs(|r| r.time)),
+        (
+            "compression_mean",
+            of_runs(|r| r.tally.per_step(r.tally.compression)),
+        ),
+        ("compression_max", of_runs(|r| r.tally.max_compression)),
+        ("wall_seconds", of_runs(|r| r.step_seconds)),
     ] {
-        let text = std::fs::read_to_string(report.results().join(name)).unwrap();
-        assert!(text.lines().count() > 2, "{name} has no rows");
+        assert_same(column, &runs.numbers(column), &expected);
     }
+    assert!(
+        runs.numbers("steps").iter().all(|&s| s > 0.0) && runs.numbers("compression_max")[0] > 0.0,
+        "the runs stepped and compressed"
+    );
+    let columns = Table::read(&report.results().join("solvers_column.csv"));
+    let drops: Vec<f64> = check
+        .columns
+        .iter()
+        .map(|c| c.centre_drop().unwrap_or(f64::NAN))
+        .collect();
+    assert_same(
+        "centre_drop_over_h",
+        &columns.numbers("centre_drop_over_h"),
+        &drops,
+    );
+    let steps: Vec<f64> = check.columns.iter().map(|c| c.run.steps as f64).collect();
+    assert_same("steps", &columns.numbers("steps"), &steps);
+    let front = Table::read(&report.results().join("solvers_front.csv"));
+    let curves: Vec<(f64, f64)> = check
+        .dam_breaks
+        .iter()
+        .flat_map(|r| r.run.front_curve())
+        .collect();
+    assert!(curves.len() > 2, "{} front points", curves.len());
+    let (t, z): (Vec<f64>, Vec<f64>) = curves.into_iter().unzip();
+    assert_same("t_scaled", &front.numbers("t_scaled"), &t);
+    assert_same("z", &front.numbers("z"), &z);
     for stem in ["solvers_front", "solvers_cost", "solvers_column"] {
         assert!(
             report.plots().join(format!("{stem}.png")).exists(),

@@ -21,6 +21,8 @@ use sph_verify::report::Report;
 use std::f64::consts::PI;
 use std::path::Path;
 
+use super::table::Table;
+
 /// The rows of `results/NAME` (header excluded).
 fn csv_rows(root: &Path, name: &str) -> Vec<csv::StringRecord> {
     let path = root.join("results").join(name);
@@ -87,6 +89,37 @@ fn every_study_writes_a_row_per_configuration_and_its_summary_rows() {
         csv_rows(dir.path(), "survival_calibration_iterates.csv").len(),
         iterations
     );
+    // The self-contribution curve against the closed forms: `dx^2 W(0) = C/(h/dx)^2` at the
+    // volume mass, its crossing `sqrt(C)`, and the lattice-mass ratio of the smoothing
+    // advice (1e-12: round-off of a division and a square root).
+    let curve = Table::read(&dir.path().join("results/survival_self_contribution.csv"));
+    let (sets, ratios) = (curve.texts("kernel_set"), curve.numbers("h_over_dx"));
+    let (volume, lattice, crossing) = (
+        curve.numbers("self_ratio_volume_mass"),
+        curve.numbers("self_ratio_lattice_mass"),
+        curve.numbers("volume_mass_crossing"),
+    );
+    for row in 0..curve.len() {
+        let set = KernelSetName::ALL
+            .into_iter()
+            .find(|s| s.as_str() == sets[row])
+            .unwrap();
+        let c = closed_form(set).powi(2);
+        let ratio = ratios[row];
+        let close = |what, got: f64, want: f64| {
+            assert!(
+                (got - want).abs() < 1e-12 * want,
+                "{set} at h/dx = {ratio}: {what} {got} in the table, {want} by the closed form"
+            );
+        };
+        close("volume-mass ratio", volume[row], c / (ratio * ratio));
+        close("crossing", crossing[row], c.sqrt());
+        close(
+            "lattice-mass ratio",
+            lattice[row],
+            smoothing_at(set, 2, ratio).self_ratio_lattice_mass,
+        );
+    }
     let summary = std::fs::read_to_string(dir.path().join("results/summary.md")).unwrap();
     for section in [
         "survival-too-dense",
@@ -261,7 +294,8 @@ fn count_kept_rescaling_agrees_to_round_off_and_the_unscaled_sound_speed_does_no
     );
 }
 
-/// `sqrt(C)` for each 2D density kernel's `W(0) = C / h^2` (DESIGN.md's kernel table).
+/// `sqrt(C)` for each 2D density kernel's `W(0) = C / h^2` (the kernels' documented constants:
+/// poly6 4/pi, cubic 40/(7 pi), Wendland C2 7/pi).
 fn closed_form(kernel_set: KernelSetName) -> f64 {
     match kernel_set {
         KernelSetName::Poly6Only | KernelSetName::Muller => (4.0 / PI).sqrt(),
