@@ -130,8 +130,9 @@ fn derivatives_match_finite_differences_where_they_are_exact() {
     }
 }
 
-/// DESIGN.md: the usual 2D viscosity Laplacian is not the Laplacian of its W. The check must
-/// show that, not hide it: the mismatch is of order one, and it is the only such kernel.
+/// The usual 2D viscosity Laplacian (Müller et al. 2003, eq. 22, written for 3D) is not the
+/// Laplacian of its W in 2D. The check must show that, not hide it: the mismatch is of order
+/// one, and it is the only such kernel.
 #[test]
 fn the_2d_viscosity_laplacian_is_shown_to_be_a_substitute() {
     let check = full_check();
@@ -232,10 +233,14 @@ fn brute_force<V: Vector, K: Kernel<V>>(k: &K, dx: f64) -> (f64, Vec<f64>, usize
     (sum, moment, neighbours)
 }
 
-/// DESIGN.md quotes the spiky gradient moment at h = 2 dx as about 0.89 in 2D and 0.96 in
-/// 3D; two significant digits, so +-0.005.
+/// The spiky gradient moment at h = 2 dx is 0.88646 in 2D and 0.95629 in 3D: the lattice
+/// sums `sum_j x_j^2 |dW/dr|(r_j) / r_j` over the unit lattice points with `0 < r_j < 2`,
+/// computed here with the kernel written out (Müller et al. 2003, eq. 21: `|dW/dr| =
+/// 30/(pi h^5) (h - r)^2` in 2D, `45/(pi h^6) (h - r)^2` in 3D). The check must give those
+/// sums to round-off (1e-12, a hundred terms of order 1e-2), and they are the printed
+/// figures to their five digits (5e-6).
 #[test]
-fn spiky_gradient_moment_at_two_spacings_is_the_quoted_figure() {
+fn spiky_gradient_moment_at_two_spacings_is_the_lattice_sum() {
     let check = full_check();
     let at = |dim| {
         check
@@ -243,8 +248,37 @@ fn spiky_gradient_moment_at_two_spacings_is_the_quoted_figure() {
             .unwrap()
             .gradient_moment
     };
-    assert!((at(2) - 0.89).abs() < 0.005, "2D: {}", at(2));
-    assert!((at(3) - 0.96).abs() < 0.005, "3D: {}", at(3));
+    for (dim, printed) in [(2, 0.88646), (3, 0.95629)] {
+        let h: f64 = 2.0;
+        let slope = if dim == 2 {
+            30.0 / (std::f64::consts::PI * h.powi(5))
+        } else {
+            45.0 / (std::f64::consts::PI * h.powi(6))
+        };
+        let zs = if dim == 2 { 0..=0 } else { -2..=2 };
+        let mut moment = 0.0;
+        for i in -2i32..=2 {
+            for j in -2i32..=2 {
+                for k in zs.clone() {
+                    let x = f64::from(i);
+                    let r = f64::from(i * i + j * j + k * k).sqrt();
+                    if r > 0.0 && r < h {
+                        moment += x * x * slope * (h - r) * (h - r) / r;
+                    }
+                }
+            }
+        }
+        assert!(
+            (moment - printed).abs() < 5e-6,
+            "{dim}D: the hand sum {moment} is not the printed {printed}"
+        );
+        assert!(
+            (at(dim) - moment).abs() < 1e-12,
+            "{dim}D: the check's moment {} against the lattice sum {moment} (bound 1e-12: \
+             round-off)",
+            at(dim)
+        );
+    }
 }
 
 /// Two particles with positive pressure are pushed apart by form A's pair force for every
