@@ -356,9 +356,18 @@ pub fn run_salva(
 mod tests {
     use super::*;
 
+    /// The block of 6^3 (H = 0.12 m, c = 10 sqrt(2 g H) = 15.3 m/s, so `g H / c^2` = 1/200)
+    /// for 0.02 s, timed by a clock of its own here too. Bounds, derived: a block released at
+    /// the lattice density overshoots its static compression `rho0 g H / c^2` (0.5 %) by at
+    /// most as much again (an undamped linear spring released from its unloaded length swings
+    /// to twice its static stretch), so the largest compression is below 2 g H / c^2 = 1 %; and
+    /// no particle is faster than free fall over the run, `g t` = 0.196 m/s, plus the acoustic
+    /// velocity `c drho/rho0` of that compression, `2 g H / c` = 0.154 m/s.
     #[test]
     fn a_short_collapse_of_ours_is_timed_sampled_and_read_back() {
+        let outer = std::time::Instant::now();
         let run = run_ours(PressureSolver::Wcsph, 6, 0.02, 1, &mut |_| {});
+        let elapsed = outer.elapsed().as_secs_f64();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("bench_collapse.csv");
         write_csv(&path, std::slice::from_ref(&run)).unwrap();
@@ -374,13 +383,25 @@ mod tests {
         // dt is the CFL bound 0.2 h / (c + v) with c = 10 sqrt(2 g H) = 15.3 m/s at
         // H = 0.12 m: at most 0.2 * 0.04 / 15.3 = 5.2e-4 s.
         assert!(run.mean_dt() <= 5.25e-4, "mean dt {}", run.mean_dt());
-        assert!(run.wall_seconds > 0.0);
-        // 4 samples in 0.02 s; the fluid is compressed by about its hydrostatic
-        // (rho0 g H / c^2 = 0.5 %) at the bottom, well below 10 %, and above zero.
+        // The stepping time is part of the call's time.
         assert!(
-            run.density.max_compression > 0.0 && run.density.max_compression < 0.1,
-            "{:?}",
+            run.wall_seconds > 0.0 && run.wall_seconds <= elapsed,
+            "stepping {} s, the whole call {elapsed} s",
+            run.wall_seconds
+        );
+        let (g, h) = (9.81, 0.12);
+        let c = 10.0 * (2.0 * g * h as f64).sqrt();
+        let compression = 2.0 * g * h / (c * c);
+        assert!(
+            run.density.max_compression > 0.0 && run.density.max_compression < compression,
+            "{:?}: the largest compression against 2 g H / c^2 = {compression:.4}",
             run.density
+        );
+        let speed = g * 0.02 + 2.0 * g * h / c;
+        assert!(
+            run.max_speed < speed,
+            "max speed {} m/s against g t + 2 g H / c = {speed:.3} m/s",
+            run.max_speed
         );
         // WCSPH has no solve: its solve columns are empty.
         assert_eq!(run.solve, None);
