@@ -389,8 +389,8 @@ mod tests {
             "stepping {} s, the whole call {elapsed} s",
             run.wall_seconds
         );
-        let (g, h) = (9.81, 0.12);
-        let c = 10.0 * (2.0 * g * h as f64).sqrt();
+        let (g, h): (f64, f64) = (9.81, 0.12);
+        let c = 10.0 * (2.0 * g * h).sqrt();
         let compression = 2.0 * g * h / (c * c);
         assert!(
             run.density.max_compression > 0.0 && run.density.max_compression < compression,
