@@ -317,7 +317,7 @@ fn crossing_row(study: &SelfContribution, group: &[KernelSetName]) -> SummaryRow
     )
 }
 
-/// `sqrt(C)` for the 2D density kernel's `W(0) = C / h^2` (DESIGN.md's table): poly6
+/// `sqrt(C)` for the 2D density kernel's `W(0) = C / h^2` (the kernels' constants): poly6
 /// `4/pi`, cubic `40/(7 pi)`, Wendland C2 `7/pi`.
 fn closed_form_crossing(kernel_set: KernelSetName) -> f64 {
     use std::f64::consts::PI;
