@@ -18,4 +18,5 @@ mod integration {
     mod simulate;
     mod solvers;
     mod survival;
+    mod table;
 }
