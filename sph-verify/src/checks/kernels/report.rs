@@ -169,7 +169,7 @@ fn summary_rows(check: &KernelCheck) -> Vec<SummaryRow> {
                 c.kernel, c.dim
             ),
             format!("scaled mismatch {:.2}", c.laplacian_error),
-            "reported, as DESIGN.md requires".into(),
+            "reported (a substitute must be stated)".into(),
             Verdict::Finding,
         ));
     }
