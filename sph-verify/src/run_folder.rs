@@ -243,7 +243,6 @@ fn cut(line: &str) -> String {
 #[derive(Debug)]
 pub struct RunFolder {
     root: OutputFolder,
-    frames: OutputFolder,
 }
 
 impl RunFolder {
@@ -316,10 +315,10 @@ impl RunFolder {
         };
         root.write_atomically(MANIFEST, |w| both.write(w))?;
         let frames = root.subfolder(FRAMES)?;
-        remove_previous(&root, &frames, &old, &sorter.own)?;
+        remove_previous(&root, &frames, &sorter.own)?;
         manifest.tags = BTreeSet::from([root.tag().to_owned()]);
         root.write_atomically(MANIFEST, |w| manifest.write(w))?;
-        Ok(Self { root, frames })
+        Ok(Self { root })
     }
 
     /// A new, empty frame series in `frames/`.
@@ -346,16 +345,6 @@ impl RunFolder {
         write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
     ) -> Result<PathBuf, OutputError> {
         self.root.write_atomically(SUMMARY, write)
-    }
-
-    /// The folder's path.
-    pub fn path(&self) -> &std::path::Path {
-        self.root.path()
-    }
-
-    /// The open `frames/` folder.
-    pub fn frames(&self) -> &OutputFolder {
-        &self.frames
     }
 }
 
@@ -397,7 +386,6 @@ impl Sorter {
 fn remove_previous(
     root: &OutputFolder,
     frames: &OutputFolder,
-    old: &Manifest,
     own: &[String],
 ) -> Result<(), RunFolderError> {
     let pvd = format!("{FRAMES}/{}", FrameSeries::pvd_name(STEM));
@@ -405,7 +393,6 @@ fn remove_previous(
     let mut order: Vec<&String> = own.iter().filter(|name| *name != FRAMES).collect();
     let rank = |name: &String| listings.iter().position(|l| l == name);
     order.sort_by_key(|name| rank(name).map_or(listings.len(), |k| k));
-    debug_assert!(old.frames_folder || !order.iter().any(|n| n.starts_with("frames/")));
     for name in order {
         let (folder, file) = match name.split_once('/') {
             Some((_, file)) => (frames, file),
