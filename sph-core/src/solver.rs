@@ -424,6 +424,13 @@ impl<V: Vector> Solver<V> {
         self.time
     }
 
+    /// Tests only: the implicit solvers' walls carry no pressure of their own (see
+    /// `WallPressures::silent`).
+    #[cfg(test)]
+    pub(crate) fn silence_walls(&mut self) {
+        self.implicit.silence_walls();
+    }
+
     /// Starts the clock again at step 0, time 0 (the run proper after a relaxation phase,
     /// [`crate::relaxation`]); the stored forces are marked stale.
     pub fn restart_clock(&mut self) {

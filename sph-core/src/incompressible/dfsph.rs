@@ -17,10 +17,17 @@
 //! step's pressure (`particles.pressure`), and half of each sum warm-starts the same solve of
 //! the next step (applied as a first correction).
 //!
+//! The walls' pressures are extrapolated from the fluid's sums after every increment
+//! ([`super::walls`]), with the hydrostatic term in the density solve and without it in the
+//! divergence solve, and each correction applies the change of the walls' pressures with the
+//! fluid's increments: what the walls have applied at any time is the extrapolation of what
+//! the fluid has, so the hydrostatic term enters once per solve.
+//!
 //! The step: non-pressure kick, constant-density solve, drift, neighbours and densities at
 //! the new positions, divergence-free solve (whose corrected velocities are the step's end).
 
 use super::passes::{ImplicitPasses, density_rate, set_pressures};
+use super::walls::{Hydrostatic, Walls};
 use crate::neighbour_list::NeighbourList;
 use crate::pressure::PairPressure;
 use crate::{Kind, Params, Particles, Vector};
@@ -64,12 +71,13 @@ impl Solve {
 }
 
 /// Runs one solve on the velocities, accumulating its pressure into `total` (the previous
-/// step's sum on entry, the warm start). Returns the corrections applied and the mean error
-/// `e_i/rho0` they left.
+/// step's sum on entry, the warm start; the density solve also writes the walls' pressures
+/// there). Returns the corrections applied and the mean error `e_i/rho0` they left.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
+pub(super) fn solve<V: Vector, K: Kernel<V>, W: Kernel<V>, P: PairPressure>(
     passes: &mut ImplicitPasses<V>,
     list: &NeighbourList<V>,
+    walls: &Walls<'_, V, W>,
     k: &K,
     form: P,
     particles: &mut Particles<V>,
@@ -97,6 +105,12 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
         total.fill(0.0);
         return (0, measure(passes, particles));
     }
+    let hydrostatic = if solve.density {
+        Hydrostatic::With
+    } else {
+        Hydrostatic::Without
+    };
+    passes.walls.reset();
     // Warm start: half the previous sum, applied as a first correction (skipped when zero).
     let mut warm = false;
     for (p, &kind) in total.iter_mut().zip(&particles.kind) {
@@ -104,8 +118,8 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
         warm |= *p != 0.0;
     }
     if warm {
-        let total = &*total;
-        set_pressures(&mut passes.factors, form, &particles.density, |i| total[i]);
+        set_pressures(&mut passes.factors, form, particles, |i| total[i]);
+        update_walls(passes, walls, form, particles, hydrostatic, total);
         passes.kick_with_pressure(list, k, form, particles, dt);
     }
     let mut error = measure(passes, particles);
@@ -113,14 +127,35 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
     while (error > solve.tolerance || iterations < solve.min_iterations)
         && iterations < solve.max_iterations
     {
-        passes.kick_with_pressure(list, k, form, particles, dt);
         for (p, s) in total.iter_mut().zip(&passes.sweep) {
             *p += s[0];
         }
+        update_walls(passes, walls, form, particles, hydrostatic, total);
+        passes.kick_with_pressure(list, k, form, particles, dt);
         error = measure(passes, particles);
         iterations += 1;
     }
+    if solve.density {
+        passes.walls.write_pressures(walls, &particles.kind, total);
+    }
     (iterations, error)
+}
+
+/// The walls' pressures extrapolated from the fluid's sums `total`, their changes into the
+/// factors (the increments the next correction applies).
+fn update_walls<V: Vector, W: Kernel<V>, P: PairPressure>(
+    passes: &mut ImplicitPasses<V>,
+    walls: &Walls<'_, V, W>,
+    form: P,
+    particles: &Particles<V>,
+    hydrostatic: Hydrostatic,
+    total: &[f64],
+) {
+    let density = &particles.density;
+    passes
+        .walls
+        .update(walls, density, hydrostatic, |f| total[f]);
+    passes.walls.scatter(walls, form, true, &mut passes.factors);
 }
 
 /// One sweep: every fluid particle's error `e_i` and increment `dp_i` into `passes.sweep`,

@@ -11,22 +11,26 @@
 //! `p_i <- max(0, p_i + omega (rho*_i + dt^2 R_i(a^p) - rho0) / (dt^2 D_i))`,
 //!
 //! from `p_i = p_i(t - dt)/2`. Each iteration is two passes (the accelerations, then their
-//! density rate); it stops when the mean predicted compression is at most the tolerance
-//! (after at least `min_iterations`) or after `max_iterations`. Pressure is clamped at zero,
-//! so the free surface may expand.
+//! density rate) and the walls' extrapolation from the new pressures ([`super::walls`]); it
+//! stops when the mean predicted compression is at most the tolerance (after at least
+//! `min_iterations`) or after `max_iterations`. Pressure is clamped at zero, so the free
+//! surface may expand.
 
 use super::passes::{ImplicitPasses, density_rate, pressure_acceleration, set_pressures};
+use super::walls::{Hydrostatic, Walls};
 use crate::neighbour_list::NeighbourList;
 use crate::pressure::PairPressure;
 use crate::{Kind, Params, Particles, Vector};
 use sph_kernels::Kernel;
 
 /// Solves for the pressure, then applies it: `v += dt a^p`, `acceleration += a^p`, and the
-/// pressures into `particles.pressure`. Returns the iterations and the mean predicted
-/// compression of the last one.
-pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
+/// pressures (the walls' too) into `particles.pressure`. Returns the iterations and the mean
+/// predicted compression of the last one.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn solve<V: Vector, K: Kernel<V>, W: Kernel<V>, P: PairPressure>(
     passes: &mut ImplicitPasses<V>,
     list: &NeighbourList<V>,
+    walls: &Walls<'_, V, W>,
     k: &K,
     form: P,
     particles: &mut Particles<V>,
@@ -62,9 +66,8 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
         );
     }
     let sweep = &passes.sweep;
-    set_pressures(&mut passes.factors, form, &particles.density, |i| {
-        sweep[i][0]
-    });
+    set_pressures(&mut passes.factors, form, particles, |i| sweep[i][0]);
+    update_walls(passes, walls, form, particles);
     let (mut iterations, mut error) = (0, f64::INFINITY);
     while iterations < settings.max_iterations {
         let ImplicitPasses {
@@ -84,7 +87,7 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
         let read = &*factors;
         list.par_gather(acceleration, |i, a| {
             *a = if kind[i] == Kind::Fluid {
-                pressure_acceleration(list, k, form, mass, kind, read, i)
+                pressure_acceleration(list, k, form, mass, read, i)
             } else {
                 V::ZERO
             };
@@ -105,6 +108,7 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
             *s = [p, (rho - rho0).max(0.0) / rho0];
             f[0] = form.factor(p, density[i]);
         });
+        update_walls(passes, walls, form, particles);
         iterations += 1;
         error = passes.mean_error(fluid);
         if iterations >= settings.min_iterations && error <= settings.density_tolerance {
@@ -118,5 +122,24 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, P: PairPressure>(
             *p = s[0];
         }
     }
+    passes.walls.write_pressures(walls, kind, pressure);
     (iterations, error)
+}
+
+/// The walls' pressures extrapolated from the fluid's current ones (`sweep[f][0]`), with the
+/// hydrostatic term, into the factors.
+fn update_walls<V: Vector, W: Kernel<V>, P: PairPressure>(
+    passes: &mut ImplicitPasses<V>,
+    walls: &Walls<'_, V, W>,
+    form: P,
+    particles: &Particles<V>,
+) {
+    let sweep = &passes.sweep;
+    let density = &particles.density;
+    passes
+        .walls
+        .update(walls, density, Hydrostatic::With, |f| sweep[f][0]);
+    passes
+        .walls
+        .scatter(walls, form, false, &mut passes.factors);
 }

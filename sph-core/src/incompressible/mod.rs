@@ -15,35 +15,65 @@
 //! divergence of the same gradient the step applies. The summed density uses the density
 //! kernel, as in WCSPH.
 //!
-//! **The diagonal.** A pressure p_i alone changes particle i's velocity by
-//! `-dt p_i e_i`, `e_i = sum_j m_j c_ij gradW_ij`, and each fluid neighbour's by
-//! `+dt m_i c_ji p_i gradW_ij`, where `c_ij = dC_ij/dp_i` and `c_ji = dC_ji/dp_i`
-//! (form A: both `1/rho_i^2`). So its own density rate changes by `-dt D_i p_i` with
-//!
-//! `D_i = e_i . g_i + m_i sum_fluid m_j c_ji |gradW_ij|^2`, `g_i = sum_j m_j gradW_ij`.
-//!
-//! This is DFSPH's factor (`alpha_i = 1/(rho_i D_i)` for form A; Bender & Koschier 2017,
-//! eq. 8) and IISPH's diagonal (`a_ii = -dt^2 D_i`; Ihmsen et al. 2014, eq. 12), derived once
-//! for any pairing: the pressure-sum pairing (`c_ij = 1/(rho_i rho_j)`) is as well defined as
-//! form A, and the checks measure the difference.
-//!
 //! **Walls.** The wall particles are the same full layers as in WCSPH (one support radius,
 //! on the fluid's lattice, with the fluid's mass), so they enter the summed density as
 //! `m_w W`, and a near-wall particle's density is complete without Akinci's boundary volumes
-//! (the wall masses play the part of Akinci's `psi_b = rho0 V_b`). Walls carry no density
-//! constraint of their own, so the pressure force between fluid particle i and a wall is the
-//! part of the pair term that comes from i's own pressure: `C(p_i, rho_i; 0, rho_i)`,
-//! `p_i/rho_i^2` for form A (Akinci et al. 2012, "Versatile rigid-fluid coupling for
-//! incompressible SPH", eq. 9; SPlisHSPlasH's factor 1). This is the constraint force
-//! `-lambda_i grad_i rho_i`, so the solve's operator stays the divergence of its own gradient,
-//! and the walls keep the solve's unknowns the fluid's pressures only (Adami's extrapolation,
-//! which WCSPH uses, would make every wall pressure a further unknown). A mirrored pressure
-//! (`p_w = p_i`, `rho_w = rho_i`, twice the term) was tried first: it is not a constraint
-//! force, and a 2D column at rest at a 1 ms step gained energy from it (IISPH reached 0.88 m/s
-//! at t = 0.68 s, DFSPH 0.62 m/s; with factor 1 both stay below 0.39 m/s). The price: the wall
-//! pressure does not rise with depth across the wall layers as Adami's does, so the
-//! hydrostatic pressure of the first fluid layers is carried by the density constraint (the
-//! solvers check measures the column's pressure error per region).
+//! (the wall masses play the part of Akinci's `psi_b = rho0 V_b`). They carry Adami's
+//! extrapolated pressure, as in WCSPH ([`crate::boundary`]; S. Adami, X. Y. Hu, N. A. Adams,
+//! J. Comput. Phys. 231 (2012), eq. 27):
+//!
+//! `p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf`,
+//!
+//! clamped at 0 like the fluid's, with `rho_w = rho0` (Adami's `rho(p_w)` of an infinitely
+//! stiff fluid), and the pressure force between fluid particle i and wall w is the form's
+//! full pair term `C(p_i, rho_i; p_w, rho0)`. The wall pressure is affine in the fluid's,
+//! `p_w = sum_f beta_wf p_f + h_w` with `beta_wf = W_wf / sum_f W_wf` and a hydrostatic term
+//! `h_w` of the positions and densities alone, so the solves keep the fluid's pressures as
+//! their only unknowns: after every sweep each wetted wall's pressure is extrapolated again
+//! from the fluid's new pressures (one pass over the wetted walls' list, [`walls`]); the
+//! share of p_i in it enters i's diagonal (below), and `h_w` acts as part of the right-hand
+//! side (it is in the pressure acceleration of every sweep, so in the residual the sweep
+//! reduces). DFSPH's divergence solve extrapolates without `h_w`: gravity is balanced by the
+//! density solve's pressure, and the divergence pressure only corrects the velocities that
+//! solve left. Band et al. ("Pressure boundaries for implicit incompressible SPH", ACM TOG
+//! 37(2), 2018) also give IISPH's boundary samples a pressure inside the solve, as further
+//! unknowns of an extended pressure equation; Adami's extrapolation needs none.
+//!
+//! The walls' pressures were first mirrored from the fluid particle (`p_w = p_i`,
+//! `rho_w = rho_i`), which is not a constraint force: a 2D column at rest at a 1 ms step
+//! gained energy from it (IISPH reached 0.88 m/s at t = 0.68 s, DFSPH 0.62 m/s). Then the
+//! walls carried no pressure of their own, the pair term from i's own pressure only,
+//! `C(p_i, rho_i; 0, rho_i)` (Akinci et al. 2012, "Versatile rigid-fluid coupling for
+//! incompressible SPH", eq. 9; SPlisHSPlasH's factor 1): a constraint force, but with only
+//! half the pair term at the floor the first fluid layer carried the column at 1.7 times its
+//! hydrostatic pressure and settled 0.2 dx above the floor instead of 0.5 dx, the solvers
+//! check's column never settled, and its pressure error within h of the floor was 0.65 to
+//! 0.74 (2D, H/dx = 40; WCSPH's 0.155). With Adami's walls the column settles with 0.147 to
+//! 0.151 there, its floor walls and first layer hold `rho0 g (H - y)` within the lattice's
+//! error (the tests of [`walls`]), and at the 1 ms step it stays calmer than with either
+//! earlier term: at most 0.15 m/s (IISPH) and 0.09 m/s (DFSPH) in 0.7 s, against 0.38 m/s
+//! with Akinci's.
+//!
+//! **The diagonal.** A pressure p_i alone changes particle i's velocity by
+//! `-dt p_i e_i`, `e_i = sum_j m_j c_ij gradW_ij` (walls included), and each fluid
+//! neighbour's by `+dt m_i c_ji p_i gradW_ij`, where `c_ij = dC_ij/dp_i` and
+//! `c_ji = dC_ji/dp_i` (form A: both `1/rho_i^2`). It also raises the pressure of each wall
+//! neighbour w by `beta_wi p_i`, which changes i's velocity by
+//! `-dt beta_wi m_w c'_iw p_i gradW_iw` and that of each fluid particle j beside the same
+//! wall by `-dt beta_wi m_w c'_jw p_i gradW_jw`, with `c'_jw = dC_jw/dp_w` (form A:
+//! `1/rho0^2`). So its own density rate changes by `-dt D_i p_i` with
+//!
+//! `D_i = e_i . g_i + m_i sum_fluid m_j c_ji |gradW_ij|^2
+//!        + g_i . sum_w beta_wi m_w c'_iw gradW_iw
+//!        - sum_w beta_wi m_w sum_{fluid j != i} m_j c'_jw gradW_ij . gradW_jw`,
+//!
+//! `g_i = sum_j m_j gradW_ij`. The first two terms are DFSPH's factor (`alpha_i =
+//! 1/(rho_i D_i)` for form A; Bender & Koschier 2017, eq. 8) and IISPH's diagonal (`a_ii =
+//! -dt^2 D_i`; Ihmsen et al. 2014, eq. 12), derived once for any pairing: the pressure-sum
+//! pairing (`c_ij = 1/(rho_i rho_j)`) is as well defined as form A, and the checks measure
+//! the difference. The last two are the walls' part (up to 16 % of `D_i` beside a wall in
+//! 2D, 27 % in 3D; the tests of `passes` measure the whole). The clamp of `p_w` at 0 is left
+//! out of the diagonal.
 //!
 //! **Errors.** The density error is the mean over the fluid of
 //! `max(0, rho_pred - rho0)/rho0`: compression only, since a free surface may expand
@@ -57,10 +87,11 @@
 mod dfsph;
 mod iisph;
 mod passes;
+mod walls;
 
 pub use passes::ImplicitPasses;
 
-use crate::forces::ForcePasses;
+use crate::forces::{ForcePasses, gravity};
 use crate::pressure::{
     DensityWeightedPair, MeanPressurePair, NonConservativePair, PairPressure, PressureSumPair,
 };
@@ -269,24 +300,30 @@ impl<V: Vector> Implicit<'_, V> {
             forces.non_pressure_accelerations(set, particles, params);
             return (0, 0.0);
         }
-        let list = &forces.lists().fluid;
-        let k = &set.pressure();
+        let lists = forces.lists();
+        let (list, k) = (&lists.fluid, &set.pressure());
+        let walls = walls::Walls {
+            list: &lists.walls,
+            kernel: set.density(),
+            gravity: gravity::<V>(params),
+            rho0: params.rho0,
+        };
         match stage {
             Stage::Prepare => {
                 forces.density(&set.density(), particles);
-                implicit.prepare(list, k, form, particles);
+                implicit.prepare(list, &walls, k, form, particles);
                 (0, 0.0)
             }
             Stage::NonPressure => (0, 0.0),
             Stage::Density(dt) => match params.solver {
                 PressureSolver::Iisph => {
-                    iisph::solve(implicit, list, k, form, particles, params, dt)
+                    iisph::solve(implicit, list, &walls, k, form, particles, params, dt)
                 }
                 _ => {
                     let mut total = std::mem::take(&mut particles.pressure);
                     let solve = dfsph::Solve::density(params);
                     let outcome = dfsph::solve(
-                        implicit, list, k, form, particles, params, dt, solve, &mut total,
+                        implicit, list, &walls, k, form, particles, params, dt, solve, &mut total,
                     );
                     particles.pressure = total;
                     outcome
@@ -296,7 +333,7 @@ impl<V: Vector> Implicit<'_, V> {
                 let mut total = std::mem::take(&mut implicit.divergence_pressure);
                 let solve = dfsph::Solve::divergence(params);
                 let outcome = dfsph::solve(
-                    implicit, list, k, form, particles, params, dt, solve, &mut total,
+                    implicit, list, &walls, k, form, particles, params, dt, solve, &mut total,
                 );
                 implicit.divergence_pressure = total;
                 outcome

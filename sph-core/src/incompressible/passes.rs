@@ -1,7 +1,8 @@
 //! The passes both implicit solvers share (see the [module documentation](super)): the
-//! density rate of a vector field, the pressure acceleration with its wall term, the
-//! diagonal, and the mean error of a sweep.
+//! density rate of a vector field, the pressure acceleration (walls with their extrapolated
+//! pressures, [`super::walls`]), the diagonal, and the mean error of a sweep.
 
+use super::walls::{WallPressures, Walls};
 use crate::neighbour_list::{CHUNK, NeighbourList};
 use crate::pressure::PairPressure;
 use crate::{Kind, Particles, Vector};
@@ -13,8 +14,11 @@ use sph_kernels::Kernel;
 #[derive(Debug, Clone, Default)]
 pub struct ImplicitPasses<V> {
     /// `[F_i, 1/rho_i]`: the pressure factor ([`PairPressure::factor`]) of the pressure the
-    /// next acceleration pass applies, and the inverse density.
+    /// next acceleration pass applies, and the inverse density (a wall's: `F(p_w, rho0)` and
+    /// `1/rho0`).
     pub(super) factors: Vec<[f64; 2]>,
+    /// The wetted walls' extrapolated pressures.
+    pub(super) walls: WallPressures,
     /// `D_i` of every fluid particle (0 for walls).
     pub(super) diagonal: Vec<f64>,
     /// `(value, error)` of each particle's last sweep: the pressure (IISPH) or pressure
@@ -44,11 +48,18 @@ impl<V: Vector> ImplicitPasses<V> {
         }
     }
 
-    /// `1/rho` of every particle and `D_i` of every fluid particle, for the densities and
-    /// lists of the current positions.
-    pub(crate) fn prepare<K: Kernel<V>, P: PairPressure>(
+    /// Tests only: walls that carry no pressure of their own (see `WallPressures::silent`).
+    #[cfg(test)]
+    pub(crate) fn silence_walls(&mut self) {
+        self.walls.silent = true;
+    }
+
+    /// `1/rho` of every particle (`1/rho0` for walls), the walls' extrapolation weights and
+    /// `D_i` of every fluid particle, for the densities and lists of the current positions.
+    pub(super) fn prepare<K: Kernel<V>, W: Kernel<V>, P: PairPressure>(
         &mut self,
         list: &NeighbourList<V>,
+        walls: &Walls<'_, V, W>,
         k: &K,
         form: P,
         particles: &Particles<V>,
@@ -58,20 +69,29 @@ impl<V: Vector> ImplicitPasses<V> {
         self.diagonal.resize(n, 0.0);
         self.sweep.resize(n, [0.0; 2]);
         self.divergence_pressure.resize(n, 0.0);
-        self.factors
-            .par_iter_mut()
-            .zip(particles.density.par_iter())
-            .for_each(|(f, &rho)| *f = [0.0, 1.0 / rho]);
         let Particles {
             mass,
             density,
             kind,
             ..
         } = particles;
-        let factors = &self.factors;
+        let inv_wall = 1.0 / walls.rho0;
+        self.factors
+            .par_iter_mut()
+            .zip(density.par_iter())
+            .zip(kind.par_iter())
+            .for_each(|((f, &rho), &kind)| {
+                *f = match kind {
+                    Kind::Fluid => [0.0, 1.0 / rho],
+                    Kind::Wall => [0.0, inv_wall],
+                }
+            });
+        self.walls.prepare(walls, particles);
+        let (factors, wall_pressures) = (&self.factors, &self.walls);
         list.par_gather(&mut self.diagonal, |i, d| {
             *d = if kind[i] == Kind::Fluid {
-                diagonal(list, k, form, mass, density, kind, factors, i)
+                let (fluid, g_i) = diagonal(list, k, form, mass, density, kind, factors, i);
+                fluid + wall_pressures.diagonal(walls, list, k, form, mass, kind, factors, i, g_i)
             } else {
                 0.0
             };
@@ -108,7 +128,7 @@ impl<V: Vector> ImplicitPasses<V> {
         let factors = &self.factors;
         list.par_gather2(velocity, acceleration, |i, v, a| {
             if kind[i] == Kind::Fluid {
-                let a_p = pressure_acceleration(list, k, form, mass, kind, factors, i);
+                let a_p = pressure_acceleration(list, k, form, mass, factors, i);
                 *v += a_p * dt;
                 *a += a_p;
             }
@@ -116,17 +136,20 @@ impl<V: Vector> ImplicitPasses<V> {
     }
 }
 
-/// Sets `factors[i][0]` for the pressure `p_i = value(i)` (`factors[i][1]` is `1/rho_i`).
-pub(super) fn set_pressures(
+/// Sets `factors[i][0]` of every fluid particle for the pressure `p_i = value(i)`
+/// (`factors[i][1]` is `1/rho_i`); walls' are left alone.
+pub(super) fn set_pressures<V: Vector>(
     factors: &mut [[f64; 2]],
     form: impl PairPressure,
-    density: &[f64],
+    particles: &Particles<V>,
     value: impl Fn(usize) -> f64 + Sync,
 ) {
-    factors
-        .par_iter_mut()
-        .enumerate()
-        .for_each(|(i, f)| f[0] = form.factor(value(i), density[i]));
+    let (density, kind) = (&particles.density, &particles.kind);
+    factors.par_iter_mut().enumerate().for_each(|(i, f)| {
+        if kind[i] == Kind::Fluid {
+            f[0] = form.factor(value(i), density[i]);
+        }
+    });
 }
 
 /// `R_i(u) = sum_j m_j (u_i - u_j) . gradW_ij`, with `u_j = 0` for a wall.
@@ -152,35 +175,29 @@ pub(super) fn density_rate<V: Vector, K: Kernel<V>>(
     rate
 }
 
-/// `a_i = -sum_j m_j C_ij gradW_ij` from the factors; for a wall j only the part of `C_ij`
-/// from particle i's own pressure, `C(F_i, 1/rho_i; 0, 1/rho_i)` (see the [module
-/// documentation](super)).
+/// `a_i = -sum_j m_j C_ij gradW_ij` from the factors, walls' included.
 #[inline]
 pub(super) fn pressure_acceleration<V: Vector, K: Kernel<V>, P: PairPressure>(
     list: &NeighbourList<V>,
     k: &K,
     form: P,
     mass: &[f64],
-    kind: &[Kind],
     factors: &[[f64; 2]],
     i: usize,
 ) -> V {
     let [f_i, inv_i] = factors[i];
     let mut a = V::ZERO;
     list.for_each_neighbour(i, |j, r_ij, r2| {
-        let [f_j, inv_j] = if kind[j] == Kind::Fluid {
-            factors[j]
-        } else {
-            [0.0, inv_i]
-        };
+        let [f_j, inv_j] = factors[j];
         let grad = k.grad_w_at(r_ij, r2.sqrt());
         a -= grad * (mass[j] * form.coefficient(f_i, inv_i, f_j, inv_j));
     });
     a
 }
 
-/// `D_i = e_i . g_i + m_i sum_fluid m_j c_ji |gradW_ij|^2` (see the [module
-/// documentation](super)), the coefficients `c` from the form at unit pressure.
+/// The fluid part of `D_i`, `e_i . g_i + m_i sum_fluid m_j c_ji |gradW_ij|^2` (see the
+/// [module documentation](super)), the coefficients `c` from the form at unit pressure, and
+/// `g_i`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn diagonal<V: Vector, K: Kernel<V>, P: PairPressure>(
@@ -192,29 +209,28 @@ fn diagonal<V: Vector, K: Kernel<V>, P: PairPressure>(
     kind: &[Kind],
     factors: &[[f64; 2]],
     i: usize,
-) -> f64 {
+) -> (f64, V) {
     let inv_i = factors[i][1];
     let unit = form.factor(1.0, density[i]);
     let (mut e, mut g, mut squares) = (V::ZERO, V::ZERO, 0.0);
     list.for_each_neighbour(i, |j, r_ij, r2| {
         let grad = k.grad_w_at(r_ij, r2.sqrt());
         let weighted = grad * mass[j];
+        let inv_j = factors[j][1];
         g += weighted;
+        e += weighted * form.coefficient(unit, inv_i, 0.0, inv_j);
         if kind[j] == Kind::Fluid {
-            let inv_j = factors[j][1];
-            e += weighted * form.coefficient(unit, inv_i, 0.0, inv_j);
             squares += mass[j] * form.coefficient(0.0, inv_j, unit, inv_i) * grad.length_squared();
-        } else {
-            e += weighted * form.coefficient(unit, inv_i, 0.0, inv_i);
         }
     });
-    e.dot(g) + mass[i] * squares
+    (e.dot(g) + mass[i] * squares, g)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::forces::ForcePasses;
+    use crate::incompressible::walls::Hydrostatic;
     use crate::neighbours::NeighbourGrid;
     use crate::pressure::{
         DensityWeightedPair, MeanPressurePair, NonConservativePair, PressureSumPair,
@@ -243,18 +259,31 @@ mod tests {
         (scene.build::<V>().unwrap(), scene.params.h)
     }
 
-    /// For every fluid particle i: `-R_i(a^p)/delta`, the measured diagonal, for a pressure
-    /// delta on particle i alone, from the two passes the solvers iterate; the diagonal
-    /// `D_i` of [`ImplicitPasses::prepare`]; and `-R_i(u)/delta` with `u` the pressure
-    /// acceleration of particle i alone (its neighbours' response left out).
+    /// One fluid particle's diagonal, measured and computed.
+    #[derive(Debug, Clone, Copy)]
+    struct Row {
+        /// `-R_i(a^p)/delta` for a pressure delta on particle i alone, from the passes the
+        /// solvers iterate (the walls' pressures extrapolated from it).
+        measured: f64,
+        /// `D_i` of [`ImplicitPasses::prepare`].
+        diagonal: f64,
+        /// `-R_i(u)/delta` with `u` the pressure acceleration of particle i alone (its
+        /// neighbours' response left out).
+        own: f64,
+        /// The fluid part of `D_i` alone (the walls' part left out).
+        fluid: f64,
+        /// Whether particle i has a wall neighbour.
+        near_wall: bool,
+    }
+
     struct Measured<'a, V> {
         particles: &'a mut Particles<V>,
         form: PressureForm,
     }
 
     impl<V: Vector> KernelSetVisitor<V> for Measured<'_, V> {
-        type Output = Vec<[f64; 3]>;
-        fn visit<S: KernelSet<V>>(self, set: S) -> Vec<[f64; 3]> {
+        type Output = Vec<Row>;
+        fn visit<S: KernelSet<V>>(self, set: S) -> Vec<Row> {
             match self.form {
                 PressureForm::DensityWeighted => measure(&set, DensityWeightedPair, self.particles),
                 PressureForm::MeanPressure => measure(&set, MeanPressurePair, self.particles),
@@ -268,33 +297,47 @@ mod tests {
         set: &S,
         form: P,
         particles: &mut Particles<V>,
-    ) -> Vec<[f64; 3]> {
+    ) -> Vec<Row> {
         let mut grid = NeighbourGrid::new(set.support());
         grid.build(&particles.position);
         let mut forces = ForcePasses::default();
         forces.find_neighbours(&grid, particles);
         forces.density(&set.density(), particles);
         let (list, k) = (&forces.lists().fluid, &set.pressure());
+        // No gravity: the walls' pressures are then linear in the fluid's (the hydrostatic
+        // term is a constant of the right-hand side, not of the diagonal).
+        let walls = Walls {
+            list: &forces.lists().walls,
+            kernel: set.density(),
+            gravity: V::ZERO,
+            rho0: 1000.0,
+        };
         let mut passes = ImplicitPasses::default();
-        passes.prepare(list, k, form, particles);
+        passes.prepare(list, &walls, k, form, particles);
+        let particles = &*particles;
         let Particles {
             mass,
             density,
             kind,
             ..
-        } = &*particles;
+        } = particles;
         // A pressure of the size the dam break's solves find (rho0 g H ~ 8e3 Pa).
         let delta = 1e4;
         (0..particles.len())
             .filter(|&i| kind[i] == Kind::Fluid)
             .map(|i| {
-                set_pressures(&mut passes.factors, form, density, |j| {
-                    if j == i { delta } else { 0.0 }
-                });
+                let lone = |j: usize| if j == i { delta } else { 0.0 };
+                set_pressures(&mut passes.factors, form, particles, lone);
+                passes
+                    .walls
+                    .update(&walls, density, Hydrostatic::Without, lone);
+                passes
+                    .walls
+                    .scatter(&walls, form, false, &mut passes.factors);
                 let a: Vec<V> = (0..particles.len())
                     .map(|j| match kind[j] {
                         Kind::Fluid => {
-                            pressure_acceleration(list, k, form, mass, kind, &passes.factors, j)
+                            pressure_acceleration(list, k, form, mass, &passes.factors, j)
                         }
                         _ => V::ZERO,
                     })
@@ -302,27 +345,37 @@ mod tests {
                 let own: Vec<V> = (0..a.len())
                     .map(|j| if j == i { a[i] } else { V::ZERO })
                     .collect();
-                [
-                    -density_rate(list, k, mass, kind, &a, i) / delta,
-                    passes.diagonal[i],
-                    -density_rate(list, k, mass, kind, &own, i) / delta,
-                ]
+                let (fluid, _) = diagonal(list, k, form, mass, density, kind, &passes.factors, i);
+                let mut near_wall = false;
+                list.for_each_neighbour(i, |j, _, _| near_wall |= kind[j] == Kind::Wall);
+                Row {
+                    measured: -density_rate(list, k, mass, kind, &a, i) / delta,
+                    diagonal: passes.diagonal[i],
+                    own: -density_rate(list, k, mass, kind, &own, i) / delta,
+                    fluid,
+                    near_wall,
+                }
             })
             .collect()
     }
 
     /// The diagonal's claim (see the module documentation): a pressure p_i on particle i
     /// alone changes its density rate through the pressure accelerations it gives i and its
-    /// neighbours by `R_i(a^p) = -D_i p_i`, exactly, since both passes are linear in the
-    /// pressures. For every pressure form, on every fluid particle of the column (interior,
-    /// surface, beside the floor and the side walls, whose pressure term enters both
-    /// sides): `D_i` is the measured response to round-off.
-    /// Each side is a sum of at most about 30 terms per neighbour sum (h = 2 dx in 3D) of
-    /// which the largest part, the neighbours' `|gradW|^2` terms, has one sign: a relative
-    /// error of some 30 eps = 7e-15 at most; the bound is 1e-13 (measured up to 8e-16).
-    /// Control: a diagonal that forgets how the neighbours' pressure accelerations change the
-    /// density rate (`e_i . g_i` alone, the own acceleration's part) misses by at least 40 %
-    /// on every particle (measured at least 49 %), far above the bound.
+    /// neighbours, directly and through the pressures it gives the walls beside it, by
+    /// `R_i(a^p) = -D_i p_i`, exactly, since the passes are linear in the pressures. For
+    /// every pressure form, on every fluid particle of the column (interior, surface, beside
+    /// the floor and the side walls): `D_i` is the measured response to round-off.
+    /// Each side is a sum of at most about 30 terms per neighbour sum (h = 2 dx in 3D), the
+    /// walls' part a sum over the walls' neighbours of about as many, and the largest part,
+    /// the neighbours' `|gradW|^2` terms, has one sign: a relative error of some 30 eps =
+    /// 7e-15 at most; the bound is 1e-13 (measured up to 1.0e-15).
+    /// Controls: a diagonal that forgets how the neighbours' pressure accelerations change
+    /// the density rate (`e_i . g_i` alone, the own acceleration's part) misses by at least
+    /// 40 % on every particle (measured at least 57 %); the fluid part alone, without the
+    /// walls' part (the diagonal of walls that carry no pressure of their own), misses by
+    /// more than 10 % beside the walls (measured up to 16 % in 2D and 27 % in 3D, above 1 %
+    /// on 18 of the 23 and 40 of the 46 particles with a wall neighbour); both far above the
+    /// bound.
     fn diagonal_is_the_measured_response<V: Vector>() {
         for form in PressureForm::ALL {
             let (mut particles, h) = column::<V>();
@@ -333,7 +386,16 @@ mod tests {
                     form,
                 },
             );
-            for [measured, diagonal, own] in rows {
+            // The largest relative miss of the fluid part alone beside a wall.
+            let mut wall_miss = 0.0f64;
+            for row in rows {
+                let Row {
+                    measured,
+                    diagonal,
+                    own,
+                    fluid,
+                    near_wall,
+                } = row;
                 let error = (measured - diagonal).abs() / diagonal;
                 assert!(
                     error < 1e-13,
@@ -348,7 +410,16 @@ mod tests {
                      {measured:e} by only {missed:.3}",
                     V::DIM
                 );
+                if near_wall {
+                    wall_miss = wall_miss.max((measured - fluid).abs() / measured);
+                }
             }
+            assert!(
+                wall_miss > 0.1,
+                "control, {}D {form}: the diagonal without the walls' part misses the measured \
+                 response by at most {wall_miss:.3}",
+                V::DIM
+            );
         }
     }
 
