@@ -431,6 +431,13 @@ impl<V: Vector> Solver<V> {
         self.implicit.silence_walls();
     }
 
+    /// Tests only: DFSPH's divergence solve warm-started everywhere, as before (see
+    /// `ImplicitPasses::warm_start_everywhere`).
+    #[cfg(test)]
+    pub(crate) fn warm_start_everywhere(&mut self) {
+        self.implicit.warm_start_everywhere();
+    }
+
     /// Starts the clock again at step 0, time 0 (the run proper after a relaxation phase,
     /// [`crate::relaxation`]); the stored forces are marked stale.
     pub fn restart_clock(&mut self) {

@@ -15,7 +15,8 @@
 //! most the tolerance (after at least 2 sweeps for the density, 1 for the divergence) or the
 //! iteration limit. The pressures of all increments are summed: the density solve's sum is the
 //! step's pressure (`particles.pressure`), and half of each sum warm-starts the same solve of
-//! the next step (applied as a first correction).
+//! the next step (applied as a first correction; the divergence solve's only where the
+//! density is at rho0 within the density tolerance, see the [module documentation](super)).
 //!
 //! The walls' pressures are extrapolated from the fluid's sums after every increment
 //! ([`super::walls`]), with the hydrostatic term in the density solve and without it in the
@@ -111,10 +112,15 @@ pub(super) fn solve<V: Vector, K: Kernel<V>, W: Kernel<V>, P: PairPressure>(
         Hydrostatic::Without
     };
     passes.walls.reset();
-    // Warm start: half the previous sum, applied as a first correction (skipped when zero).
+    // Warm start: half the previous sum (the divergence solve's only where the density is
+    // at rho0 within the density tolerance), applied as a first correction (skipped when
+    // zero).
+    let (rho0, eta) = (params.rho0, params.pressure_solve.density_tolerance);
     let mut warm = false;
-    for (p, &kind) in total.iter_mut().zip(&particles.kind) {
-        *p = if kind == Kind::Fluid { 0.5 * *p } else { 0.0 };
+    for (i, p) in total.iter_mut().enumerate() {
+        let warmed = particles.kind[i] == Kind::Fluid
+            && (solve.density || passes.warm_divergence(particles.density[i], rho0, eta));
+        *p = if warmed { 0.5 * *p } else { 0.0 };
         warm |= *p != 0.0;
     }
     if warm {
@@ -204,4 +210,80 @@ fn sweep<V: Vector, K: Kernel<V>, P: PairPressure>(
         f[0] = form.factor(dp, density[i]);
     });
     passes.mean_error(fluid)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{PressureSolver, Scene, Solver, StepError};
+    use glam::DVec2;
+
+    /// The 2D dam break of Lobovsky et al. (2014): a water column H = 0.3 m high and 0.6 m
+    /// wide in a tank 1.61 m long, to T = t sqrt(g/H) = 7 (1.22 s), at dx = 10 mm (1,800
+    /// fluid particles; h = 2 dx, Wendland C2, lattice mass, artificial viscosity alpha =
+    /// 0.02, symplectic Euler at the implicit solvers' CFL step, at most 1 ms), with the
+    /// default pressure solve (tolerances 1e-3, at most 100 iterations, a solve that does not
+    /// converge stops the run).
+    fn lobovsky(solver: PressureSolver) -> Scene {
+        Scene::from_toml_str(&format!(
+            r#"
+            dim = 2
+            spacing = 0.01
+            mass = "lattice"
+            end_time = 1.22
+            [geometry]
+            kind = "dam-break"
+            fluid = [0.6, 0.3]
+            tank = [1.61, 0.6]
+            [params]
+            solver = "{solver}"
+            h = 0.02
+            rho0 = 1000.0
+            sound_speed = 24.0
+            kernel_set = "wendland-c2"
+            gravity = 9.81
+            eos = {{ kind = "linear-clamped" }}
+            viscosity = {{ kind = "artificial", alpha = 0.02, beta = 0.0 }}
+            time_step = {{ kind = "adaptive", max_dt = 1e-3 }}
+            integrator = "symplectic-euler"
+            "#
+        ))
+        .unwrap()
+    }
+
+    /// Runs `scene` to its end (`everywhere`: DFSPH's divergence solve warm-started on every
+    /// particle, as before); the first error, if any.
+    fn run(scene: &Scene, everywhere: bool) -> Result<(), StepError> {
+        let params = scene.run_params();
+        let mut particles = scene.build::<DVec2>().unwrap();
+        let mut solver = Solver::<DVec2>::new(&params).unwrap();
+        if everywhere {
+            solver.warm_start_everywhere();
+        }
+        while solver.time() < scene.end_time {
+            solver.step(&mut particles, &params)?;
+        }
+        Ok(())
+    }
+
+    /// The Lobovsky dam break runs to its end with both solvers and the default pressure
+    /// solve: no blow-up (the scene's limit is 6 `sqrt(2 g H)` = 14.6 m/s), no solve that
+    /// misses its tolerance. Measured: 1,221 DFSPH steps at 3.8 iterations (and 1.0
+    /// divergence iterations) per step, largest speed 3.9 m/s; 1,221 IISPH steps at 4.1,
+    /// 3.8 m/s. Control: DFSPH with its divergence solve warm-started from half its previous
+    /// sum on every particle, as before, blows up (measured: at t = 0.71 s, a particle at
+    /// 1,700 m/s by the far wall; the blow-up the [module documentation](crate::incompressible)
+    /// traces at dx = 5 mm).
+    #[test]
+    fn the_lobovsky_dam_break_runs_to_its_end() {
+        for solver in [PressureSolver::Iisph, PressureSolver::Dfsph] {
+            let outcome = run(&lobovsky(solver), false);
+            assert!(outcome.is_ok(), "{solver}: {outcome:?}");
+        }
+        let control = run(&lobovsky(PressureSolver::Dfsph), true);
+        eprintln!("control: {control:?}");
+        assert!(
+            matches!(control, Err(StepError::BlowUp { .. })),
+            "control: with the divergence solve warm-started the dam break gave {control:?}"
+        );
+    }
 }

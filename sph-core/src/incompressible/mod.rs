@@ -51,7 +51,7 @@
 //! 0.74 (2D, H/dx = 40; WCSPH's 0.155). With Adami's walls the column settles with 0.147 to
 //! 0.151 there, its floor walls and first layer hold `rho0 g (H - y)` within the lattice's
 //! error (the tests of [`walls`]), and at the 1 ms step it stays calmer than with either
-//! earlier term: at most 0.15 m/s (IISPH) and 0.09 m/s (DFSPH) in 0.7 s, against 0.38 m/s
+//! earlier term: at most 0.15 m/s (IISPH) and 0.12 m/s (DFSPH) in 0.7 s, against 0.38 m/s
 //! with Akinci's.
 //!
 //! **The diagonal.** A pressure p_i alone changes particle i's velocity by
@@ -81,8 +81,35 @@
 //! remaining divergence would give, the mean of `dt max(0, R_i(v))/rho0`. Means are summed
 //! in fixed chunks, so they are the same for any number of threads.
 //!
-//! **Warm start.** Both solvers start from half the previous step's pressure (Ihmsen et al.
-//! 2014, section 3.3; SPlisHSPlasH does the same for both DFSPH solves).
+//! **Warm start.** The density solves (IISPH's, DFSPH's first) start from half the previous
+//! step's pressure (Ihmsen et al. 2014, section 3.3; SPlisHSPlasH's DFSPH likewise, on the
+//! particles whose predicted density is above rho0). More of it would hold a deep column in
+//! fewer iterations, but carries the pressure's particle-scale noise from step to step: from
+//! the whole previous pressure (on the particles predicted within the tolerance of rho0 or
+//! above it, and with DFSPH's increments allowed to lower it) a 2D column at rest at a 1 ms
+//! step reached 0.40 m/s with IISPH in 0.7 s, against 0.15 m/s from half, and 0.47 m/s with
+//! DFSPH (its divergence solve started from zero; 0.37 m/s so from half).
+//!
+//! DFSPH's divergence solve starts from half its previous pressure only on the particles
+//! whose summed density is at least `rho0 (1 - eta)`, eta the density tolerance (at rest
+//! density to the density solve's accuracy), and from zero elsewhere. Its pressure is a
+//! Lagrange multiplier that grows as `1/|gradW|` for a particle whose only neighbours are at
+//! the edge of its support, and applied again in the next step, when the particle has come
+//! closer, it throws the particle off: in the 2D Lobovsky dam break at dx = 5 mm a spray
+//! particle running up the far wall at 7 m/s with one wall neighbour at 0.99 h got a
+//! divergence pressure whose half, applied at 0.97 h where the Wendland gradient is 26 times
+//! larger, turned its 0.7 m/s towards the wall into 16 m/s away from it (t = 0.73 s, the
+//! run's blow-up; with no divergence solve in that step it keeps its 7 m/s). The solvers
+//! check's example dam break, which blew up with the pressure-sum pairing (t = 0.16 s) and,
+//! with Adami's walls and this warm start everywhere, with both pairings (t = 0.28 and
+//! 0.43 s), runs to its end with the condition. A particle with so few neighbours has a
+//! density far below rho0 (that one 537 kg/m^2, of rho0 = 1000), so the condition leaves it
+//! out; SPlisHSPlasH instead leaves every particle with fewer than 7 neighbours (2D; 20 in
+//! 3D) out of the divergence solve itself, where here the solve still acts on every
+//! particle. Started from zero everywhere the solve was as safe, but a 2D column at rest at
+//! a 1 ms step then reached 0.37 m/s (DFSPH), against 0.12 m/s with the condition (0.09 m/s
+//! warm-started everywhere). The solvers check's dam breaks take 1.04 (2D) and 2.40 (3D)
+//! divergence iterations per step with it, against 1.03 and 1.60 warm-started everywhere.
 
 mod dfsph;
 mod iisph;
@@ -113,8 +140,8 @@ pub enum PressureSolver {
     Iisph,
     /// Divergence-free SPH (J. Bender, D. Koschier, "Divergence-free smoothed particle
     /// hydrodynamics", SCA 2015, and "Divergence-free SPH for incompressible and viscous
-    /// fluids", IEEE TVCG 23 (2017)): a constant-density solve and a divergence-free solve
-    /// with DFSPH's factor, each warm-started.
+    /// fluids", IEEE TVCG 23 (2017)): a constant-density solve, warm-started, and a
+    /// divergence-free solve with DFSPH's factor.
     Dfsph,
 }
 

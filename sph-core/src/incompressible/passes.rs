@@ -32,6 +32,10 @@ pub struct ImplicitPasses<V> {
     pub(super) divergence_pressure: Vec<f64>,
     /// Scratch of a permutation of `divergence_pressure`.
     permuted: Vec<f64>,
+    /// Tests only: the divergence solve warm-started on every particle, as before (for the
+    /// control of the dam-break test).
+    #[cfg(test)]
+    warm_everywhere: bool,
     /// Sums of the errors of each chunk of [`CHUNK`] particles.
     chunk_sums: Vec<f64>,
 }
@@ -52,6 +56,23 @@ impl<V: Vector> ImplicitPasses<V> {
     #[cfg(test)]
     pub(crate) fn silence_walls(&mut self) {
         self.walls.silent = true;
+    }
+
+    /// Tests only: the divergence solve warm-started everywhere (see `warm_everywhere`).
+    #[cfg(test)]
+    pub(crate) fn warm_start_everywhere(&mut self) {
+        self.warm_everywhere = true;
+    }
+
+    /// Whether the divergence solve's warm start applies to a particle of density `rho`:
+    /// where its summed density is at least `rho0 (1 - eta)` (see the [module
+    /// documentation](super)).
+    pub(super) fn warm_divergence(&self, rho: f64, rho0: f64, eta: f64) -> bool {
+        #[cfg(test)]
+        if self.warm_everywhere {
+            return true;
+        }
+        rho >= rho0 * (1.0 - eta)
     }
 
     /// `1/rho` of every particle (`1/rho0` for walls), the walls' extrapolation weights and
