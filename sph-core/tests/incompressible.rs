@@ -20,11 +20,11 @@ const IMPLICIT: [PressureSolver; 2] = [PressureSolver::Iisph, PressureSolver::Df
 /// (dx = 0.02 m); symplectic Euler, an adaptive step of at most 2 ms, artificial viscosity
 /// (alpha = 0.05), then `extra` (more `[params]` keys).
 ///
-/// Every column here raises `pressure_solve.max_iterations` from 100 to 1000: the first solve
-/// that has to build the hydrostatic pressure (step 4, once the compression the first steps
-/// leave below the tolerance has added up) takes 177 IISPH and 84 DFSPH iterations in 2D,
-/// since relaxed Jacobi spreads a correction by about one neighbour per iteration through
-/// the 25 rows. Later steps start warm and take 24 (IISPH) and 11 (DFSPH) on average.
+/// Every column here raises `pressure_solve.max_iterations` from 100 to 1000: the first solves
+/// that have to build the hydrostatic pressure (steps 4 and 5, once the compression the first
+/// steps leave below the tolerance has added up) take 57 and 93 IISPH and 55 and 94 DFSPH
+/// iterations in 2D, since relaxed Jacobi spreads a correction by about one neighbour per
+/// iteration through the 25 rows. The 250 steps take 23 on average with either solver.
 fn column(dim: usize, solver: PressureSolver, max_dt: f64, extra: &str) -> Scene {
     let (width, spacing) = if dim == 2 {
         ("[0.15]", 0.01)
@@ -198,11 +198,11 @@ fn run_scene<V: Vector>(scene: &Scene) -> Run {
 /// 0.40 of sqrt(g H)). At rest the only energy a particle can draw on is a rearrangement of
 /// its neighbourhood by about a spacing: the compression the density tolerance eta = 1e-3
 /// allows is eta H = 0.25 mm, whose fall `sqrt(2 g eta H)` = 0.07 m/s would be the bound of a
-/// perfect solve, and the runs below reach 2 to 4 times that (the fastest particles are
-/// beside the side walls, and a 10 times tighter tolerance does not slow them: particle-scale
-/// rearrangement along the walls, not the tolerance). So the bound is a physical scale
-/// chosen above the measured speeds (0.32 to 0.39 m/s, see [`a_column_at_rest_stays_at_rest`]),
-/// not derived from the method; the weak-solve control shows a falling column exceeds it.
+/// perfect solve, and the runs below reach 1.2 to 2.1 times that (0.085 to 0.15 m/s; with
+/// the walls' earlier term, the fluid particle's own pressure only, they reached 0.32 to
+/// 0.39 m/s, beside the side walls). So the bound is a physical scale chosen above the
+/// measured speeds (see [`a_column_at_rest_stays_at_rest`]), not derived from the method; the
+/// weak-solve control shows a falling column exceeds it.
 fn rest_speed_bound(scene: &Scene) -> f64 {
     (2.0 * scene.params.gravity * scene.spacing).sqrt()
 }
@@ -243,13 +243,13 @@ fn assert_at_rest<V: Vector>(scene: &Scene) {
     );
 }
 
-/// 2D with both solvers and 3D with DFSPH (IISPH's 3D column reaches 0.43 m/s, within its
-/// 0.63 m/s bound too, at twice the cost), 0.5 s at the 2 ms step: 250 steps each. Measured
-/// (this branch, 2026-12-21; an earlier note said 0.154, 0.222 and 0.271 m/s): 2D 0.322 m/s
-/// (IISPH) and 0.376 m/s (DFSPH), 3D 0.391 m/s (DFSPH); largest errors just below 1e-3, as
-/// reported and as recomputed (DFSPH's agree to 1e-17; IISPH's recomputed error is a little
-/// lower, 9.970e-4 against 9.99989e-4, since it reports the error of the pressure before its
-/// last update). Controls: [`a_column_whose_solve_is_capped_misses_the_tolerance_and_falls`].
+/// 2D with both solvers and 3D with DFSPH (IISPH's 3D column, at twice the cost, is left
+/// out), 0.5 s at the 2 ms step: 250 steps each. Measured with Adami's walls: 2D 0.094 m/s
+/// (IISPH) and 0.096 m/s (DFSPH), 3D 0.085 m/s (DFSPH; with the walls' earlier term 0.322,
+/// 0.376 and 0.391 m/s); largest errors just below 1e-3, as reported and as recomputed
+/// (DFSPH's agree to 1e-17; IISPH's recomputed error is a little lower, 9.970e-4 against
+/// 9.99986e-4, since it reports the error of the pressure before its last update). Controls:
+/// [`a_column_whose_solve_is_capped_misses_the_tolerance_and_falls`].
 #[test]
 fn a_column_at_rest_stays_at_rest() {
     for solver in IMPLICIT {
@@ -270,7 +270,9 @@ fn a_column_at_rest_stays_at_rest() {
 /// up to 1.4 % above rho0 while the mean stays below 0.1 %. It is the same with
 /// `reorder_interval = 0` (bit for bit) and gone with density_tolerance = 1e-4 (0.16 m/s).
 /// With the walls' term from the fluid particle's own pressure only (Akinci's factor 1, a
-/// constraint force) both stay below the bound: 0.384 m/s at most, in the first 0.06 s.
+/// constraint force) both stayed below the bound, at 0.384 m/s at most, in the first
+/// 0.06 s; with Adami's walls (`sph_core::incompressible`) at 0.149 m/s (IISPH) and
+/// 0.117 m/s (DFSPH).
 #[test]
 fn a_column_at_rest_stays_at_rest_at_a_1_ms_step() {
     for solver in IMPLICIT {
@@ -282,7 +284,7 @@ fn a_column_at_rest_stays_at_rest_at_a_1_ms_step() {
 
 /// Controls of the column at rest, one for each of its claims, on the 2D column:
 /// - capped at one iteration (and going on with a warning), the solve misses its tolerance:
-///   measured in 246 (IISPH) and 247 (DFSPH) of 250 steps, errors up to 5.0e-2 and 3.5e-2
+///   measured in 246 (IISPH) and 247 (DFSPH) of 250 steps, errors up to 4.9e-2 and 3.4e-2
 ///   (the same as recomputed from the applied velocities);
 /// - with a solve too weak to hold the column (one iteration at relaxation 0.01), the fluid
 ///   falls faster than the speed bound within 0.08 s.
@@ -414,7 +416,7 @@ fn free_params(solver: PressureSolver, form: PressureForm) -> Params {
 /// cap: the CFL bound 0.2 h/v_max is 28 ms). Before the step the divergence error is 8.2e-3,
 /// 82 times the divergence tolerance 1e-4 set here; the density solve leaves the free
 /// surface's compression alone (its density is below rho0), so after it 1.8e-3 remains; the
-/// divergence solve must end at most at the tolerance (measured 9.87e-5, 24 iterations). The
+/// divergence solve must end at most at the tolerance (measured 9.56e-5, 51 iterations). The
 /// measure here (brute-force pairs, summed in index order) and the solver's (neighbour
 /// lists, summed in chunks) add the same 400 x 8 terms in different orders: they agree to a
 /// few hundred ulps, 1e-12 relative (measured within 1e-14).
@@ -555,10 +557,11 @@ fn the_implicit_pressure_conserves_momentum() {
 /// A solve that reaches its iteration limit above its tolerance: with `on_non_convergence =
 /// "error"` the step is `StepError::PressureSolve` naming the step, the solve, its iterations
 /// and error; with "warn" it goes on, reported as not converged. On the 2D column's first
-/// step, capped at one iteration against a tolerance of 1e-5 (measured errors 7.8e-5 IISPH,
-/// 1.3e-4 DFSPH). Control: the same tolerance with 1000 iterations converges (measured 738
-/// IISPH and 365 DFSPH iterations). DFSPH's divergence solve likewise, capped at one
-/// iteration against 1e-9 (measured 1.4e-4), and its control with 1000 iterations at 1e-5.
+/// step, capped at one iteration against a tolerance of 1e-5 (measured errors 6.2e-5 IISPH,
+/// 6.9e-5 DFSPH). Control: the same tolerance with 1000 iterations converges (measured 557
+/// IISPH and 568 DFSPH iterations). DFSPH's divergence solve likewise, capped at one
+/// iteration against 1e-9 (measured 7.1e-5), and its control with 1000 iterations at 1e-5
+/// (576 iterations).
 #[test]
 fn a_solve_that_does_not_converge_is_an_error_or_a_reported_warning() {
     let first_step = |solver, settings: &str| {
@@ -758,7 +761,8 @@ fn fluid_momentum<V: Vector>(p: &Particles<V>) -> (V, f64) {
 /// non-finite state, or a momentum that gravity and the walls cannot explain. Fluid pairs
 /// exchange equal and opposite forces (pressure, viscosity), so only gravity and the walls
 /// change the fluid's momentum P; the walls only push the fluid away from them (the
-/// constraint force from the fluid particle's own pressure, see `sph_core::incompressible`),
+/// pair term of non-negative pressures, the fluid's and the walls' extrapolated ones, see
+/// `sph_core::incompressible`),
 /// and in these scenes the fluid starts at rest on a floor or in free space, so:
 /// - without walls (the blob, without gravity) P is conserved: `|P(t) - P(0)| <= 1e-12 sum m|v|`,
 ///   the round-off of the pair sums (a few hundred ulps of each particle's term);

@@ -140,8 +140,9 @@ pub enum PressureSolver {
     Iisph,
     /// Divergence-free SPH (J. Bender, D. Koschier, "Divergence-free smoothed particle
     /// hydrodynamics", SCA 2015, and "Divergence-free SPH for incompressible and viscous
-    /// fluids", IEEE TVCG 23 (2017)): a constant-density solve, warm-started, and a
-    /// divergence-free solve with DFSPH's factor.
+    /// fluids", IEEE TVCG 23 (2017)): a constant-density solve and a divergence-free solve
+    /// with DFSPH's factor, each warm-started (the divergence solve where the density is at
+    /// rho0).
     Dfsph,
 }
 

@@ -13,9 +13,11 @@
 //! (3.3e-3 at `c = 10 sqrt(g H)`), 0 for incompressible water. The core's mean density is
 //! reported too, but it counts the free surface's summation deficit (about 0.8 rho0 in the
 //! top layer), which hides a compression of this size. The drop also counts fluid settling
-//! closer to the floor: with the implicit solvers' wall term (the fluid particle's own
-//! pressure only) the first layer of a 2D column at H/dx = 20 settles at 0.2 dx above the
-//! floor instead of 0.5 dx, and the column drops by about 1.2e-2 H with its density held.
+//! closer to the floor: with the implicit solvers' earlier wall term (the fluid particle's
+//! own pressure only) the first layer of a 2D column at H/dx = 20 settled at 0.2 dx above
+//! the floor instead of 0.5 dx, and the column dropped by about 1.2e-2 H with its density
+//! held; with Adami's walls (`sph_core::incompressible`) the implicit columns at H/dx = 40
+//! drop by 3.2e-3 H, WCSPH's at `c = 10 sqrt(g H)` by 6.6e-3 H.
 
 use super::contender::Contender;
 use crate::checks::dynamics::configuration::Configuration;

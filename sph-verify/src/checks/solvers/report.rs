@@ -507,7 +507,7 @@ fn column_summary_row(check: &SolversCheck, dim: usize, resolution: usize) -> Su
         NAME,
         format!("{dim}D hydrostatic column, H/dx = {resolution}, muller set, linear-clamped: pressure error per region (relative L2) and compression (centre-of-mass drop)"),
         measured.join("; "),
-        "against incompressible water rho0 g (H - y) (drop 0; the exact column of sound speed c drops g H / (3 c^2); the drop also counts the fluid settling closer to the floor, which the implicit solvers' wall term allows); Check 3's regions, window and settling criterion".into(),
+        "against incompressible water rho0 g (H - y) (drop 0; the exact column of sound speed c drops g H / (3 c^2); the drop also counts any fluid settling closer to the floor); Check 3's regions, window and settling criterion".into(),
         Verdict::Finding,
     )
 }
