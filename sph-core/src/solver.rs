@@ -424,6 +424,20 @@ impl<V: Vector> Solver<V> {
         self.time
     }
 
+    /// Tests only: the implicit solvers' walls carry no pressure of their own (see
+    /// `WallPressures::silent`).
+    #[cfg(test)]
+    pub(crate) fn silence_walls(&mut self) {
+        self.implicit.silence_walls();
+    }
+
+    /// Tests only: DFSPH's divergence solve warm-started everywhere, as before (see
+    /// `ImplicitPasses::warm_start_everywhere`).
+    #[cfg(test)]
+    pub(crate) fn warm_start_everywhere(&mut self) {
+        self.implicit.warm_start_everywhere();
+    }
+
     /// Starts the clock again at step 0, time 0 (the run proper after a relaxation phase,
     /// [`crate::relaxation`]); the stored forces are marked stale.
     pub fn restart_clock(&mut self) {
