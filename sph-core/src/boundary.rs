@@ -17,9 +17,110 @@
 //! checks: a mirrored wall pressure has no pressure increase with depth across the wall
 //! layers, while the extrapolation adds `rho g dy` for each layer and so continues the
 //! hydrostatic profile into the wall.
+//!
+//! That average is a Shepard mean, of zeroth order: beside a wall whose fluid varies
+//! linearly along it or across it, the wall particles take the mean of a one-sided
+//! neighbourhood, not the field's value at their position. [`WallTreatment::AdamiMls`]
+//! fits the same values `p_f + rho_f g . (x_w - x_f)` with a linear moving-least-squares
+//! plane instead (first order: exact for every linear field), Adami's extrapolation
+//! corrected to first order as in the extrapolation step of DualSPHysics' mDBC (English et
+//! al. 2022, "Modified dynamic boundary conditions (mDBC) for general-purpose smoothed
+//! particle hydrodynamics (SPH)", Comp. Part. Mech. 9), here at the wall particle itself
+//! rather than at a ghost node mirrored into the fluid. Along a direction the fluid
+//! neighbours do not span well enough to reach the wall particle (see `crate::mls`) the fit
+//! is constant: at h = 2 dx a first wall layer sees one fluid row, so it is fitted along the
+//! wall, and across it Adami's hydrostatic term alone carries the pressure.
 
+use crate::mls::{LinearFit, LinearWeights};
 use crate::{ParamError, Vector};
 use serde::{Deserialize, Serialize};
+
+/// How wall particles take their pressure from the fluid beside them (`walls` in
+/// `[params]`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallTreatment {
+    /// Adami et al. (2012), eq. 27: the Shepard mean of `p_f + rho_f g . (x_w - x_f)` over
+    /// the wall's fluid neighbours (zeroth order).
+    #[default]
+    Adami,
+    /// The same values fitted by a linear moving-least-squares plane, evaluated at the wall
+    /// particle (first order; see the [module documentation](self)).
+    AdamiMls,
+}
+
+impl WallTreatment {
+    /// Both treatments, in report order.
+    pub const ALL: [WallTreatment; 2] = [WallTreatment::Adami, WallTreatment::AdamiMls];
+
+    /// The name used in scene files and reports.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            WallTreatment::Adami => "adami",
+            WallTreatment::AdamiMls => "adami-mls",
+        }
+    }
+}
+
+impl std::fmt::Display for WallTreatment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One wall particle's extrapolation from its fluid neighbours f, for either
+/// [`WallTreatment`]: the pressure `p_w` from the values `q_f` ([`wall_value`]) as they are
+/// added, or the weights `beta_wf` of `p_w = sum_f beta_wf q_f` for values that change
+/// while the positions do not (an implicit solve).
+#[derive(Debug, Clone, Copy)]
+pub struct WallFit(LinearFit);
+
+impl WallFit {
+    /// An empty fit in `V::DIM` dimensions; `h` (the support radius) scales its basis.
+    pub fn new<V: Vector>(h: f64) -> Self {
+        Self(LinearFit::new::<V>(h))
+    }
+
+    /// Adds fluid neighbour f: its offset `r_wf = x_w - x_f`, kernel value `W_wf` and value
+    /// `q_f` (any value, e.g. 0, when only the weights are wanted).
+    #[inline]
+    pub fn add<V: Vector>(&mut self, r_wf: V, w: f64, q_f: f64) {
+        self.0.add(w, -r_wf, q_f);
+    }
+
+    /// The first-order wall pressure ([`WallTreatment::AdamiMls`]) of the values added,
+    /// 0 with no fluid neighbour.
+    pub fn linear_pressure(&self) -> f64 {
+        self.0.value()
+    }
+
+    /// The weights of `treatment`'s extrapolation at the positions added.
+    pub fn weights(&self, treatment: WallTreatment) -> WallWeights {
+        WallWeights(match treatment {
+            WallTreatment::Adami => self.0.mean_weights(),
+            WallTreatment::AdamiMls => self.0.weights(),
+        })
+    }
+}
+
+/// One wall particle's extrapolation weights (see [`WallFit::weights`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WallWeights(LinearWeights);
+
+impl WallWeights {
+    /// `beta_wf` of the fluid neighbour at offset `r_wf = x_w - x_f` with kernel value `w`.
+    #[inline]
+    pub fn beta<V: Vector>(&self, r_wf: V, w: f64) -> f64 {
+        self.0.weight(w, -r_wf)
+    }
+}
+
+/// Adami's value of fluid neighbour f at wall particle w: its pressure carried to the wall
+/// by the hydrostatic term, `q_f = p_f + rho_f g . (x_w - x_f)`.
+#[inline]
+pub fn wall_value<V: Vector>(p_f: f64, rho_f: f64, r_wf: V, gravity: V) -> f64 {
+    p_f + rho_f * gravity.dot(r_wf)
+}
 
 /// A box that clamps particles inside and reflects their normal velocity with restitution
 /// (the interactive alternative to wall particles).

@@ -32,7 +32,7 @@
 //! assert!((particles.density[12] - expected).abs() < 1e-12 * expected);
 //! ```
 
-use crate::boundary::WallSums;
+use crate::boundary::{WallFit, WallSums, WallTreatment, wall_value};
 use crate::continuity::DensityFormulation;
 use crate::neighbour_list::{NeighbourList, PairLists};
 use crate::neighbours::NeighbourGrid;
@@ -163,7 +163,7 @@ impl<V: Vector> ForcePasses<V> {
     }
 
     /// Wall pressure by Adami's extrapolation from the fluid neighbours of each wall that has
-    /// any (see [`WallSums`]), and the matching wall density `rho(p_w)`; a wall with no fluid
+    /// any (see [`WallSums`]; to first order with [`WallTreatment::AdamiMls`]), and the matching wall density `rho(p_w)`; a wall with no fluid
     /// neighbour gets p = 0.
     pub fn wall_pressure<K: Kernel<V>>(
         &mut self,
@@ -184,12 +184,25 @@ impl<V: Vector> ForcePasses<V> {
         let walls = &self.lists.walls;
         self.wall_states.resize(walls.len(), (0.0, 0.0));
         let (pressure, density) = (&particles.pressure, &particles.density);
+        let (treatment, h) = (params.walls, params.h);
         walls.par_gather(&mut self.wall_states, |slot, out| {
-            let mut sums = WallSums::default();
-            walls.for_each_neighbour(slot, |f, r_wf, r2| {
-                sums.add(pressure[f], density[f], r_wf, k.w(r2.sqrt()), g);
+            *out = state(match treatment {
+                WallTreatment::Adami => {
+                    let mut sums = WallSums::default();
+                    walls.for_each_neighbour(slot, |f, r_wf, r2| {
+                        sums.add(pressure[f], density[f], r_wf, k.w(r2.sqrt()), g);
+                    });
+                    sums.pressure()
+                }
+                WallTreatment::AdamiMls => {
+                    let mut fit = WallFit::new::<V>(h);
+                    walls.for_each_neighbour(slot, |f, r_wf, r2| {
+                        let q_f = wall_value(pressure[f], density[f], r_wf, g);
+                        fit.add(r_wf, k.w(r2.sqrt()), q_f);
+                    });
+                    fit.linear_pressure()
+                }
             });
-            *out = state(sums.pressure());
         });
         let dry = state(0.0);
         let Particles {

@@ -51,6 +51,7 @@ pub mod geometry;
 pub mod incompressible;
 pub mod io;
 pub mod lattice;
+mod mls;
 pub mod neighbour_list;
 pub mod neighbours;
 pub mod params;
@@ -65,7 +66,7 @@ pub mod survival;
 mod viscosity;
 pub mod warnings;
 
-pub use boundary::ReflectingBox;
+pub use boundary::{ReflectingBox, WallTreatment};
 pub use continuity::{DensityDiffusion, DensityFormulation};
 pub use domain::Domain;
 pub use eos::Eos;

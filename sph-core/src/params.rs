@@ -3,7 +3,7 @@
 use crate::continuity::{DensityDiffusion, DensityFormulation};
 use crate::incompressible::{MAX_SOLVE_ITERATIONS, PressureSolve, PressureSolver};
 use crate::lattice::for_each_point_around_origin;
-use crate::{Eos, PressureForm, ReflectingBox, Viscosity};
+use crate::{Eos, PressureForm, ReflectingBox, Viscosity, WallTreatment};
 use serde::{Deserialize, Serialize};
 use sph_kernels::{Kernel, KernelSetName, Vector};
 
@@ -157,6 +157,11 @@ pub struct Params {
     /// The implicit solvers' tolerances and iteration limits.
     #[serde(default)]
     pub pressure_solve: PressureSolve,
+    /// How wall particles take their pressure from the fluid beside them: `"adami"` (the
+    /// default, Adami et al. 2012's Shepard mean) or `"adami-mls"` (the same values fitted
+    /// to first order); see [`WallTreatment`].
+    #[serde(default)]
+    pub walls: WallTreatment,
 }
 
 fn default_cfl() -> f64 {
@@ -198,6 +203,7 @@ impl Default for Params {
             density_diffusion: None,
             solver: PressureSolver::Wcsph,
             pressure_solve: PressureSolve::default(),
+            walls: WallTreatment::Adami,
         }
     }
 }

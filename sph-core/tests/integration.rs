@@ -18,4 +18,5 @@ mod integration {
     mod reliability;
     mod scene;
     mod survival;
+    mod walls;
 }

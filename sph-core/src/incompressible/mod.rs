@@ -333,6 +333,8 @@ impl<V: Vector> Implicit<'_, V> {
         let walls = walls::Walls {
             list: &lists.walls,
             kernel: set.density(),
+            treatment: params.walls,
+            h: params.h,
             gravity: gravity::<V>(params),
             rho0: params.rho0,
         };

@@ -256,7 +256,7 @@ mod tests {
     use crate::pressure::{
         DensityWeightedPair, MeanPressurePair, NonConservativePair, PressureSumPair,
     };
-    use crate::{PressureForm, Scene};
+    use crate::{PressureForm, Scene, WallTreatment};
     use glam::{DVec2, DVec3};
     use sph_kernels::{KernelSet, KernelSetVisitor};
 
@@ -300,16 +300,26 @@ mod tests {
     struct Measured<'a, V> {
         particles: &'a mut Particles<V>,
         form: PressureForm,
+        treatment: WallTreatment,
     }
 
     impl<V: Vector> KernelSetVisitor<V> for Measured<'_, V> {
         type Output = Vec<Row>;
         fn visit<S: KernelSet<V>>(self, set: S) -> Vec<Row> {
-            match self.form {
-                PressureForm::DensityWeighted => measure(&set, DensityWeightedPair, self.particles),
-                PressureForm::MeanPressure => measure(&set, MeanPressurePair, self.particles),
-                PressureForm::PressureSum => measure(&set, PressureSumPair, self.particles),
-                PressureForm::NonConservative => measure(&set, NonConservativePair, self.particles),
+            let Measured {
+                particles,
+                form,
+                treatment,
+            } = self;
+            match form {
+                PressureForm::DensityWeighted => {
+                    measure(&set, DensityWeightedPair, treatment, particles)
+                }
+                PressureForm::MeanPressure => measure(&set, MeanPressurePair, treatment, particles),
+                PressureForm::PressureSum => measure(&set, PressureSumPair, treatment, particles),
+                PressureForm::NonConservative => {
+                    measure(&set, NonConservativePair, treatment, particles)
+                }
             }
         }
     }
@@ -317,6 +327,7 @@ mod tests {
     fn measure<V: Vector, S: KernelSet<V>, P: PairPressure>(
         set: &S,
         form: P,
+        treatment: WallTreatment,
         particles: &mut Particles<V>,
     ) -> Vec<Row> {
         let mut grid = NeighbourGrid::new(set.support());
@@ -330,6 +341,8 @@ mod tests {
         let walls = Walls {
             list: &forces.lists().walls,
             kernel: set.density(),
+            treatment,
+            h: set.support(),
             gravity: V::ZERO,
             rho0: 1000.0,
         };
@@ -397,7 +410,7 @@ mod tests {
     /// more than 10 % beside the walls (measured up to 16 % in 2D and 27 % in 3D, above 1 %
     /// on 18 of the 23 and 40 of the 46 particles with a wall neighbour); both far above the
     /// bound.
-    fn diagonal_is_the_measured_response<V: Vector>() {
+    fn diagonal_is_the_measured_response<V: Vector>(treatment: WallTreatment) {
         for form in PressureForm::ALL {
             let (mut particles, h) = column::<V>();
             let rows = sph_kernels::KernelSetName::Cubic.visit::<V, _>(
@@ -405,6 +418,7 @@ mod tests {
                 Measured {
                     particles: &mut particles,
                     form,
+                    treatment,
                 },
             );
             // The largest relative miss of the fluid part alone beside a wall.
@@ -420,8 +434,8 @@ mod tests {
                 let error = (measured - diagonal).abs() / diagonal;
                 assert!(
                     error < 1e-13,
-                    "{}D {form}: D_i = {diagonal:e}, measured {measured:e}: relative error \
-                     {error:e}, above the round-off bound 1e-13",
+                    "{}D {form} {treatment}: D_i = {diagonal:e}, measured {measured:e}: \
+                     relative error {error:e}, above the round-off bound 1e-13",
                     V::DIM
                 );
                 let missed = (measured - own).abs() / measured;
@@ -446,7 +460,9 @@ mod tests {
 
     #[test]
     fn the_diagonal_is_the_density_rate_response_of_a_lone_pressure() {
-        diagonal_is_the_measured_response::<DVec2>();
-        diagonal_is_the_measured_response::<DVec3>();
+        for treatment in WallTreatment::ALL {
+            diagonal_is_the_measured_response::<DVec2>(treatment);
+            diagonal_is_the_measured_response::<DVec3>(treatment);
+        }
     }
 }

@@ -1,24 +1,30 @@
 //! Adami's wall pressure inside the implicit solves (see the [module documentation](super)):
 //! after every sweep, each wetted wall's pressure is extrapolated from its fluid
 //! neighbours' current pressures with the hydrostatic term, as WCSPH does once per step
-//! ([`WallSums`]; Adami et al. 2012, eq. 27), and the part of it that a fluid particle's own
-//! pressure makes enters that particle's diagonal.
+//! (Adami et al. 2012, eq. 27, or its first-order fit, [`WallTreatment`]), and the part of
+//! it that a fluid particle's own pressure makes enters that particle's diagonal. Either
+//! extrapolation is a fixed weighted sum `p_w = sum_f beta_wf q_f` while the positions do
+//! not move ([`WallWeights`]), so the weights are found once per step.
 
 use crate::Vector;
-use crate::boundary::WallSums;
+use crate::boundary::{WallFit, WallTreatment, WallWeights, wall_value};
 use crate::neighbour_list::NeighbourList;
 use crate::pressure::PairPressure;
 use crate::{Kind, Particles};
 use sph_kernels::Kernel;
 
 /// What the wall passes read: the wetted walls' list (`lists.walls`), the density kernel of
-/// the extrapolation's weights, gravity and the walls' density rho0.
+/// the extrapolation's weights, the extrapolation, gravity and the walls' density rho0.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Walls<'a, V, W> {
     /// The fluid neighbours of each wetted wall, one slot per wall.
     pub(super) list: &'a NeighbourList<V>,
     /// The kernel of the weights `W_wf` (the density kernel, as WCSPH's wall pass).
     pub(super) kernel: W,
+    /// The extrapolation.
+    pub(super) treatment: WallTreatment,
+    /// The support radius h, which scales the fit's basis.
+    pub(super) h: f64,
     /// The gravity vector of the hydrostatic term.
     pub(super) gravity: V,
     /// The walls' density: an incompressible wall has `rho_w = rho0` (Adami's `rho(p_w)` of
@@ -32,9 +38,9 @@ pub(super) struct Walls<'a, V, W> {
 /// carry the fluid's pressure alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Hydrostatic {
-    /// `p_w = (sum_f p_f W_wf + g . sum_f rho_f (x_w - x_f) W_wf) / sum_f W_wf`.
+    /// `p_w = sum_f beta_wf (p_f + rho_f g . (x_w - x_f))`.
     With,
-    /// `p_w = sum_f p_f W_wf / sum_f W_wf`.
+    /// `p_w = sum_f beta_wf p_f`.
     Without,
 }
 
@@ -42,8 +48,8 @@ pub(super) enum Hydrostatic {
 /// step, so that a flow wetting more walls allocates nothing.
 #[derive(Debug, Clone, Default)]
 pub(super) struct WallPressures {
-    /// `1/sum_f W_wf`: the weight of one fluid pressure in the wall's, over its `W_wf`.
-    inverse_weight: Vec<f64>,
+    /// The extrapolation's weights `beta_wf` of each wetted wall.
+    weights: Vec<WallWeights>,
     /// `[p_w, dp_w]`: the pressure of the last update, and how much that update changed it.
     state: Vec<[f64; 2]>,
     /// Tests only: walls that carry no pressure of their own (every `p_w = 0`, no walls'
@@ -54,25 +60,27 @@ pub(super) struct WallPressures {
 }
 
 impl WallPressures {
-    /// `1/sum_f W_wf` of every wetted wall at the current positions, and every wall's
-    /// pressure 0 (nothing applied yet).
+    /// The extrapolation's weights of every wetted wall at the current positions, and every
+    /// wall's pressure 0 (nothing applied yet).
     pub(super) fn prepare<V: Vector, W: Kernel<V>>(
         &mut self,
         walls: &Walls<'_, V, W>,
         particles: &Particles<V>,
     ) {
         let (room, len) = (particles.len() - particles.fluid_count(), walls.list.len());
-        self.inverse_weight
-            .reserve_exact(room.saturating_sub(self.inverse_weight.len()));
-        self.inverse_weight.resize(len, 0.0);
+        self.weights
+            .reserve_exact(room.saturating_sub(self.weights.len()));
+        self.weights.resize(len, WallWeights::default());
         self.state
             .reserve_exact(room.saturating_sub(self.state.len()));
         self.state.resize(len, [0.0; 2]);
         let list = walls.list;
-        list.par_gather(&mut self.inverse_weight, |slot, inverse| {
-            let mut sum = 0.0;
-            list.for_each_neighbour(slot, |_, _, r2| sum += walls.kernel.w(r2.sqrt()));
-            *inverse = if sum > 0.0 { 1.0 / sum } else { 0.0 };
+        list.par_gather(&mut self.weights, |slot, weights| {
+            let mut fit = WallFit::new::<V>(walls.h);
+            list.for_each_neighbour(slot, |_, r_wf, r2| {
+                fit.add(r_wf, walls.kernel.w(r2.sqrt()), 0.0);
+            });
+            *weights = fit.weights(walls.treatment);
         });
         self.reset();
     }
@@ -102,12 +110,14 @@ impl WallPressures {
             return;
         }
         let list = walls.list;
+        let weights = &self.weights;
         list.par_gather(&mut self.state, |slot, state| {
-            let mut sums = WallSums::default();
+            let mut p_w = 0.0;
             list.for_each_neighbour(slot, |f, r_wf, r2| {
-                sums.add(pressure(f), density[f], r_wf, walls.kernel.w(r2.sqrt()), g);
+                let beta = weights[slot].beta(r_wf, walls.kernel.w(r2.sqrt()));
+                p_w += beta * wall_value(pressure(f), density[f], r_wf, g);
             });
-            let p_w = sums.pressure().max(0.0);
+            let p_w = p_w.max(0.0);
             *state = [p_w, p_w - state[0]];
         });
     }
@@ -146,8 +156,8 @@ impl WallPressures {
     }
 
     /// The walls' part of fluid particle i's diagonal `D_i` (see the [module
-    /// documentation](super)): with `beta_wi = W_wi / sum_f W_wf` the share of p_i in the
-    /// pressure of each wall neighbour w and `c'_jw = dC_jw/dp_w`,
+    /// documentation](super)): with `beta_wi` the share of p_i in the pressure of each wall
+    /// neighbour w (`W_wi / sum_f W_wf` for Adami's mean) and `c'_jw = dC_jw/dp_w`,
     ///
     /// `g_i . sum_w m_w c'_iw beta_wi gradW_iw
     ///  - sum_w beta_wi m_w sum_{fluid j != i} m_j c'_jw gradW_ij . gradW_jw`,
@@ -185,7 +195,7 @@ impl WallPressures {
                 .owners()
                 .binary_search(&(w as u32))
                 .expect("a wall beside a fluid particle is wetted");
-            let beta = walls.kernel.w(r2.sqrt()) * self.inverse_weight[slot];
+            let beta = self.weights[slot].beta(-r_iw, walls.kernel.w(r2.sqrt()));
             own += k.grad_w_at(r_iw, r2.sqrt()) * (mass[w] * c_iw * beta);
             walls.list.for_each_neighbour(slot, |j, r_wj, r2_wj| {
                 if j == i {
