@@ -342,7 +342,7 @@ fn the_projection_removes_the_divergence_and_approaches_u_df() {
             let p = project(&set, &kernel, pair, Laplacian::Composed, 1.0);
             assert!(p.iterations < MAX_ITERATIONS && p.residual <= TOLERANCE);
             let interior = &p.regions[0];
-            if boundary != Boundary::Walls {
+            if !matches!(boundary, Boundary::Walls(_)) {
                 let bound = derived_reduction(&set);
                 assert!(
                     interior.div_after <= bound * interior.div_before,

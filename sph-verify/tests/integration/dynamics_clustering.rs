@@ -264,6 +264,7 @@ fn a_run_that_blows_up_is_a_result() {
             kernel_set: KernelSetName::Muller,
             form: PressureForm::DensityWeighted,
             eos,
+            walls: sph_core::WallTreatment::Adami,
         },
     };
     let failed = clustering::run_case(&case(Eos::Tait { gamma: 7.0 }), &config);
@@ -293,6 +294,7 @@ fn a_run_gives_the_same_numbers_on_one_and_two_threads() {
             kernel_set: KernelSetName::Muller,
             form: PressureForm::DensityWeighted,
             eos: Eos::Linear,
+            walls: sph_core::WallTreatment::Adami,
         },
     };
     let on = |threads| {

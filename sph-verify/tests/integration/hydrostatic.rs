@@ -61,6 +61,7 @@ fn case(form: PressureForm) -> ColumnCase {
         form,
         kernel_set: KernelSetName::Cubic,
         resolution: RESOLUTION,
+        walls: sph_core::WallTreatment::Adami,
     }
 }
 
@@ -363,7 +364,11 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         hydrostatic::run_case(&case, &column, &column, &Progress::hidden())
     })
     .collect();
-    let check = HydrostaticCheck { column, runs };
+    let check = HydrostaticCheck {
+        column,
+        runs,
+        wall_runs: Vec::new(),
+    };
     let dir = tempfile::tempdir().expect("temporary folder");
     let report = Report::new(dir.path()).expect("report folder");
     let files = write_hydrostatic_report(&report, &check).expect("report written");

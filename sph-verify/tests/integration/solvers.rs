@@ -21,6 +21,7 @@ fn contender(solver: PressureSolver, sound_speed: SoundSpeed) -> Contender {
         solver,
         form: PressureForm::DensityWeighted,
         sound_speed,
+        walls: sph_core::WallTreatment::Adami,
     }
 }
 

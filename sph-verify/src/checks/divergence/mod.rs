@@ -43,8 +43,8 @@ use fields::{ScalarField, VectorField};
 use operators::{Divergence, Gradient, corrections, divergence, gradient};
 use particles::{Boundary, Density, Layout, ParticleSet, RHO0, Region};
 use projection::{Laplacian, PAIRINGS, Projection, project};
-use sph_core::Vector;
 use sph_core::kernels::{Kernel, KernelSet, KernelSetName, KernelSetVisitor};
+use sph_core::{Vector, WallTreatment};
 use sph_kernels::glam::{DVec2, DVec3};
 
 /// The check's subcommand and summary section.
@@ -256,9 +256,14 @@ pub struct DivergenceCheck {
 }
 
 /// The particle sets of one dimension: every resolution, h/dx, perturbation and boundary.
-fn layouts(ns: &[usize], h_over_dx: &[f64], perturbations: &[f64]) -> Vec<Layout> {
+fn layouts(
+    boundaries: &[Boundary],
+    ns: &[usize],
+    h_over_dx: &[f64],
+    perturbations: &[f64],
+) -> Vec<Layout> {
     let mut layouts = Vec::new();
-    for &boundary in &Boundary::ALL {
+    for &boundary in boundaries {
         for &n in ns {
             for &h_over_dx in h_over_dx {
                 for &perturbation in perturbations {
@@ -276,14 +281,24 @@ fn layouts(ns: &[usize], h_over_dx: &[f64], perturbations: &[f64]) -> Vec<Layout
     layouts
 }
 
+/// The boundaries of the projections: Adami's walls only (the first-order walls are
+/// measured by the operators; their projections are left out for the report's budget).
+pub(crate) const PROJECTED: [Boundary; 3] = [
+    Boundary::Periodic,
+    Boundary::FreeSurface,
+    Boundary::Walls(WallTreatment::Adami),
+];
+
 /// Runs the check.
 pub fn run(config: &DivergenceCheckConfig, progress: &Progress) -> DivergenceCheck {
     let sets = config.kernel_sets.len();
-    let operator_2d = layouts(&config.n_2d, &config.h_over_dx, &config.perturbations);
-    let operator_3d = layouts(&config.n_3d, &config.h_over_dx, &config.perturbations);
-    let h = &config.projection_h_over_dx;
-    let projection_2d = layouts(&config.projection_n_2d, h, &config.projection_perturbations);
-    let projection_3d = layouts(&config.projection_n_3d, h, &config.projection_perturbations);
+    let all = &Boundary::ALL;
+    let operator_2d = layouts(all, &config.n_2d, &config.h_over_dx, &config.perturbations);
+    let operator_3d = layouts(all, &config.n_3d, &config.h_over_dx, &config.perturbations);
+    let (h, projected) = (&config.projection_h_over_dx, &PROJECTED);
+    let perturbations = &config.projection_perturbations;
+    let projection_2d = layouts(projected, &config.projection_n_2d, h, perturbations);
+    let projection_3d = layouts(projected, &config.projection_n_3d, h, perturbations);
     let total =
         (operator_2d.len() + operator_3d.len() + projection_2d.len() + projection_3d.len()) * sets;
     progress.set_length(total as u64);

@@ -9,9 +9,10 @@
 //!   within h of the edge.
 //! - [`Boundary::Walls`]: the engine's wall particles, `ceil(h/dx)` lattice layers outside
 //!   the box (unperturbed), of mass m and density rho0. A field is extended to them as the
-//!   engine extends pressure (Adami et al. 2012 without the hydrostatic term, there being no
-//!   gravity here): the Shepard average of the fluid values with the density kernel,
-//!   `f_w = sum_f f_f W_wf / sum_f W_wf`, for each component of a vector field.
+//!   engine extends pressure with the [`WallTreatment`] (without the hydrostatic term, there
+//!   being no gravity here), for each component of a vector field: Adami et al. (2012)'s
+//!   Shepard average of the fluid values with the density kernel, `f_w = sum_f f_f W_wf /
+//!   sum_f W_wf`, or its first-order (linear MLS) fit, `f_w = sum_f beta_wf f_f`.
 //!
 //! Regions are those of the unperturbed lattice site, so that the perturbation does not move
 //! particles between them: the distance d of the site to the nearest face of the box;
@@ -24,6 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::Vector;
+use sph_core::boundary::{WallFit, WallTreatment};
 use sph_core::kernels::Kernel;
 use sph_core::lattice::block_points;
 use sph_core::neighbours::NeighbourGrid;
@@ -34,30 +36,39 @@ use sph_core::periodic::PeriodicBox;
 pub const RHO0: f64 = 1000.0;
 
 /// What lies outside the unit box.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Boundary {
     /// Periodic in every axis: no boundary, the reference case.
-    #[serde(rename = "periodic")]
     Periodic,
     /// Nothing: a free surface, with the deficient summation density the notes mean.
-    #[serde(rename = "free_surface")]
     FreeSurface,
-    /// The engine's wall particles, with the fields extrapolated to them.
-    #[serde(rename = "walls")]
-    Walls,
+    /// The engine's wall particles, with the fields extrapolated to them by this treatment.
+    Walls(WallTreatment),
 }
 
 impl Boundary {
     /// Every boundary, in report order.
-    pub const ALL: [Boundary; 3] = [Boundary::Periodic, Boundary::FreeSurface, Boundary::Walls];
+    pub const ALL: [Boundary; 4] = [
+        Boundary::Periodic,
+        Boundary::FreeSurface,
+        Boundary::Walls(WallTreatment::Adami),
+        Boundary::Walls(WallTreatment::AdamiMls),
+    ];
 
     /// The name in files.
     pub fn as_str(self) -> &'static str {
         match self {
             Boundary::Periodic => "periodic",
             Boundary::FreeSurface => "free_surface",
-            Boundary::Walls => "walls",
+            Boundary::Walls(WallTreatment::Adami) => "walls",
+            Boundary::Walls(WallTreatment::AdamiMls) => "walls_adami_mls",
         }
+    }
+}
+
+impl Serialize for Boundary {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(self.as_str())
     }
 }
 
@@ -198,8 +209,8 @@ pub struct ParticleSet<V> {
     pub volume: Vec<f64>,
     /// Neighbours within h (periodic for [`Boundary::Periodic`]).
     pub grid: NeighbourGrid<V>,
-    /// The Shepard weights of each wall particle (index `w - fluid`): its fluid neighbours
-    /// f with `W_wf / sum_f W_wf`.
+    /// The extrapolation weights of each wall particle (index `w - fluid`): its fluid
+    /// neighbours f with `beta_wf`.
     wall_sources: Vec<Vec<(usize, f64)>>,
 }
 
@@ -238,7 +249,7 @@ impl<V: Vector> ParticleSet<V> {
                     .with_periodic_box(unit)
                     .expect("h <= 3/16 is below half the unit box");
             }
-            Boundary::Walls => positions.extend(wall_points::<V>(n, h, dx)),
+            Boundary::Walls(_) => positions.extend(wall_points::<V>(n, h, dx)),
             Boundary::FreeSurface => {}
         }
         grid.par_build(&positions);
@@ -259,7 +270,7 @@ impl<V: Vector> ParticleSet<V> {
         set.volume = set.density.iter().map(|rho| mass / rho).collect();
         set.wall_sources = (fluid..set.positions.len())
             .into_par_iter()
-            .map(|w| set.shepard_weights(w, kernel))
+            .map(|w| set.wall_weights(w, kernel))
             .collect();
         set
     }
@@ -281,7 +292,7 @@ impl<V: Vector> ParticleSet<V> {
             .collect()
     }
 
-    /// A scalar field at every particle: its value at the fluid particles, the Shepard
+    /// A scalar field at every particle: its value at the fluid particles, the walls'
     /// extrapolation at the walls.
     pub fn scalar(&self, f: impl Fn(V) -> f64 + Sync) -> Vec<f64> {
         let fluid: Vec<f64> = self.positions[..self.fluid]
@@ -336,17 +347,25 @@ impl<V: Vector> ParticleSet<V> {
         }
     }
 
-    /// The fluid neighbours f of wall particle w with `W_wf / sum_f W_wf`.
-    fn shepard_weights<K: Kernel<V>>(&self, w: usize, kernel: &K) -> Vec<(usize, f64)> {
+    /// The fluid neighbours f of wall particle w with their weights `beta_wf` in the
+    /// engine's extrapolation ([`WallFit`]).
+    fn wall_weights<K: Kernel<V>>(&self, w: usize, kernel: &K) -> Vec<(usize, f64)> {
+        let Boundary::Walls(treatment) = self.layout.boundary else {
+            return Vec::new();
+        };
         let mut sources = Vec::new();
-        self.grid.for_each_neighbour(w, |j, _, r2| {
+        self.grid.for_each_neighbour(w, |j, r_wj, r2| {
             if j < self.fluid {
-                sources.push((j, kernel.w(r2.sqrt())));
+                sources.push((j, r_wj, kernel.w(r2.sqrt())));
             }
         });
-        let total: f64 = sources.iter().map(|s| s.1).sum();
-        sources.iter_mut().for_each(|s| s.1 /= total);
+        let mut fit = WallFit::new::<V>(self.layout.h());
+        sources.iter().for_each(|&(_, r, w)| fit.add(r, w, 0.0));
+        let weights = fit.weights(treatment);
         sources
+            .iter()
+            .map(|&(j, r, w)| (j, weights.beta(r, w)))
+            .collect()
     }
 
     fn densities<K: Kernel<V>>(&self, density: Density, kernel: &K) -> Vec<f64> {

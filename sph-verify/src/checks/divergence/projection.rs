@@ -117,7 +117,7 @@ pub struct Projection {
 /// The exact fields of the projection on `boundary`: (u*, u_df, phi) at x.
 fn exact<V: Vector>(boundary: Boundary, x: V) -> (V, V, f64) {
     match boundary {
-        Boundary::Walls => {
+        Boundary::Walls(_) => {
             let split = NoFluxSplit;
             let u_df = split.u_df(x);
             (u_df + split.grad_phi(x), u_df, split.phi(x))

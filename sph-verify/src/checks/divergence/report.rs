@@ -1,5 +1,6 @@
 //! The divergence check's tables, plots, written report and summary rows.
 
+use super::PROJECTED;
 use super::particles::{Boundary, Density, Region};
 use super::projection::{Laplacian, PAIRINGS};
 use super::{
@@ -10,6 +11,7 @@ use crate::checks::divergence::operators::Gradient;
 use crate::plot::{ColourMap, Figure, MapFigure, Panel, Series};
 use crate::report::{Report, ReportError, SummaryRow, Verdict};
 use serde::Serialize;
+use sph_core::WallTreatment;
 use sph_core::io::write_atomically;
 use sph_core::kernels::KernelSetName;
 use std::fmt::Write as _;
@@ -494,7 +496,7 @@ fn projection_figure(check: &DivergenceCheck) -> Figure {
         p.dedup();
         p
     };
-    for boundary in Boundary::ALL {
+    for boundary in PROJECTED {
         for &perturbation in &perturbations {
             for region in [Region::Interior, Region::BoundaryLayer] {
                 let index = Region::ALL.iter().position(|&r| r == region).unwrap_or(0);
@@ -681,12 +683,25 @@ fn quoted<'a>(
     field: &str,
     region: Region,
 ) -> Option<&'a OperatorResult> {
+    let at = (QUOTED_H_OVER_DX, boundary, perturbation);
+    quoted_at(check, at, kernel_set, operator, field, region)
+}
+
+/// [`quoted`] at another `(h/dx, boundary, perturbation)`.
+fn quoted_at<'a>(
+    check: &'a DivergenceCheck,
+    (h_over_dx, boundary, perturbation): (f64, Boundary, f64),
+    kernel_set: KernelSetName,
+    operator: Operator,
+    field: &str,
+    region: Region,
+) -> Option<&'a OperatorResult> {
     let n = quoted_n(check);
     check.operators.iter().find(|r| {
         let l = &r.case.layout;
         r.case.dim == 2
             && l.n == n
-            && l.h_over_dx == QUOTED_H_OVER_DX
+            && l.h_over_dx == h_over_dx
             && l.perturbation == perturbation
             && l.boundary == boundary
             && r.case.kernel_set == kernel_set
@@ -752,6 +767,7 @@ fn summary_rows(check: &DivergenceCheck, verdicts: &Verdicts) -> Vec<SummaryRow>
         ));
     }
     rows.extend(best_operator_rows(check));
+    rows.push(wall_treatment_row(check));
     rows.extend(projection_summary(check));
     rows.extend(exactness_rows(check));
     rows
@@ -762,37 +778,10 @@ fn summary_rows(check: &DivergenceCheck, verdicts: &Verdicts) -> Vec<SummaryRow>
 /// scalar fields.
 fn best_operator_rows(check: &DivergenceCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    for boundary in [Boundary::FreeSurface, Boundary::Walls] {
+    for boundary in [Boundary::FreeSurface, Boundary::Walls(WallTreatment::Adami)] {
         let mut parts = Vec::new();
         for perturbation in [0.0, max_perturbation(check)] {
-            let mut best: Option<(f64, Gradient, KernelSetName)> = None;
-            for &set in &KernelSetName::ALL {
-                for op in Gradient::ALL {
-                    let errors: Vec<f64> = ["linear", "phi", "wave"]
-                        .iter()
-                        .filter_map(|f| {
-                            quoted(
-                                check,
-                                boundary,
-                                perturbation,
-                                set,
-                                Operator::Gradient(op),
-                                f,
-                                Region::BoundaryLayer,
-                            )
-                        })
-                        .filter(|r| r.case.is_valid())
-                        .map(|r| r.errors.l2)
-                        .collect();
-                    if errors.is_empty() {
-                        continue;
-                    }
-                    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
-                    if best.is_none_or(|b| mean < b.0) {
-                        best = Some((mean, op, set));
-                    }
-                }
-            }
+            let best = best_gradient(check, (QUOTED_H_OVER_DX, boundary, perturbation));
             if let Some((mean, op, set)) = best {
                 parts.push(format!(
                     "perturbation {perturbation}: {} / {set} ({mean:.2e})",
@@ -802,13 +791,86 @@ fn best_operator_rows(check: &DivergenceCheck) -> Vec<SummaryRow> {
         }
         rows.push(SummaryRow::new(
             CHECK,
-            format!("most accurate gradient near {}", match boundary { Boundary::Walls => "walls", _ => "a free surface" }),
+            format!("most accurate gradient near {}", match boundary { Boundary::Walls(_) => "walls", _ => "a free surface" }),
             parts.join("; "),
             format!("lowest boundary-layer relative L2, mean over the linear, phi and wave fields, 2D, N = {}, h/dx = 2, valid configurations", quoted_n(check)),
             Verdict::Finding,
         ));
     }
     rows
+}
+
+/// The gradient (operator and kernel set) with the lowest boundary-layer error at
+/// `(h/dx, boundary, perturbation)`, 2D at the quoted N, summation density: the mean of the
+/// L2 errors over the linear, phi and wave fields, valid configurations only.
+fn best_gradient(
+    check: &DivergenceCheck,
+    at: (f64, Boundary, f64),
+) -> Option<(f64, Gradient, KernelSetName)> {
+    let mut best: Option<(f64, Gradient, KernelSetName)> = None;
+    for &set in &KernelSetName::ALL {
+        for op in Gradient::ALL {
+            let errors: Vec<f64> = ["linear", "phi", "wave"]
+                .iter()
+                .filter_map(|f| {
+                    let operator = Operator::Gradient(op);
+                    quoted_at(check, at, set, operator, f, Region::BoundaryLayer)
+                })
+                .filter(|r| r.case.is_valid())
+                .map(|r| r.errors.l2)
+                .collect();
+            if errors.is_empty() {
+                continue;
+            }
+            let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+            if best.is_none_or(|b| mean < b.0) {
+                best = Some((mean, op, set));
+            }
+        }
+    }
+    best
+}
+
+/// The most accurate gradient near walls with each wall treatment ([`best_gradient`]), at
+/// every h/dx and perturbation of the check.
+fn wall_treatment_row(check: &DivergenceCheck) -> SummaryRow {
+    let mut settings: Vec<(f64, f64)> = check
+        .operators
+        .iter()
+        .map(|r| (r.case.layout.h_over_dx, r.case.layout.perturbation))
+        .collect();
+    settings.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    settings.dedup();
+    let parts: Vec<String> = settings
+        .into_iter()
+        .map(|(h_over_dx, perturbation)| {
+            let each: Vec<String> = WallTreatment::ALL
+                .iter()
+                .map(|&walls| {
+                    let best =
+                        best_gradient(check, (h_over_dx, Boundary::Walls(walls), perturbation));
+                    best.map_or(format!("{walls} -"), |(mean, op, set)| {
+                        format!("{walls} {mean:.3} ({} / {set})", op.as_str())
+                    })
+                })
+                .collect();
+            format!(
+                "h/dx {h_over_dx} perturbation {perturbation}: {}",
+                each.join(" against ")
+            )
+        })
+        .collect();
+    SummaryRow::new(
+        CHECK,
+        "wall treatment: the most accurate gradient near walls, adami against adami-mls".into(),
+        parts.join("; "),
+        format!(
+            "lowest boundary-layer relative L2 (best operator and kernel set), mean over the \
+             linear, phi and wave fields, 2D, N = {}, summation density, valid configurations",
+            quoted_n(check)
+        ),
+        Verdict::Finding,
+    )
 }
 
 fn max_perturbation(check: &DivergenceCheck) -> f64 {
@@ -828,7 +890,7 @@ fn projection_summary(check: &DivergenceCheck) -> Vec<SummaryRow> {
         .filter(|p| p.case.dim == 2)
         .map(|p| p.case.layout.n)
         .max();
-    Boundary::ALL
+    PROJECTED
         .iter()
         .map(|&boundary| {
             let mut chosen: Vec<&ProjectionResult> = check

@@ -1,8 +1,9 @@
 //! The configurations every dynamics study runs: kernel set x symmetric pressure form x
-//! equation of state, and the scenes they share.
+//! equation of state (with Adami's walls), the first-order walls' configurations beside
+//! them, and the scenes they share.
 
 use serde::Serialize;
-use sph_core::{Eos, Params, PressureForm, Scene};
+use sph_core::{Eos, Params, PressureForm, Scene, WallTreatment};
 use sph_kernels::KernelSetName;
 
 /// The three symmetric pressure forms (the non-conservative control is left out: the
@@ -31,6 +32,8 @@ pub struct Configuration {
     pub form: PressureForm,
     /// The equation of state.
     pub eos: Eos,
+    /// How the walls take their pressure.
+    pub walls: WallTreatment,
 }
 
 impl Configuration {
@@ -46,6 +49,7 @@ impl Configuration {
             kernel_set: params.kernel_set,
             form: params.pressure_form,
             eos: params.eos,
+            walls: params.walls,
         }
     }
 
@@ -64,6 +68,7 @@ impl Configuration {
                         kernel_set,
                         form,
                         eos,
+                        walls: WallTreatment::Adami,
                     });
                 }
             }
@@ -71,11 +76,33 @@ impl Configuration {
         all
     }
 
+    /// Every kernel set with the example's form and equation of state and the first-order
+    /// walls (`adami-mls`): the wall treatment's runs beside their Adami counterparts.
+    pub fn first_order_walls() -> Vec<Self> {
+        let example = Self::example();
+        KernelSetName::ALL
+            .map(|kernel_set| Self {
+                kernel_set,
+                walls: WallTreatment::AdamiMls,
+                ..example
+            })
+            .to_vec()
+    }
+
+    /// The same configuration with Adami's walls.
+    pub fn with_adami_walls(&self) -> Self {
+        Self {
+            walls: WallTreatment::Adami,
+            ..*self
+        }
+    }
+
     /// Sets this configuration in `params`.
     pub fn apply(&self, params: &mut Params) {
         params.kernel_set = self.kernel_set;
         params.pressure_form = self.form;
         params.eos = self.eos;
+        params.walls = self.walls;
     }
 
     /// The kernel set's name, as in scene files.
@@ -93,14 +120,18 @@ impl Configuration {
         eos_name(self.eos)
     }
 
-    /// `kernel set / form / eos`, for labels.
+    /// `kernel set / form / eos`, and `/ walls` for walls other than Adami's, for labels.
     pub fn label(&self) -> String {
-        format!(
+        let label = format!(
             "{} / {} / {}",
             self.kernel_set_name(),
             self.form_name(),
             self.eos_name()
-        )
+        );
+        match self.walls {
+            WallTreatment::Adami => label,
+            walls => format!("{label} / {walls}"),
+        }
     }
 }
 

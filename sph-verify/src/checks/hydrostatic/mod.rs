@@ -104,7 +104,8 @@ use sph_core::lattice::gradient_moment;
 use sph_core::relaxation::damp;
 use sph_core::{
     DensityDiffusion, DensityFormulation, Eos, Geometry, InitialDensity, Integrator, Kind, Mass,
-    MassRule, Params, Particles, PressureForm, Scene, Solver, TimeStep, Viscosity, lattice_mass,
+    MassRule, Params, Particles, PressureForm, Scene, Solver, TimeStep, Viscosity, WallTreatment,
+    lattice_mass,
 };
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
@@ -266,6 +267,8 @@ pub struct ColumnCase {
     pub kernel_set: KernelSetName,
     /// H / dx, particles across the height.
     pub resolution: usize,
+    /// How the walls take their pressure.
+    pub walls: WallTreatment,
 }
 
 impl ColumnCase {
@@ -319,6 +322,7 @@ impl ColumnCase {
                 integrator: Integrator::SymplecticEuler,
                 density: self.density,
                 density_diffusion: continuity.then_some(CONTINUITY_DIFFUSION),
+                walls: self.walls,
                 ..Params::default()
             },
             limits: Default::default(),
@@ -493,17 +497,22 @@ pub struct HydrostaticCheckConfig {
     pub resolutions_3d: Vec<usize>,
     /// The density formulations, each run at every resolution.
     pub densities: Vec<DensityFormulation>,
+    /// Wall treatments besides Adami's, each run in 2D with form A, every kernel set and
+    /// density, at the 2D resolutions up to H/dx = 40 ([`HydrostaticCheckConfig::wall_cases`]).
+    pub wall_treatments: Vec<WallTreatment>,
     /// The physical column.
     pub column: Column,
 }
 
 impl HydrostaticCheckConfig {
-    /// Full: 2D at H/dx = 20, 40, 80 and 3D at 16. [`Size::Quick`]: 2D at 20 and 3D at 10.
-    /// Both density formulations at each.
+    /// Full: 2D at H/dx = 20, 40, 80 and 3D at 16, and the first-order walls. [`Size::Quick`]:
+    /// 2D at 20 and 3D at 10, Adami's walls only. Both density formulations at each.
     pub fn new(size: Size) -> Self {
-        let (resolutions_2d, resolutions_3d) = match size {
-            Size::Quick => (vec![20], vec![10]),
-            Size::Default | Size::Full => (vec![20, 40, 80], vec![16]),
+        let (resolutions_2d, resolutions_3d, wall_treatments) = match size {
+            Size::Quick => (vec![20], vec![10], vec![]),
+            Size::Default | Size::Full => {
+                (vec![20, 40, 80], vec![16], vec![WallTreatment::AdamiMls])
+            }
         };
         Self {
             resolutions_2d,
@@ -513,10 +522,36 @@ impl HydrostaticCheckConfig {
                 DensityFormulation::Continuity,
             ],
             column: Column::water(),
+            wall_treatments,
         }
     }
 
-    /// Every configuration: density x dimension x resolution x kernel set x form.
+    /// The runs of the other wall treatments: treatment x density x 2D resolution (up to
+    /// H/dx = 40: the finest, 80, costs as much as the rest, and at 20 and 40 the treatments
+    /// already agree to a few per cent) x kernel set, form A.
+    pub fn wall_cases(&self) -> Vec<ColumnCase> {
+        let mut cases = Vec::new();
+        for &walls in &self.wall_treatments {
+            for &density in &self.densities {
+                for &resolution in self.resolutions_2d.iter().filter(|&&r| r <= 40) {
+                    for kernel_set in KernelSetName::ALL {
+                        cases.push(ColumnCase {
+                            dim: 2,
+                            density,
+                            form: PressureForm::DensityWeighted,
+                            kernel_set,
+                            resolution,
+                            walls,
+                        });
+                    }
+                }
+            }
+        }
+        cases
+    }
+
+    /// Every configuration with Adami's walls: density x dimension x resolution x kernel set
+    /// x form.
     pub fn cases(&self) -> Vec<ColumnCase> {
         let dims = [(2, &self.resolutions_2d), (3, &self.resolutions_3d)];
         let mut cases = Vec::new();
@@ -531,6 +566,7 @@ impl HydrostaticCheckConfig {
                                 form,
                                 kernel_set,
                                 resolution,
+                                walls: WallTreatment::Adami,
                             });
                         }
                     }
@@ -548,13 +584,20 @@ pub struct HydrostaticCheck {
     pub column: Column,
     /// One run per configuration, in [`HydrostaticCheckConfig::cases`] order.
     pub runs: Vec<ColumnRun>,
+    /// The other wall treatments' runs, in [`HydrostaticCheckConfig::wall_cases`] order.
+    pub wall_runs: Vec<ColumnRun>,
 }
 
 /// Runs every configuration (in parallel, the most expensive first so that no large run is
 /// left alone at the end; each run is deterministic) and returns them in
-/// [`HydrostaticCheckConfig::cases`] order.
+/// [`HydrostaticCheckConfig::cases`] order, then the other wall treatments'.
 pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticCheck {
-    let cases = config.cases();
+    let adami = config.cases().len();
+    let cases: Vec<ColumnCase> = config
+        .cases()
+        .into_iter()
+        .chain(config.wall_cases())
+        .collect();
     let column = config.column;
     progress.set_length(cases.iter().map(|c| c.estimated_steps(&column)).sum());
     let cost =
@@ -566,9 +609,12 @@ pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticC
         .map(|&i| (i, run_case(&cases[i], &column, &column, progress)))
         .collect();
     runs.sort_by_key(|(i, _)| *i);
+    let mut runs: Vec<ColumnRun> = runs.into_iter().map(|(_, run)| run).collect();
+    let wall_runs = runs.split_off(adami);
     HydrostaticCheck {
         column,
-        runs: runs.into_iter().map(|(_, run)| run).collect(),
+        runs,
+        wall_runs,
     }
 }
 
@@ -974,14 +1020,14 @@ impl HydrostaticCheck {
     /// The runs with one density formulation, in the same order (the check as it would have
     /// been with that formulation alone).
     pub fn with_density(&self, density: DensityFormulation) -> HydrostaticCheck {
+        let only = |runs: &[ColumnRun]| {
+            let runs = runs.iter().filter(|r| r.case.density == density);
+            runs.cloned().collect()
+        };
         HydrostaticCheck {
             column: self.column,
-            runs: self
-                .runs
-                .iter()
-                .filter(|r| r.case.density == density)
-                .cloned()
-                .collect(),
+            runs: only(&self.runs),
+            wall_runs: only(&self.wall_runs),
         }
     }
 

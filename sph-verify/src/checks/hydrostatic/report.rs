@@ -60,6 +60,7 @@ struct RunRow {
     density: &'static str,
     form: &'static str,
     kernel_set: KernelSetName,
+    walls: &'static str,
     h_over_dx: f64,
     resolution: usize,
     fluid_particles: usize,
@@ -94,6 +95,7 @@ impl RunRow {
             density: density_name(run.case.density),
             form: run.case.form.as_str(),
             kernel_set: run.case.kernel_set,
+            walls: run.case.walls.as_str(),
             h_over_dx: H_OVER_DX,
             resolution: run.case.resolution,
             fluid_particles: run.fluid_particles,
@@ -151,8 +153,9 @@ struct OrderRow {
     order: f64,
 }
 
-/// Writes `hydrostatic.csv`, `hydrostatic_profile.csv`, `hydrostatic_order.csv`, the plots
-/// and the summary rows.
+/// Writes `hydrostatic.csv`, `hydrostatic_profile.csv`, `hydrostatic_order.csv`,
+/// `hydrostatic_walls.csv` (the other wall treatments' runs beside their Adami
+/// counterparts), the plots and the summary rows.
 pub fn write_hydrostatic_report(
     report: &Report,
     check: &HydrostaticCheck,
@@ -165,6 +168,13 @@ pub fn write_hydrostatic_report(
         )?,
         report.write_csv("hydrostatic_profile.csv", profile_rows(check))?,
         report.write_csv("hydrostatic_order.csv", order_rows(check))?,
+        report.write_csv(
+            "hydrostatic_walls.csv",
+            wall_pairs(check)
+                .into_iter()
+                .flat_map(|(adami, other)| [adami, other])
+                .map(|r| RunRow::new(r, column)),
+        )?,
     ];
     // One set of figures per density formulation: summation's under the names they had
     // before continuity density was added, continuity's with a suffix.
@@ -191,6 +201,12 @@ pub fn write_hydrostatic_report(
     }
     let mut rows = summary_rows(&check.with_density(DensityFormulation::Summation));
     rows.extend(continuity_rows(check));
+    rows.extend(
+        check
+            .densities()
+            .into_iter()
+            .filter_map(|d| wall_row(check, d)),
+    );
     files.push(report.update_summary(NAME, &rows)?);
     Ok(files)
 }
@@ -485,6 +501,67 @@ fn summary_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
         [PressureForm::DensityWeighted, PressureForm::PressureSum].map(|f| order_row(check, f)),
     );
     rows
+}
+
+/// Each run of another wall treatment with its Adami counterpart (the same case
+/// otherwise).
+fn wall_pairs(check: &HydrostaticCheck) -> Vec<(&ColumnRun, &ColumnRun)> {
+    check
+        .wall_runs
+        .iter()
+        .filter_map(|other| {
+            let adami = ColumnCase {
+                walls: sph_core::WallTreatment::Adami,
+                ..other.case
+            };
+            Some((check.runs.iter().find(|r| r.case == adami)?, other))
+        })
+        .collect()
+}
+
+/// The wall-region error of each other wall treatment against Adami's, 2D, form A, per
+/// kernel set and resolution, with `density`; which is lower is counted over the pairs in
+/// which both settled (the runs are deterministic: any difference is the treatment's).
+fn wall_row(check: &HydrostaticCheck, density: DensityFormulation) -> Option<SummaryRow> {
+    let pairs: Vec<_> = wall_pairs(check)
+        .into_iter()
+        .filter(|(a, _)| a.case.density == density)
+        .collect();
+    let treatment = pairs.first()?.1.case.walls;
+    let mut parts = Vec::new();
+    let mut ratios = Vec::new();
+    for (adami, other) in &pairs {
+        let case = &adami.case;
+        let error = |r: &ColumnRun| settled(r).map(|m| Region::Wall.error(&m));
+        let text = |e: Option<f64>| e.map_or("not settled".to_string(), |e| format!("{e:.3}"));
+        let (a, o) = (error(adami), error(other));
+        parts.push(format!(
+            "H/dx {} {}: {} -> {}",
+            case.resolution,
+            case.kernel_set,
+            text(a),
+            text(o)
+        ));
+        if let (Some(a), Some(o)) = (a, o) {
+            ratios.push(o / a);
+        }
+    }
+    Some(row(
+        format!(
+            "wall treatment, {} density: the pressure error {} (relative L2), adami -> \
+             {treatment}, 2D, form A",
+            density_name(density),
+            Region::Wall.description()
+        ),
+        format!(
+            "{}; {treatment} over adami, where both settled: {}",
+            parts.join(", "),
+            ratio_summary(&mut ratios)
+        ),
+        "the lower error is the better wall treatment at rest; deterministic runs, so \
+         any difference is the treatment's"
+            .into(),
+    ))
 }
 
 /// A finding of this check.

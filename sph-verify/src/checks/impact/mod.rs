@@ -6,14 +6,16 @@
 //! **Runs.** The shipped scene at dx = 10 and 5 mm, and one-factor-at-a-time variations of
 //! it at dx = 10 mm ([`Change`]): each other kernel set; the pressure-sum and mean-pressure
 //! forms; summation density with the clamped EOS (the example dam break's); each implicit
-//! solver; the sound speed at 35 and 50 m/s; Molteni–Colagrossi and no density diffusion;
-//! and [`ENSEMBLE`] runs of the shipped scene at dx = 10 mm with the fluid lattice jittered
+//! solver, with each wall treatment; the sound speed at 35 and 50 m/s; Molteni–Colagrossi and
+//! no density diffusion; the first-order wall treatment (`walls = "adami-mls"`); and
+//! [`ENSEMBLE`] runs of the shipped scene at dx = 10 mm with the fluid lattice jittered
 //! by 1e-3 dx (the flow after impact is chaotic, and the experiment was repeated about 100
 //! times: their spread is the run-to-run noise). Every run carries every sensor three times,
 //! once per [`ProbeReading`], sampled every step. `--quick`: the shipped scene at dx = 10 mm
-//! to T = 4 (10 mm is the coarsest spacing of which 1610, 600 and 300 mm are multiples). `--full` adds the shipped scene at dx = 2.5 mm. Left out: 3D (the tank is 150
-//! mm wide; a 3D run at dx = 10 mm has 27 times the particles of the 2D one and does not fit
-//! the report's budget), and the second wall treatment (not built yet).
+//! to T = 4 (10 mm is the coarsest spacing of which 1610, 600 and 300 mm are multiples).
+//! `--full` adds the shipped scene at dx = 2.5 mm. Left out: 3D (the tank is 150 mm wide; a
+//! 3D run at dx = 10 mm has 27 times the particles of the 2D one and does not fit the
+//! report's budget), and the combinations of two or more changes (one factor at a time).
 //!
 //! **Figures** ([`metrics`]), in the experiment's units, p / (rho0 g H) against
 //! T = t sqrt(g/H): the impact time (the first 1 ms mean above 0.1 at P1); the P1 peak, the
@@ -44,6 +46,7 @@ use sph_core::kernels::KernelSetName;
 use sph_core::probes::{Probe, ProbeReading};
 use sph_core::{
     DensityDiffusion, DensityFormulation, Eos, Kind, PressureForm, PressureSolver, Scene, Solver,
+    WallTreatment,
 };
 
 /// The check's subcommand and summary section.
@@ -94,8 +97,10 @@ pub enum Change {
     /// Summation density with the clamped linear EOS and no diffusion.
     Summation,
     /// An implicit solver at tolerance 1e-3 (summation density, clamped EOS: its pressure
-    /// comes from the solve).
-    Solver(PressureSolver),
+    /// comes from the solve), with a wall treatment.
+    Solver(PressureSolver, WallTreatment),
+    /// Another wall treatment.
+    Walls(WallTreatment),
     /// Another sound speed (m/s).
     SoundSpeed(f64),
     /// Another density diffusion (`None`: none).
@@ -112,7 +117,8 @@ impl Change {
             Change::KernelSet(_) => "kernel set",
             Change::Form(_) => "pressure form",
             Change::Summation => "density",
-            Change::Solver(_) => "solver",
+            Change::Solver(..) => "solver",
+            Change::Walls(_) => "wall treatment",
             Change::SoundSpeed(_) => "sound speed",
             Change::Diffusion(_) => "density diffusion",
         }
@@ -125,7 +131,9 @@ impl Change {
             Change::KernelSet(k) => k.as_str().into(),
             Change::Form(f) => f.as_str().into(),
             Change::Summation => "summation, clamped EOS".into(),
-            Change::Solver(s) => s.as_str().into(),
+            Change::Solver(s, WallTreatment::Adami) => s.as_str().into(),
+            Change::Solver(s, walls) => format!("{s}, {walls}"),
+            Change::Walls(w) => w.as_str().into(),
             Change::SoundSpeed(c) => format!("c = {c} m/s"),
             Change::Diffusion(None) => "no diffusion".into(),
             Change::Diffusion(Some(DensityDiffusion::MolteniColagrossi { .. })) => {
@@ -144,7 +152,8 @@ impl Change {
             Change::KernelSet(_) => params.kernel_set.as_str().into(),
             Change::Form(_) => params.pressure_form.as_str().into(),
             Change::Summation => "continuity, linear EOS".into(),
-            Change::Solver(_) => params.solver.as_str().into(),
+            Change::Solver(..) => params.solver.as_str().into(),
+            Change::Walls(_) => params.walls.as_str().into(),
             Change::SoundSpeed(_) => format!("c = {} m/s", params.sound_speed),
             Change::Diffusion(_) => Change::Diffusion(params.density_diffusion).label(),
         }
@@ -161,8 +170,9 @@ impl Change {
                 params.density_diffusion = None;
                 params.eos = Eos::LinearClamped;
             }
-            Change::Solver(s) => {
+            Change::Solver(s, walls) => {
                 params.solver = s;
+                params.walls = walls;
                 params.density = DensityFormulation::Summation;
                 params.density_diffusion = None;
                 params.eos = Eos::LinearClamped;
@@ -171,6 +181,7 @@ impl Change {
             }
             Change::SoundSpeed(c) => params.sound_speed = c,
             Change::Diffusion(d) => params.density_diffusion = d,
+            Change::Walls(w) => params.walls = w,
         }
     }
 }
@@ -245,8 +256,21 @@ impl ImpactConfig {
                 Change::Form(PressureForm::PressureSum),
                 Change::Form(PressureForm::MeanPressure),
                 Change::Summation,
-                Change::Solver(PressureSolver::Iisph),
-                Change::Solver(PressureSolver::Dfsph),
+            ])
+            .chain(
+                [PressureSolver::Iisph, PressureSolver::Dfsph]
+                    .into_iter()
+                    .flat_map(|solver| {
+                        WallTreatment::ALL.map(|walls| Change::Solver(solver, walls))
+                    }),
+            )
+            .chain(
+                WallTreatment::ALL
+                    .into_iter()
+                    .filter(|&w| w != shipped.params.walls)
+                    .map(Change::Walls),
+            )
+            .chain([
                 Change::SoundSpeed(35.0),
                 Change::SoundSpeed(50.0),
                 Change::Diffusion(Some(DensityDiffusion::MolteniColagrossi { delta: 0.1 })),

@@ -636,7 +636,7 @@ fn entry_label(check: &ImpactCheck, scored: &[Scored], run: &Run) -> String {
     let f = of(scored, run, ProbeReading::WallForce);
     let peak = f[0].figures.peak / reference::curve("P1").peak();
     let mut label = format!("{} (P1 peak {peak:.2} x", run.variant.change.label());
-    if let Change::Solver(_) = run.variant.change {
+    if let Change::Solver(..) = run.variant.change {
         let row = run_row(check, f[0]);
         label += &format!(", dt at the peak {:.2e} s", row.dt_at_peak);
     }

@@ -79,6 +79,7 @@ pub fn run(contender: &Contender, setting: ColumnSetting, progress: &Progress) -
         form: contender.form,
         kernel_set: example.kernel_set,
         resolution: setting.resolution,
+        walls: contender.walls,
     };
     let mut scene = case.scene(&column);
     scene.params.eos = example.eos;
@@ -98,6 +99,7 @@ pub fn estimated_steps(setting: ColumnSetting) -> u64 {
         form: sph_core::PressureForm::DensityWeighted,
         kernel_set: Configuration::example().kernel_set,
         resolution: setting.resolution,
+        walls: sph_core::WallTreatment::Adami,
     };
     case.estimated_steps(&Column::water())
 }

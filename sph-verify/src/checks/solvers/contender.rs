@@ -1,8 +1,8 @@
-//! The contenders: a pressure solver, its pairing and, for WCSPH, the sound speed, applied
-//! to a scene of the check.
+//! The contenders: a pressure solver, its pairing, its wall treatment and, for WCSPH, the
+//! sound speed, applied to a scene of the check.
 
 use serde::Serialize;
-use sph_core::{OnNonConvergence, PressureForm, PressureSolver, Scene, TimeStep};
+use sph_core::{OnNonConvergence, PressureForm, PressureSolver, Scene, TimeStep, WallTreatment};
 
 /// The notes' sound speed, "far below the real 1500 m/s (e.g. 1 m/s)" (m/s).
 pub const NOTES_SOUND_SPEED: f64 = 1.0;
@@ -39,17 +39,22 @@ pub struct Contender {
     pub form: PressureForm,
     /// The sound speed (WCSPH's stiffness; the implicit solvers' viscosity scale).
     pub sound_speed: SoundSpeed,
+    /// How the walls take their pressure.
+    pub walls: WallTreatment,
 }
 
 impl Contender {
     /// WCSPH at the scene's, the low and the notes' sound speed (form A), then IISPH and
-    /// DFSPH each with form A (the papers' pairing) and with the pressure-sum pairing.
+    /// DFSPH each with form A (the papers' pairing) and with the pressure-sum pairing, all
+    /// with Adami's walls; then WCSPH at the scene's sound speed, IISPH and DFSPH (form A)
+    /// with the first-order walls.
     pub fn all() -> Vec<Self> {
         let wcsph =
             [SoundSpeed::Scene, SoundSpeed::Low, SoundSpeed::Notes].map(|sound_speed| Self {
                 solver: PressureSolver::Wcsph,
                 form: PressureForm::DensityWeighted,
                 sound_speed,
+                walls: WallTreatment::Adami,
             });
         let implicit = [PressureSolver::Iisph, PressureSolver::Dfsph]
             .into_iter()
@@ -58,14 +63,27 @@ impl Contender {
                     solver,
                     form,
                     sound_speed: SoundSpeed::Scene,
+                    walls: WallTreatment::Adami,
                 })
             });
-        wcsph.into_iter().chain(implicit).collect()
+        let first_order = PressureSolver::ALL.map(|solver| Self {
+            solver,
+            form: PressureForm::DensityWeighted,
+            sound_speed: SoundSpeed::Scene,
+            walls: WallTreatment::AdamiMls,
+        });
+        wcsph
+            .into_iter()
+            .chain(implicit)
+            .chain(first_order)
+            .collect()
     }
 
     /// WCSPH at the scene's sound speed: the baseline the others are compared with.
     pub fn is_baseline(&self) -> bool {
-        self.solver == PressureSolver::Wcsph && self.sound_speed == SoundSpeed::Scene
+        self.solver == PressureSolver::Wcsph
+            && self.sound_speed == SoundSpeed::Scene
+            && self.walls == WallTreatment::Adami
     }
 
     /// The sound speed this contender gives a scene whose fluid is `height` high (m/s).
@@ -86,6 +104,7 @@ impl Contender {
         scene.params.sound_speed = self.sound_speed_in(scene, height);
         scene.params.solver = self.solver;
         scene.params.pressure_form = self.form;
+        scene.params.walls = self.walls;
         if self.solver.is_implicit() {
             scene.params.time_step = TimeStep::Adaptive {
                 max_dt: IMPLICIT_MAX_DT,
@@ -96,13 +115,18 @@ impl Contender {
         }
     }
 
-    /// A label for tables and plots, e.g. "WCSPH c = 40 m/s", "DFSPH pressure-sum".
+    /// A label for tables and plots, e.g. "WCSPH c = 40 m/s", "DFSPH pressure-sum",
+    /// "IISPH, adami-mls walls".
     pub fn label(&self, sound_speed: f64) -> String {
         let solver = self.solver.as_str().to_uppercase();
-        match (self.solver.is_implicit(), self.form) {
+        let label = match (self.solver.is_implicit(), self.form) {
             (false, _) => format!("{solver} c = {} m/s", (sound_speed * 10.0).round() / 10.0),
             (true, PressureForm::DensityWeighted) => solver,
             (true, form) => format!("{solver} {}", form.as_str()),
+        };
+        match self.walls {
+            WallTreatment::Adami => label,
+            walls => format!("{label}, {walls} walls"),
         }
     }
 }

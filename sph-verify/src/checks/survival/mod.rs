@@ -247,6 +247,7 @@ impl LitreColumn {
             form: PressureForm::DensityWeighted,
             kernel_set,
             resolution: self.resolution,
+            walls: sph_core::WallTreatment::Adami,
         };
         let mut scene = case.scene(&self.physical(sound_speed));
         debug_assert_eq!(scene.params.h, H_OVER_DX * scene.spacing);

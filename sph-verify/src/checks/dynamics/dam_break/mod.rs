@@ -7,7 +7,10 @@
 //! - every configuration ([`Configuration::all`]: kernel set x symmetric form x equation of
 //!   state) at one resolution (a/dx = 40);
 //! - the example configuration in 3D (the column and the tank a deep), at a coarse
-//!   resolution.
+//!   resolution;
+//! - each kernel set with the example's form and equation of state and the first-order
+//!   walls ([`Configuration::first_order_walls`]) at the sweep's resolution, beside their
+//!   Adami counterparts in the sweep.
 //!
 //! Every [`SAMPLE_INTERVAL`] a run records the surge front and the residual column height at
 //! the back wall (defined in [`surface`] so that lone spray does not count), in the usual
@@ -67,6 +70,9 @@ pub struct DamBreakConfig {
     pub configurations: Vec<Configuration>,
     /// The resolution of the sweep over configurations.
     pub sweep_resolution: usize,
+    /// The first-order walls' configurations, run at the sweep's resolution beside their
+    /// Adami counterparts in the sweep ([`Configuration::first_order_walls`]).
+    pub wall_configurations: Vec<Configuration>,
     /// The resolution of the 3D run (none: no 3D run).
     pub resolution_3d: Option<usize>,
     /// The example's 2D runs up to this resolution run to [`HEIGHT_END`], the others to
@@ -92,6 +98,7 @@ impl DamBreakConfig {
                 resolutions: vec![20, 40, 80],
                 configurations: Configuration::all(),
                 sweep_resolution: 40,
+                wall_configurations: Configuration::first_order_walls(),
                 resolution_3d: Some(10),
                 long_resolution: 40,
                 animation_resolution: 40,
@@ -108,6 +115,7 @@ impl DamBreakConfig {
                     })
                     .collect(),
                 sweep_resolution: 10,
+                wall_configurations: Vec::new(),
                 resolution_3d: Some(6),
                 long_resolution: 20,
                 animation_resolution: 20,
@@ -144,6 +152,13 @@ impl DamBreakConfig {
                 long: false,
             });
         cases.extend(swept);
+        cases.extend(self.wall_configurations.iter().map(|&configuration| Case {
+            study: Study::Walls,
+            configuration,
+            dim: 2,
+            a_over_dx: self.sweep_resolution,
+            long: false,
+        }));
         cases.extend(self.resolution_3d.map(|a_over_dx| Case {
             study: Study::ThreeD,
             configuration: example,
@@ -167,6 +182,9 @@ pub enum Study {
     /// The example configuration in 3D.
     #[serde(rename = "3d")]
     ThreeD,
+    /// The first-order walls at the sweep's resolution.
+    #[serde(rename = "walls")]
+    Walls,
 }
 
 /// One run's setting.
@@ -185,9 +203,10 @@ pub struct Case {
 }
 
 impl Case {
-    /// Whether the run samples its scene's probes: the example's runs, not the sweep's.
+    /// Whether the run samples its scene's probes: the example's runs, not the sweep's or
+    /// the wall treatment's.
     pub fn samples_probes(&self) -> bool {
-        self.study != Study::Configurations
+        matches!(self.study, Study::Resolution | Study::ThreeD)
     }
 
     /// Its scene, to its end time.

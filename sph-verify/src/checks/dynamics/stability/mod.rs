@@ -44,7 +44,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::geometry::Column;
 use sph_core::glam::DVec2;
-use sph_core::{Eos, Geometry, Integrator, Kind, Params, Particles, Scene, Solver, TimeStep};
+use sph_core::{
+    Eos, Geometry, Integrator, Kind, Params, Particles, Scene, Solver, TimeStep, WallTreatment,
+};
 
 /// The study's section of the summary.
 pub const SECTION: &str = "dynamics-stability";
@@ -545,6 +547,9 @@ pub struct StabilityConfig {
     pub scenes: Vec<StabilityScene>,
     /// The configurations.
     pub configurations: Vec<Configuration>,
+    /// The first-order walls' configurations, searched beside their Adami counterparts
+    /// ([`Configuration::first_order_walls`]).
+    pub wall_configurations: Vec<Configuration>,
     /// The integrators.
     pub integrators: Vec<Integrator>,
     /// The limit study's example dam breaks.
@@ -552,19 +557,23 @@ pub struct StabilityConfig {
 }
 
 impl StabilityConfig {
-    /// Default: both scenes, all 36 configurations, both integrators (144 searches), and the
-    /// limit study's example dam breaks at a/dx = 10, 20 and 40. Quick: the linear-clamped
-    /// law only (12 configurations, 48 searches; the other laws' searches are short, most
-    /// fail within a few steps, but the clamped ones carry the comparison of the kernel sets)
-    /// and the example dam breaks at a/dx = 10.
+    /// Default: both scenes, all 36 configurations and the 4 of the first-order walls, both
+    /// integrators (160 searches), and the limit study's example dam breaks at a/dx = 10, 20
+    /// and 40. Quick: the linear-clamped law only (12 configurations, 48 searches; the other
+    /// laws' searches are short, most fail within a few steps, but the clamped ones carry the
+    /// comparison of the kernel sets), Adami's walls only, and the example dam breaks at
+    /// a/dx = 10.
     pub fn new(size: Size) -> Self {
-        let configurations = match size {
-            Size::Default | Size::Full => Configuration::all(),
-            Size::Quick => Configuration::with_eoses(&[Eos::LinearClamped]),
+        let (configurations, wall_configurations) = match size {
+            Size::Default | Size::Full => {
+                (Configuration::all(), Configuration::first_order_walls())
+            }
+            Size::Quick => (Configuration::with_eoses(&[Eos::LinearClamped]), Vec::new()),
         };
         Self {
             scenes: StabilityScene::ALL.to_vec(),
             configurations,
+            wall_configurations,
             integrators: Integrator::ALL.to_vec(),
             blow_up: BlowUpConfig::new(size),
         }
@@ -575,8 +584,10 @@ impl StabilityConfig {
 /// integrators.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StabilityCheck {
-    /// The searches.
+    /// The searches with Adami's walls.
     pub searches: Vec<Search>,
+    /// The searches of [`StabilityConfig::wall_configurations`], in the same order.
+    pub wall_searches: Vec<Search>,
     /// The engine's blow-up limits against the runs.
     pub blow_up: BlowUpStudy,
 }
@@ -587,7 +598,11 @@ pub struct StabilityCheck {
 pub fn run(config: &StabilityConfig, progress: &Progress) -> StabilityCheck {
     let mut jobs = Vec::new();
     for &scene in &config.scenes {
-        for configuration in &config.configurations {
+        for configuration in config
+            .configurations
+            .iter()
+            .chain(&config.wall_configurations)
+        {
             for &integrator in &config.integrators {
                 jobs.push((scene, *configuration, integrator));
             }
@@ -607,6 +622,9 @@ pub fn run(config: &StabilityConfig, progress: &Progress) -> StabilityCheck {
         },
         || blow_up::run_examples(&config.blow_up, progress),
     );
+    let (searches, wall_searches): (Vec<Search>, Vec<Search>) = searches
+        .into_iter()
+        .partition(|s| s.configuration.walls == WallTreatment::Adami);
     let unstable = searches.iter().filter(|s| s.bracket.unstable.is_some());
     progress.set_length((jobs.len() + examples.len() + unstable.count()) as u64);
     let unstable_ends = blow_up::run_unstable_ends(&searches, progress);
@@ -614,5 +632,9 @@ pub fn run(config: &StabilityConfig, progress: &Progress) -> StabilityCheck {
         examples,
         unstable_ends,
     };
-    StabilityCheck { searches, blow_up }
+    StabilityCheck {
+        searches,
+        wall_searches,
+        blow_up,
+    }
 }

@@ -29,7 +29,14 @@ pub fn write_stability_report(
             .chain(&check.blow_up.unstable_ends)
     };
     let mut files = vec![
-        report.write_csv("stability.csv", check.searches.iter().map(search_row))?,
+        report.write_csv(
+            "stability.csv",
+            check
+                .searches
+                .iter()
+                .chain(&check.wall_searches)
+                .map(search_row),
+        )?,
         report.write_csv("stability_trials.csv", trial_rows(check))?,
         report.write_csv("stability_limits.csv", limit_runs().map(limit_row))?,
         report.write_csv("stability_limits_series.csv", series_rows(check))?,
@@ -58,6 +65,7 @@ struct SearchRow {
     kernel_set: &'static str,
     form: &'static str,
     eos: &'static str,
+    walls: &'static str,
     integrator: &'static str,
     end_time: f64,
     h_over_c: f64,
@@ -91,6 +99,7 @@ fn search_row(search: &Search) -> SearchRow {
         kernel_set: search.configuration.kernel_set_name(),
         form: search.configuration.form_name(),
         eos: search.configuration.eos_name(),
+        walls: search.configuration.walls.as_str(),
         integrator: search.integrator.as_str(),
         end_time,
         h_over_c: search.acoustic_step,
@@ -438,8 +447,46 @@ fn summary_rows(check: &StabilityCheck) -> Vec<SummaryRow> {
     rows.push(claim_row(check));
     rows.push(eos_row(check));
     rows.push(monotone_row(check));
+    rows.extend(wall_row(check));
     rows.extend(limit_rows(check));
     rows
+}
+
+/// The largest stable step of each first-order-walls search against its Adami counterpart
+/// (the same scene, integrator and configuration otherwise).
+fn wall_row(check: &StabilityCheck) -> Option<SummaryRow> {
+    let treatment = check.wall_searches.first()?.configuration.walls;
+    let parts: Vec<String> = check
+        .wall_searches
+        .iter()
+        .filter_map(|other| {
+            let adami = check.searches.iter().find(|s| {
+                s.scene == other.scene
+                    && s.integrator == other.integrator
+                    && s.configuration == other.configuration.with_adami_walls()
+            })?;
+            Some(format!(
+                "{} {} {}: {:.2} -> {:.2}",
+                other.scene.as_str(),
+                other.integrator.as_str(),
+                other.configuration.kernel_set_name(),
+                adami.stable_over_acoustic(),
+                other.stable_over_acoustic()
+            ))
+        })
+        .collect();
+    let example = check.wall_searches[0].configuration;
+    Some(SummaryRow::new(
+        SECTION,
+        format!(
+            "wall treatment: largest stable fixed dt / (h/c), adami -> {treatment}, {} / {}",
+            example.form_name(),
+            example.eos_name()
+        ),
+        parts.join("; "),
+        format!("{}; the same search for both treatments", criterion_text()),
+        Verdict::Finding,
+    ))
 }
 
 /// Per kernel set, over the searches of one scene and integrator: median (range) of the
