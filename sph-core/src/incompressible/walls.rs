@@ -215,7 +215,7 @@ impl WallPressures {
 #[cfg(test)]
 mod tests {
     use crate::lattice::{gradient_moment, lattice_sum};
-    use crate::{Kind, PressureSolver, Scene, Solver};
+    use crate::{Kind, PressureSolver, Scene, Solver, WallTreatment};
     use glam::DVec2;
     use sph_kernels::{CubicSpline, Kernel};
 
@@ -232,7 +232,7 @@ mod tests {
     /// viscosity alpha = 0.05, symplectic Euler at an adaptive step of at most 2 ms, the
     /// default tolerance 1e-3 with up to 1000 iterations (the first solve that builds the
     /// hydrostatic pressure needs more than 100).
-    fn column(solver: PressureSolver) -> Scene {
+    fn column(solver: PressureSolver, walls: WallTreatment) -> Scene {
         Scene::from_toml_str(&format!(
             r#"
             dim = 2
@@ -245,6 +245,7 @@ mod tests {
             height = {HEIGHT}
             [params]
             solver = "{solver}"
+            walls = "{walls}"
             h = {H}
             rho0 = 1000.0
             sound_speed = 20.0
@@ -264,8 +265,8 @@ mod tests {
     /// the side walls, over `rho0 g H`, time-averaged over every step from [`SETTLED`] to the
     /// end; with `silent` walls, the wall term the solvers had before (walls without
     /// pressure of their own).
-    fn floor_errors(solver: PressureSolver, silent: bool) -> [f64; 2] {
-        let scene = column(solver);
+    fn floor_errors(solver: PressureSolver, walls: WallTreatment, silent: bool) -> [f64; 2] {
+        let scene = column(solver, walls);
         let params = scene.run_params();
         let mut particles = scene.build::<DVec2>().unwrap();
         let mut stepper = Solver::<DVec2>::new(&params).unwrap();
@@ -305,7 +306,7 @@ mod tests {
     }
 
     /// The walls hold the column at its hydrostatic pressure: in a 2D column at rest, both
-    /// solvers, the floor's wall layer and the first fluid layer have `rho0 g (H - y)`
+    /// solvers with either wall treatment, the floor's wall layer and the first fluid layer have `rho0 g (H - y)`
     /// within `|1 - S/mu| + dx/H + eta` of `rho0 g H` (5.3 %), from three sources:
     /// - the lattice: on a lattice of volumes `dx^D/S` (lattice mass, S the density
     ///   kernel's lattice sum) the pressure acceleration of a linear pressure is `mu/S` of
@@ -318,7 +319,8 @@ mod tests {
     /// - the tolerance: a mean compression of at most eta = 1e-3 lowers the column by at
     ///   most `eta H`, and its pressure by `eta rho0 g H` (0.1 %).
     ///
-    /// Measured: IISPH +0.05 % (walls) and +1.0 % (fluid), DFSPH -2.3 % and -2.3 %.
+    /// Measured with Adami's walls: IISPH +0.05 % (walls) and +1.0 % (fluid), DFSPH -2.3 % and
+    /// -2.3 %; with the first-order walls IISPH -0.3 % and +0.5 %, DFSPH +1.8 % and +1.8 %.
     /// Control: with walls that carry no pressure of their own (the term the solvers had
     /// before, Akinci et al. 2012, factor 1) the wall layer is at 0, an error of
     /// `-(1 + dx/(2H))` = -102 %, and the first fluid layer carries the column at 1.7 times
@@ -329,14 +331,20 @@ mod tests {
         let lattice = 1.0 - lattice_sum(&k, DX) / gradient_moment(&k, DX);
         let bound = lattice.abs() + DX / HEIGHT + 1e-3;
         for solver in [PressureSolver::Iisph, PressureSolver::Dfsph] {
-            let [walls, fluid] = floor_errors(solver, false);
-            eprintln!("{solver}: walls {walls:+.4}, first layer {fluid:+.4}, bound {bound:.4}");
-            assert!(
-                walls.abs() < bound && fluid.abs() < bound,
-                "{solver}: the floor's walls are off rho0 g (H - y) by {walls:+.4} of rho0 g H, \
-                 the first fluid layer by {fluid:+.4}, beyond the bound {bound:.4}"
-            );
-            let [walls, fluid] = floor_errors(solver, true);
+            for treatment in WallTreatment::ALL {
+                let [walls, fluid] = floor_errors(solver, treatment, false);
+                eprintln!(
+                    "{solver} {treatment}: walls {walls:+.4}, first layer {fluid:+.4}, bound \
+                     {bound:.4}"
+                );
+                assert!(
+                    walls.abs() < bound && fluid.abs() < bound,
+                    "{solver} {treatment}: the floor's walls are off rho0 g (H - y) by \
+                     {walls:+.4} of rho0 g H, the first fluid layer by {fluid:+.4}, beyond \
+                     the bound {bound:.4}"
+                );
+            }
+            let [walls, fluid] = floor_errors(solver, WallTreatment::Adami, true);
             eprintln!("control, {solver}: walls {walls:+.4}, first layer {fluid:+.4}");
             assert!(
                 walls.abs() > 10.0 * bound && fluid.abs() > 10.0 * bound,
