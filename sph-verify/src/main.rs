@@ -29,7 +29,8 @@ struct Cli {
     /// Smaller sweeps, for a fast look (seconds instead of minutes).
     #[arg(long, global = true, conflicts_with = "full")]
     quick: bool,
-    /// Larger sweeps where a check has a longer study (impact: dx = 2.5 mm); minutes more.
+    /// Larger sweeps where a check has a longer study (impact: dx = 2.5 mm, every factor at
+    /// 5 mm, and 3D; about an hour on two cores).
     #[arg(long, global = true)]
     full: bool,
 }

@@ -109,3 +109,51 @@ fn the_experiment_itself_passes_impact_and_peak_and_doubled_it_fails() {
         "the rise is as early"
     );
 }
+
+/// The `--full` 3D variant is the experiment's tank: the column and the tank 150 mm deep on
+/// the 2D scene's lattice (so exactly `DEPTH / dx` times the 2D fluid particles), every
+/// sensor on the far wall's face at mid-depth, read by the wall force there; and it runs:
+/// the first steps at dx = 10 mm, every sensor dry (exactly 0) before the front arrives.
+#[test]
+fn the_3d_variant_is_the_experiments_tank_and_runs() {
+    use sph_core::Kind;
+    use sph_core::glam::{DVec2, DVec3};
+    use sph_verify::checks::impact::{DEPTH, run_one};
+    use sph_verify::progress::Progress;
+    let (spacing, end_time) = (0.01, 2e-4);
+    let flat = Variant {
+        spacing,
+        change: Change::Shipped,
+    };
+    let deep = Variant {
+        spacing,
+        change: Change::ThreeD,
+    };
+    let fluid = |kinds: &[Kind]| kinds.iter().filter(|&&k| k == Kind::Fluid).count();
+    let (flat_scene, deep_scene) = (flat.scene(end_time), deep.scene(end_time));
+    let flat_particles = flat_scene.build::<DVec2>().unwrap();
+    let deep_particles = deep_scene.build::<DVec3>().unwrap();
+    let layers = (DEPTH / spacing).round() as usize;
+    assert_eq!(
+        fluid(&deep_particles.kind),
+        layers * fluid(&flat_particles.kind),
+        "the 3D column is {layers} layers of the 2D one"
+    );
+    let tank = flat_scene.geometry.tank().unwrap()[0];
+    for (flat_probe, deep_probe) in flat_scene.probes.iter().zip(&deep_scene.probes) {
+        assert_eq!(flat_probe.position.len(), 2, "{}", flat_probe.name);
+        assert_eq!(
+            deep_probe.position,
+            [tank, flat_probe.position[1], DEPTH / 2.0]
+        );
+    }
+    let run = run_one(&deep, end_time, &Progress::hidden());
+    assert!(run.failure.is_none(), "{:?}", run.failure);
+    assert!(run.times.len() >= 2, "{} samples", run.times.len());
+    for (name, series) in run.probes.iter().zip(&run.pressures) {
+        assert!(
+            series.iter().all(|&p| p == 0.0),
+            "{name} reads {series:?} before impact"
+        );
+    }
+}

@@ -13,9 +13,11 @@
 //! times: their spread is the run-to-run noise). Every run carries every sensor three times,
 //! once per [`ProbeReading`], sampled every step. `--quick`: the shipped scene at dx = 10 mm
 //! to T = 4 (10 mm is the coarsest spacing of which 1610, 600 and 300 mm are multiples).
-//! `--full` adds the shipped scene at dx = 2.5 mm. Left out: 3D (the tank is 150 mm wide; a
-//! 3D run at dx = 10 mm has 27 times the particles of the 2D one and does not fit the
-//! report's budget), and the combinations of two or more changes (one factor at a time).
+//! `--full` (about an hour on two cores) adds the shipped scene at dx = 2.5 mm, every
+//! one-factor variation at dx = 5 mm too, and the shipped scene in 3D at dx = 10 mm (the
+//! tank's 150 mm width, the sensors on its middle plane; 27 times the particles of the 2D
+//! run, which is why the default size leaves it out). Left out: the combinations of two or
+//! more changes (one factor at a time).
 //!
 //! **Figures** ([`metrics`]), in the experiment's units, p / (rho0 g H) against
 //! T = t sqrt(g/H): the impact time (the first 1 ms mean above 0.1 at P1); the P1 peak, the
@@ -41,12 +43,12 @@ use crate::report::{Report, ReportError};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use sph_core::glam::DVec2;
+use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::KernelSetName;
 use sph_core::probes::{Probe, ProbeReading};
 use sph_core::{
     DensityDiffusion, DensityFormulation, Eos, Kind, PressureForm, PressureSolver, Scene, Solver,
-    WallTreatment,
+    Vector, WallTreatment,
 };
 
 /// The check's subcommand and summary section.
@@ -107,7 +109,13 @@ pub enum Change {
     Diffusion(Option<DensityDiffusion>),
     /// The fluid lattice jittered with this seed.
     Jitter(u64),
+    /// The scene in 3D: the column and the tank [`DEPTH`] deep, the sensors on the middle
+    /// plane.
+    ThreeD,
 }
+
+/// The experiment's tank width, the 3D scene's depth (m).
+pub const DEPTH: f64 = 0.15;
 
 impl Change {
     /// The factor it varies: the group of its verdict.
@@ -119,6 +127,7 @@ impl Change {
             Change::Summation => "density",
             Change::Solver(..) => "solver",
             Change::Walls(_) => "wall treatment",
+            Change::ThreeD => "dimension",
             Change::SoundSpeed(_) => "sound speed",
             Change::Diffusion(_) => "density diffusion",
         }
@@ -141,6 +150,7 @@ impl Change {
             }
             Change::Diffusion(Some(DensityDiffusion::Fourtakas { .. })) => "fourtakas".into(),
             Change::Jitter(seed) => format!("jitter {seed}"),
+            Change::ThreeD => "3D".into(),
         }
     }
 
@@ -154,6 +164,7 @@ impl Change {
             Change::Summation => "continuity, linear EOS".into(),
             Change::Solver(..) => params.solver.as_str().into(),
             Change::Walls(_) => params.walls.as_str().into(),
+            Change::ThreeD => format!("{}D", scene.dim),
             Change::SoundSpeed(_) => format!("c = {} m/s", params.sound_speed),
             Change::Diffusion(_) => Change::Diffusion(params.density_diffusion).label(),
         }
@@ -182,6 +193,14 @@ impl Change {
             Change::SoundSpeed(c) => params.sound_speed = c,
             Change::Diffusion(d) => params.density_diffusion = d,
             Change::Walls(w) => params.walls = w,
+            Change::ThreeD => {
+                scene.dim = 3;
+                let sph_core::Geometry::DamBreak(dam) = &mut scene.geometry else {
+                    unreachable!("the shipped scene is a dam break")
+                };
+                dam.fluid.push(DEPTH);
+                dam.tank.push(DEPTH);
+            }
         }
     }
 }
@@ -205,12 +224,12 @@ impl Variant {
         scene.params.h = 2.0 * self.spacing;
         self.change.apply(&mut scene);
         let face = scene.geometry.tank().expect("the scene has a tank")[0];
+        let at = |y: f64| [face, y, DEPTH / 2.0][..scene.dim].to_vec();
         scene.probes = SENSORS
             .iter()
             .flat_map(|&(name, y)| {
-                ProbeReading::ALL.map(|reading| {
-                    Probe::new(format!("{name}-{reading}"), [face, y]).read_by(reading)
-                })
+                ProbeReading::ALL
+                    .map(|reading| Probe::new(format!("{name}-{reading}"), at(y)).read_by(reading))
             })
             .collect();
         scene
@@ -277,7 +296,13 @@ impl ImpactConfig {
                 Change::Diffusion(None),
             ])
             .chain((1..=ENSEMBLE).map(Change::Jitter));
-        variants.extend(changes.map(|change| at(coarse, change)));
+        let changes: Vec<Change> = changes.collect();
+        variants.extend(changes.iter().map(|&change| at(coarse, change)));
+        if size == Size::Full {
+            let unjittered = changes.iter().filter(|c| !matches!(c, Change::Jitter(_)));
+            variants.extend(unjittered.map(|&change| at(0.005, change)));
+            variants.push(at(coarse, Change::ThreeD));
+        }
         Self {
             variants,
             end_time: t(7.0),
@@ -345,13 +370,22 @@ pub fn run(config: &ImpactConfig, progress: &Progress) -> ImpactCheck {
 /// Runs one variant to `end_time`, sampling its probes after every step.
 pub fn run_one(variant: &Variant, end_time: f64, progress: &Progress) -> Run {
     let scene = variant.scene(end_time);
-    let mut particles = scene.build::<DVec2>().expect("the variant's scene builds");
+    match scene.dim {
+        2 => run_scene::<DVec2>(variant, &scene, progress),
+        _ => run_scene::<DVec3>(variant, &scene, progress),
+    }
+}
+
+/// [`run_one`] in `V::DIM` dimensions, `scene` the variant's.
+fn run_scene<V: Vector>(variant: &Variant, scene: &Scene, progress: &Progress) -> Run {
+    let end_time = scene.end_time;
+    let mut particles = scene.build::<V>().expect("the variant's scene builds");
     if let Change::Jitter(seed) = variant.change {
         jitter(&mut particles, JITTER * scene.spacing, seed);
     }
     // The blow-up limits and the domain `simulate` uses.
     let params = scene.run_params();
-    let mut solver = Solver::<DVec2>::new(&params).expect("valid parameters");
+    let mut solver = Solver::<V>::new(&params).expect("valid parameters");
     if let Some(domain) = scene.domain() {
         solver = solver.with_domain(domain);
     }
@@ -394,14 +428,11 @@ pub fn run_one(variant: &Variant, end_time: f64, progress: &Progress) -> Run {
 }
 
 /// Moves every fluid particle by a uniform random offset in `[-amount, amount]` on each axis.
-fn jitter(particles: &mut sph_core::Particles<DVec2>, amount: f64, seed: u64) {
+fn jitter<V: Vector>(particles: &mut sph_core::Particles<V>, amount: f64, seed: u64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for i in 0..particles.len() {
         if particles.kind[i] == Kind::Fluid {
-            let offset = DVec2::new(
-                rng.random_range(-amount..=amount),
-                rng.random_range(-amount..=amount),
-            );
+            let offset = V::from_fn(|_| rng.random_range(-amount..=amount));
             particles.position[i] += offset;
         }
     }

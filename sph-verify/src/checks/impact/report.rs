@@ -592,24 +592,28 @@ fn readings_row(check: &ImpactCheck, scored: &[Scored], spread: f64) -> SummaryR
     )
 }
 
+/// One row per factor and spacing (the default size varies every factor at the ensemble's
+/// spacing; `--full` at 5 mm too): each variant against the shipped scene at its spacing.
+/// The ensemble's spread, measured at its own spacing, is the tie rule at every spacing.
 fn factor_rows(check: &ImpactCheck, scored: &[Scored], spread: f64) -> Vec<SummaryRow> {
-    let mut factors: Vec<&'static str> = Vec::new();
+    let mut groups: Vec<(f64, &'static str)> = Vec::new();
     for run in &check.runs {
-        let factor = run.variant.change.factor();
-        if factor != "ensemble" && !factors.contains(&factor) {
-            factors.push(factor);
+        let group = (run.variant.spacing, run.variant.change.factor());
+        if group.1 != "ensemble" && !groups.contains(&group) {
+            groups.push(group);
         }
     }
-    let coarse = ensemble(check).first().map(|r| r.variant.spacing);
-    let base = check
-        .runs
-        .iter()
-        .find(|r| r.variant.change == Change::Shipped && Some(r.variant.spacing) == coarse);
-    factors
+    groups
         .into_iter()
-        .map(|factor| {
+        .map(|(spacing, factor)| {
+            let base = check
+                .runs
+                .iter()
+                .find(|r| r.variant.change == Change::Shipped && r.variant.spacing == spacing);
             let mut entries = Vec::new();
-            let members = check.runs.iter().filter(|r| r.variant.change.factor() == factor);
+            let members = check.runs.iter().filter(|r| {
+                r.variant.change.factor() == factor && r.variant.spacing == spacing
+            });
             let mut shipped_label = String::new();
             for run in members {
                 shipped_label = run.variant.change.shipped_label(&check.scene);
@@ -622,7 +626,7 @@ fn factor_rows(check: &ImpactCheck, scored: &[Scored], spread: f64) -> Vec<Summa
                 ));
             }
             row(
-                format!("{factor} (dx = {} mm, wall force, one factor varied)", coarse.unwrap_or(0.0) * 1e3),
+                format!("{factor} (dx = {} mm, wall force, one factor varied)", spacing * 1e3),
                 ranking(&entries, spread),
                 "lowest mean history RMS over P1, P3, P4; a difference within the ensemble spread is a tie".into(),
                 Verdict::Finding,
