@@ -592,12 +592,9 @@ pub struct HydrostaticCheck {
 /// left alone at the end; each run is deterministic) and returns them in
 /// [`HydrostaticCheckConfig::cases`] order, then the other wall treatments'.
 pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticCheck {
-    let adami = config.cases().len();
-    let cases: Vec<ColumnCase> = config
-        .cases()
-        .into_iter()
-        .chain(config.wall_cases())
-        .collect();
+    let mut cases = config.cases();
+    let adami = cases.len();
+    cases.extend(config.wall_cases());
     let column = config.column;
     progress.set_length(cases.iter().map(|c| c.estimated_steps(&column)).sum());
     let cost =
