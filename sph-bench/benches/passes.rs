@@ -9,6 +9,7 @@ mod common;
 
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput, measurement::WallTime};
 use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, function_id, limit_pass, thread_pool};
+use sph_core::Space;
 use sph_core::forces::ForcePasses;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{KernelSet, KernelSetName, KernelSetVisitor};
@@ -24,7 +25,7 @@ struct Prepared<V> {
     passes: ForcePasses<V>,
 }
 
-impl<V: Vector> Prepared<V> {
+impl<V: Space> Prepared<V> {
     fn new(n: usize) -> Self {
         let scene = sph_bench::block_scene(V::DIM, n);
         let params = scene.params;
@@ -104,7 +105,7 @@ fn configure<'c>(c: &'c mut Criterion, name: &str) -> BenchmarkGroup<'c, WallTim
 }
 
 /// The list build and the limit pass at 1 and 2 threads, then every kernel set's passes.
-fn bench_size<V: Vector>(c: &mut Criterion, n: usize) {
+fn bench_size<V: Space>(c: &mut Criterion, n: usize) {
     let mut prepared = Prepared::<V>::new(n);
     let fluid = prepared.particles.fluid_count();
     let mut out = vec![0.0; prepared.particles.len()];

@@ -33,8 +33,9 @@ use sph_bench::solver_block::solver_block_scene;
 use sph_bench::step_window::{StepWindow, WindowRecord, write_record};
 use sph_bench::thread_pool;
 use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, THREADS, criterion_folder, function_id};
+use sph_core::PressureSolver;
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::{PressureSolver, Vector};
 use std::time::Duration;
 
 /// The group's name.
@@ -46,7 +47,7 @@ const SETTLE_STEPS: usize = 40;
 /// Steps in the window.
 const WINDOW_STEPS: usize = 20;
 
-fn bench_size<V: Vector>(group: &mut BenchmarkGroup<'_, WallTime>, n: usize, filter: &BenchFilter) {
+fn bench_size<V: Space>(group: &mut BenchmarkGroup<'_, WallTime>, n: usize, filter: &BenchFilter) {
     for solver in PressureSolver::ALL {
         // The block's n^D fluid particles (its documentation), known before it is built.
         let parameter = n.pow(V::DIM as u32).to_string();

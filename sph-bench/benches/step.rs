@@ -7,12 +7,13 @@ mod common;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, function_id, thread_pool};
+use sph_core::Solver;
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::KernelSetName;
-use sph_core::{Solver, Vector};
 use std::time::Duration;
 
-fn bench_size<V: Vector>(c: &mut Criterion, n: usize) {
+fn bench_size<V: Space>(c: &mut Criterion, n: usize) {
     let mut group = common::group(c, "step", Duration::from_secs(3));
     let runs = KernelSetName::ALL
         .map(|set| (set, 2))

@@ -17,8 +17,9 @@
 
 use crate::solve_tally::{SolveSummary, SolveTally};
 use serde::{Deserialize, Serialize};
+use sph_core::Space;
 use sph_core::io::{OutputError, ensure_folder, write_atomically};
-use sph_core::{Params, Particles, Solver, StepError, StepReport, Vector};
+use sph_core::{Params, Particles, Solver, StepError, StepReport};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -77,7 +78,7 @@ pub struct StepWindow<V> {
     stats: WindowStats,
 }
 
-impl<V: Vector> StepWindow<V> {
+impl<V: Space> StepWindow<V> {
     /// Steps `particles` `settle_steps` steps with `params`, keeps the state, and takes the
     /// `window_steps` steps of the window once to record their stats, on rayon's current pool.
     ///

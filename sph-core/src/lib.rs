@@ -61,6 +61,7 @@ mod pressure;
 pub mod probes;
 pub mod relaxation;
 mod scene;
+pub mod simulation;
 mod solver;
 pub mod survival;
 mod viscosity;
@@ -79,7 +80,10 @@ pub use params::{
 pub use particles::{Kind, Particles, PermuteScratch};
 pub use pressure::PressureForm;
 pub use scene::{InitialDensity, Limits, Mass, MassRule, Scene, SceneError, SceneEstimate};
-pub use solver::{BlowUpHint, BlowUpQuantity, Solver, StepError, StepReport, bytes_per_particle};
+pub use simulation::Simulation;
+pub use solver::{
+    BlowUpHint, BlowUpQuantity, Solver, Space, StepError, StepReport, bytes_per_particle,
+};
 pub use sph_kernels as kernels;
 pub use sph_kernels::Vector;
 pub use sph_kernels::glam;

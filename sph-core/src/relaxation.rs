@@ -20,7 +20,7 @@
 //! open side, the gate of the experiment, which is lifted when the run proper starts.
 //!
 //! ```
-//! use sph_core::{Scene, Solver, glam::DVec2};
+//! use sph_core::{Scene, Simulation};
 //! let scene = Scene::from_toml_str(r#"
 //!     dim = 2
 //!     spacing = 0.02
@@ -38,20 +38,17 @@
 //!     [relax]
 //!     time = 0.1
 //! "#)?;
-//! let mut particles = scene.build::<DVec2>()?;
-//! let params = scene.run_params();
-//! let mut solver = Solver::new(&params)?;
 //! let phase = scene.relaxation().expect("the scene has a [relax] table");
 //! let pi_c_over_h = std::f64::consts::PI * 20.0 / 0.4;
 //! assert!((phase.rate - pi_c_over_h).abs() < 1e-12 * pi_c_over_h); // pi c / H, to round-off
-//! let report = phase.run(&mut solver, &mut particles, |_, _| {})?;
+//! let mut simulation = Simulation::new(&scene)?;
+//! let report = simulation.relax()?.expect("the run relaxes first");
 //! assert!(report.time >= 0.1 && report.final_kinetic_energy < report.peak_kinetic_energy);
-//! assert_eq!(solver.time(), 0.0); // the run proper starts its clock at zero
+//! assert_eq!(simulation.time(), 0.0); // the run proper starts its clock at zero
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-use crate::{Geometry, Kind, Params, Particles, ReflectingBox, Scene, Solver, StepError};
-use crate::{StepReport, Vector};
+use crate::{Kind, Params, Particles, ReflectingBox, Vector};
 use serde::{Deserialize, Serialize};
 
 /// The default length of a relaxation, in acoustic crossing times `H / c` of the fluid's
@@ -72,20 +69,33 @@ pub struct Relaxation {
     pub damping: Option<f64>,
 }
 
-/// A relaxation resolved for its scene: how long, how fast, and with which parameters (the
-/// run's, plus a dam break's gate).
+/// A relaxation resolved for its scene ([`crate::Scene::relaxation`]): how long, how fast,
+/// and a dam break's gate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RelaxPhase {
     /// Length (s).
     pub time: f64,
     /// Damping rate gamma (1/s).
     pub rate: f64,
-    /// The parameters of the phase's steps.
-    pub params: Params,
+    /// The reflecting box that holds a dam break's block during the phase (restitution 0,
+    /// its face `x = fluid[0]` the experiment's gate): it replaces the run's own box while
+    /// the phase lasts.
+    pub gate: Option<ReflectingBox>,
+}
+
+impl RelaxPhase {
+    /// The parameters of the phase's steps: the run's `params`, with the gate (if any) in
+    /// place of their reflecting box.
+    pub fn params(&self, params: &Params) -> Params {
+        Params {
+            reflecting_box: self.gate.or(params.reflecting_box),
+            ..*params
+        }
+    }
 }
 
 /// What a relaxation did, for the run summary.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct RelaxReport {
     /// Steps taken.
     pub steps: u64,
@@ -98,21 +108,15 @@ pub struct RelaxReport {
 }
 
 impl Relaxation {
-    /// The acoustic crossing time `H / c` of `scene` (s).
-    fn crossing_time(scene: &Scene) -> f64 {
-        scene.geometry.fluid_height() / scene.params.sound_speed
+    /// The phase's length (s) for a fluid of acoustic crossing time `crossing` = `H / c`.
+    pub fn duration(&self, crossing: f64) -> f64 {
+        self.time.unwrap_or(DEFAULT_RELAX_CROSSINGS * crossing)
     }
 
-    /// The phase's length in `scene` (s).
-    pub fn duration(&self, scene: &Scene) -> f64 {
-        self.time
-            .unwrap_or(DEFAULT_RELAX_CROSSINGS * Self::crossing_time(scene))
-    }
-
-    /// The damping rate gamma in `scene` (1/s): `damping`, or `pi c / H`.
-    pub fn rate(&self, scene: &Scene) -> f64 {
-        self.damping
-            .unwrap_or(std::f64::consts::PI / Self::crossing_time(scene))
+    /// The damping rate gamma (1/s) for a fluid of acoustic crossing time `crossing`:
+    /// `damping`, or `pi c / H`.
+    pub fn rate(&self, crossing: f64) -> f64 {
+        self.damping.unwrap_or(std::f64::consts::PI / crossing)
     }
 
     /// The table's values checked: a positive time, a non-negative rate, both finite.
@@ -132,66 +136,6 @@ impl Relaxation {
             ));
         }
         Ok(())
-    }
-}
-
-impl RelaxPhase {
-    /// The phase for `scene` as the table `relaxation` asks, with the scene's run parameters
-    /// (`Scene::run_params`) and, for a dam break, the gate: a reflecting box with restitution
-    /// 0 whose face `x = fluid[0]` holds the block (its other faces lie outside the tank).
-    pub fn new(scene: &Scene, relaxation: &Relaxation) -> Self {
-        let mut params = scene.run_params();
-        if let Geometry::DamBreak(d) = &scene.geometry {
-            let outside = 10.0 * scene.params.h;
-            let mut max = [0.0; 3];
-            for (axis, m) in max.iter_mut().enumerate().take(scene.dim) {
-                *m = if axis == 0 {
-                    d.fluid[0]
-                } else {
-                    d.tank[axis] + outside
-                };
-            }
-            params.reflecting_box = Some(ReflectingBox {
-                min: [-outside; 3],
-                max,
-                restitution: 0.0,
-            });
-        }
-        Self {
-            time: relaxation.duration(scene),
-            rate: relaxation.rate(scene),
-            params,
-        }
-    }
-
-    /// Steps `particles` with damping until the solver's clock reaches the phase's length,
-    /// calling `on_step` after each step (before the damping), then restarts the solver's
-    /// clock at zero for the run proper.
-    pub fn run<V: Vector>(
-        &self,
-        solver: &mut Solver<V>,
-        particles: &mut Particles<V>,
-        mut on_step: impl FnMut(&Particles<V>, &StepReport),
-    ) -> Result<RelaxReport, StepError> {
-        let mut report = RelaxReport {
-            steps: 0,
-            time: 0.0,
-            peak_kinetic_energy: 0.0,
-            final_kinetic_energy: 0.0,
-        };
-        while solver.time() < self.time {
-            let step = solver.step(particles, &self.params)?;
-            on_step(particles, &step);
-            damp(particles, self.rate, step.dt);
-            solver.invalidate();
-            let kinetic = fluid_kinetic_energy(particles);
-            report.peak_kinetic_energy = report.peak_kinetic_energy.max(kinetic);
-            report.final_kinetic_energy = kinetic;
-            report.steps = step.step;
-            report.time = step.time;
-        }
-        solver.restart_clock();
-        Ok(report)
     }
 }
 

@@ -32,7 +32,7 @@ use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
 use crate::probes::{Probe, ProbeError, ProbeSampler, WallFaces, validate_probes};
 use crate::relaxation::{RelaxPhase, Relaxation};
 use crate::solver::bytes_per_particle;
-use crate::{Kind, Particles, Vector, lattice_neighbours};
+use crate::{Kind, Particles, ReflectingBox, Vector, lattice_neighbours};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -477,11 +477,43 @@ impl Scene {
         }
     }
 
-    /// The relaxation phase the scene asks for (`[relax]`), resolved with its defaults.
+    /// The relaxation phase the scene asks for (`[relax]`), resolved with its defaults, and
+    /// for a dam break the gate: a reflecting box with restitution 0 whose face
+    /// `x = fluid[0]` holds the block (its other faces lie outside the tank).
     pub fn relaxation(&self) -> Option<RelaxPhase> {
-        self.relax
-            .as_ref()
-            .map(|relaxation| RelaxPhase::new(self, relaxation))
+        let relaxation = self.relax.as_ref()?;
+        let crossing = self.crossing_time();
+        Some(RelaxPhase {
+            time: relaxation.duration(crossing),
+            rate: relaxation.rate(crossing),
+            gate: self.gate(),
+        })
+    }
+
+    /// The acoustic crossing time `H / c` of the fluid's height H (s).
+    pub fn crossing_time(&self) -> f64 {
+        self.geometry.fluid_height() / self.params.sound_speed
+    }
+
+    /// A dam break's gate, closed while it relaxes (`None` for other geometries).
+    fn gate(&self) -> Option<ReflectingBox> {
+        let Geometry::DamBreak(d) = &self.geometry else {
+            return None;
+        };
+        let outside = 10.0 * self.params.h;
+        let mut max = [0.0; 3];
+        for (axis, m) in max.iter_mut().enumerate().take(self.dim) {
+            *m = if axis == 0 {
+                d.fluid[0]
+            } else {
+                d.tank[axis] + outside
+            };
+        }
+        Some(ReflectingBox {
+            min: [-outside; 3],
+            max,
+            restitution: 0.0,
+        })
     }
 
     /// The tank's wall faces, where probes read wall sensors (`None` without walls).
@@ -527,9 +559,9 @@ impl Scene {
             .params
             .initial_step(self.dim, speed, self.params.gravity.abs());
         let steps = (self.end_time / initial_dt).ceil();
-        let relax_steps = self
-            .relax
-            .map_or(0.0, |relax| (relax.duration(self) / initial_dt).ceil());
+        let relax_steps = self.relax.map_or(0.0, |relax| {
+            (relax.duration(self.crossing_time()) / initial_dt).ceil()
+        });
         SceneEstimate {
             fluid_particles,
             wall_particles,

@@ -20,6 +20,7 @@ use crate::neighbours::{GridError, NeighbourGrid};
 use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
 use crate::periodic::PeriodicBox;
 use crate::{Domain, Eos, Kind, Particles, PermuteScratch, Vector};
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use sph_kernels::{KernelSet, KernelSetVisitor};
 
@@ -333,9 +334,79 @@ pub struct Solver<V> {
     forces_current: bool,
 }
 
+/// The dimensions the engine runs in: 2D ([`DVec2`]) and 3D ([`DVec3`]).
+///
+/// A step is compiled once, here in sph-core, for each of them: crates that step a
+/// [`Solver`] link these two copies instead of compiling the engine again for themselves
+/// (a generic function is compiled in every crate that names it with a type). The trait is
+/// sealed: the engine is only built for these two.
+pub trait Space: Vector + sealed::Sealed {
+    /// [`Solver::step`] in this dimension.
+    #[doc(hidden)]
+    fn step(
+        solver: &mut Solver<Self>,
+        particles: &mut Particles<Self>,
+        params: &Params,
+    ) -> Result<StepReport, StepError>;
+
+    /// [`Solver::compute_forces`] in this dimension.
+    #[doc(hidden)]
+    fn compute_forces(solver: &mut Solver<Self>, particles: &mut Particles<Self>, params: &Params);
+}
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for super::DVec2 {}
+    impl Sealed for super::DVec3 {}
+}
+
+macro_rules! space {
+    ($vector:ty) => {
+        impl Space for $vector {
+            fn step(
+                solver: &mut Solver<Self>,
+                particles: &mut Particles<Self>,
+                params: &Params,
+            ) -> Result<StepReport, StepError> {
+                solver.step_in_place(particles, params)
+            }
+
+            fn compute_forces(
+                solver: &mut Solver<Self>,
+                particles: &mut Particles<Self>,
+                params: &Params,
+            ) {
+                solver.compute_forces_in_place(particles, params);
+            }
+        }
+    };
+}
+space!(DVec2);
+space!(DVec3);
+
+impl<V: Space> Solver<V> {
+    /// Takes one step with the parameters' integrator and step-size rule.
+    pub fn step(
+        &mut self,
+        particles: &mut Particles<V>,
+        params: &Params,
+    ) -> Result<StepReport, StepError> {
+        V::step(self, particles, params)
+    }
+
+    /// Computes density (by summation; a continuity density is kept as it is), pressure and
+    /// acceleration of every particle for the current positions and velocities, without
+    /// moving anything.
+    /// With an implicit solver: the neighbours and densities, and the non-pressure
+    /// accelerations (the pressures are those of the last solve).
+    pub fn compute_forces(&mut self, particles: &mut Particles<V>, params: &Params) {
+        V::compute_forces(self, particles, params);
+    }
+}
+
 impl<V: Vector> Solver<V> {
     /// A solver for support radius `params.h`, after checking the parameters.
-    pub fn new(params: &Params) -> Result<Self, StepError> {
+    pub fn new(params: &Params) -> Result<Self, ParamError> {
         params.validate(V::DIM)?;
         Ok(Self {
             grid: NeighbourGrid::new(params.h),
@@ -451,12 +522,8 @@ impl<V: Vector> Solver<V> {
         self.forces_current = false;
     }
 
-    /// Computes density (by summation; a continuity density is kept as it is), pressure and
-    /// acceleration of every particle for the current positions and velocities, without
-    /// moving anything.
-    /// With an implicit solver: the neighbours and densities, and the non-pressure
-    /// accelerations (the pressures are those of the last solve).
-    pub fn compute_forces(&mut self, particles: &mut Particles<V>, params: &Params) {
+    /// [`Solver::compute_forces`] for any vector type ([`Space`] compiles it per dimension).
+    fn compute_forces_in_place(&mut self, particles: &mut Particles<V>, params: &Params) {
         if params.solver.is_implicit() {
             self.refresh_implicit(particles, params);
             self.implicit_stage(particles, params, Stage::NonPressure);
@@ -492,8 +559,8 @@ impl<V: Vector> Solver<V> {
         self.forces_current = true;
     }
 
-    /// Takes one step with the parameters' integrator and step-size rule.
-    pub fn step(
+    /// [`Solver::step`] for any vector type ([`Space`] compiles it per dimension).
+    fn step_in_place(
         &mut self,
         particles: &mut Particles<V>,
         params: &Params,
@@ -510,7 +577,7 @@ impl<V: Vector> Solver<V> {
             return self.implicit_step(particles, params);
         }
         if !self.forces_current || params.integrator == Integrator::SymplecticEuler {
-            self.compute_forces(particles, params);
+            self.compute_forces_in_place(particles, params);
         }
         let extremes = Extremes::of(particles);
         let bounds = params.step_bounds(V::DIM, extremes.speed, extremes.acceleration);

@@ -10,8 +10,9 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::{Scene, SceneError, Solver, StepError, Vector};
+use sph_core::{Scene, SceneError, Solver, StepError};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -309,7 +310,7 @@ fn outcome(text: &str) -> String {
 
 /// Builds the scene and takes [`RUN_STEPS`] steps of its relaxation (if it has one, with the
 /// phase's parameters) and [`RUN_STEPS`] of the run, in its domain.
-fn run<V: Vector>(scene: &Scene) -> Result<(), StepError> {
+fn run<V: Space>(scene: &Scene) -> Result<(), StepError> {
     let params = scene.run_params();
     let mut particles = scene
         .build::<V>()
@@ -322,8 +323,9 @@ fn run<V: Vector>(scene: &Scene) -> Result<(), StepError> {
         solver = solver.with_domain(domain);
     }
     if let Some(phase) = scene.relaxation() {
+        let gated = phase.params(&params);
         for _ in 0..RUN_STEPS {
-            solver.step(&mut particles, &phase.params)?;
+            solver.step(&mut particles, &gated)?;
         }
     }
     for _ in 0..RUN_STEPS {

@@ -6,6 +6,7 @@
 //! (Bit-identity across thread counts is in `integration/determinism.rs`, the allocation
 //! count in `no_allocation.rs`.)
 
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{Kernel, KernelSet, KernelSetVisitor};
 use sph_core::lattice::block_points;
@@ -157,7 +158,7 @@ fn predicted_compression<V: Vector>(
 
 /// Runs `scene` (with its run parameters) to its end time, every step's report checked for
 /// a solve.
-fn run_scene<V: Vector>(scene: &Scene) -> Run {
+fn run_scene<V: Space>(scene: &Scene) -> Run {
     let params = scene.run_params();
     let mut particles = scene.build::<V>().unwrap();
     let mut solver = Solver::<V>::new(&params).unwrap();
@@ -211,7 +212,7 @@ fn rest_speed_bound(scene: &Scene) -> f64 {
 /// mean predicted compression within the density tolerance: as the solver reports it (and
 /// converged), and as [`predicted_compression`] recomputes it from the velocities the step
 /// applied.
-fn assert_at_rest<V: Vector>(scene: &Scene) {
+fn assert_at_rest<V: Space>(scene: &Scene) {
     let run = run_scene::<V>(scene);
     let (bound, tolerance) = (
         rest_speed_bound(scene),
@@ -726,7 +727,7 @@ fn invalid_implicit_settings_are_typed_param_errors() {
         // The solver refuses the same parameters on its own (the scene read unvalidated).
         let unchecked: Scene = toml::from_str(&text(invalid)).unwrap();
         match Solver::<DVec2>::new(&unchecked.params) {
-            Err(StepError::Params(e)) => assert_eq!(&e, param, "{what}: Solver::new"),
+            Err(e) => assert_eq!(&e, param, "{what}: Solver::new"),
             other => panic!("{what}: Solver::new gave {other:?}"),
         }
         Scene::from_toml_str(&text(valid)).unwrap_or_else(|e| panic!("control {valid}: {e}"));
@@ -768,7 +769,7 @@ fn fluid_momentum<V: Vector>(p: &Particles<V>) -> (V, f64) {
 ///   the round-off of the pair sums (a few hundred ulps of each particle's term);
 /// - with walls, nothing pulls the fluid down faster than gravity:
 ///   `P_y(t) - P_y(0) >= -M g t (1 + 1e-12)`.
-fn run_steps<V: Vector>(scene: &Scene, steps: u32, what: &str) {
+fn run_steps<V: Space>(scene: &Scene, steps: u32, what: &str) {
     let params = scene.run_params();
     let mut particles = scene.build::<V>().unwrap();
     let (start, _) = fluid_momentum(&particles);
@@ -849,7 +850,7 @@ fn every_example_scene_runs_with_both_solvers() {
                     "{what}: the scene must refuse continuity density"
                 );
                 assert!(
-                    matches!(Solver::<DVec2>::new(&scene.params), Err(StepError::Params(ref e)) if expected(e)),
+                    matches!(Solver::<DVec2>::new(&scene.params), Err(ref e) if expected(e)),
                     "{what}: the solver must refuse continuity density"
                 );
                 refused += 1;

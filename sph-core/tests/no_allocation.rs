@@ -4,8 +4,9 @@
 //! unsafe code of the workspace: a global allocator cannot be written without it.
 #![allow(unsafe_code)]
 
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::{Scene, Solver, Vector, bytes_per_particle};
+use sph_core::{Scene, Solver, bytes_per_particle};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -123,7 +124,7 @@ fn steps_after_the_first_do_not_allocate() {
 
 /// The bytes a built scene and its solver hold after a few steps, over the scene's
 /// `estimate().memory_bytes`.
-fn held_over_estimate<V: Vector>(scene: &Scene) -> f64 {
+fn held_over_estimate<V: Space>(scene: &Scene) -> f64 {
     let before = HELD.load(Ordering::Relaxed);
     let mut particles = scene.build::<V>().unwrap();
     let mut solver = Solver::<V>::new(&scene.params).unwrap();

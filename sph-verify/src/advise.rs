@@ -8,11 +8,10 @@
 //! [`TIMING_MAX_PARTICLES`] are not built (their estimate says so).
 
 use crate::progress::Progress;
-use sph_core::glam::{DVec2, DVec3};
 use sph_core::io::{OutputError, write_atomically, write_new_atomically};
 use sph_core::survival::advice::{Advice, AdviceRequest, Shape};
 use sph_core::survival::calibration::{CalibrationOptions, Settled};
-use sph_core::{BoundKind, Scene, SceneError, Solver, StepBounds, StepError, StepReport, Vector};
+use sph_core::{BoundKind, Scene, SceneError, Simulation, StepBounds, StepError, StepReport};
 use std::fmt::{self, Write as _};
 use std::path::Path;
 use std::time::Instant;
@@ -59,30 +58,21 @@ pub fn time_steps(scene: &Scene) -> Result<Option<StepTiming>, TimingError> {
     if scene.estimate().particles() > TIMING_MAX_PARTICLES {
         return Ok(None);
     }
-    match scene.dim {
-        2 => time_steps_in::<DVec2>(scene).map(Some),
-        _ => time_steps_in::<DVec3>(scene).map(Some),
-    }
-}
-
-fn time_steps_in<V: Vector>(scene: &Scene) -> Result<StepTiming, TimingError> {
-    let mut particles = scene.build::<V>()?;
-    let params = scene.run_params();
-    let mut solver = Solver::<V>::new(&params)?;
-    let first = solver.step(&mut particles, &params)?;
+    let mut simulation = Simulation::new(scene)?;
+    let first = simulation.step()?;
     let start = Instant::now();
     let mut timed_steps = 0;
     while timed_steps < TIMING_STEPS - 1
         && (timed_steps == 0 || start.elapsed().as_secs_f64() < TIMING_BUDGET)
     {
-        solver.step(&mut particles, &params)?;
+        simulation.step()?;
         timed_steps += 1;
     }
-    Ok(StepTiming {
+    Ok(Some(StepTiming {
         first,
         timed_steps,
         seconds_per_step: start.elapsed().as_secs_f64() / timed_steps as f64,
-    })
+    }))
 }
 
 /// A progress bar over a calibration's settling runs (none without a calibration), and the

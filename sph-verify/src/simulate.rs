@@ -18,11 +18,14 @@
 use crate::progress::Progress;
 use crate::run_folder::{RunFolder, RunFolderError, RunPlan};
 use serde::Serialize;
-use sph_core::glam::{DVec2, DVec3};
-use sph_core::io::{OutputError, ProbeFile, write_csv_rows};
-use sph_core::probes::{ProbeError, ProbeSampler};
+use sph_core::io::{OutputError, write_csv_rows};
+use sph_core::probes::ProbeError;
 use sph_core::relaxation::RelaxReport;
-use sph_core::{Kind, Params, Particles, Scene, SceneError, Solver, StepError, StepReport, Vector};
+use sph_core::simulation::{
+    FrameWriter, Observer, ProbeLog, Run, RunError, RunStatistics, RunVisitor, every_step,
+};
+use sph_core::{Scene, SceneError, SceneEstimate, Simulation, Space, StepError, StepReport};
+use std::convert::Infallible;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -47,6 +50,15 @@ pub enum SimulateError {
     /// The probes cannot be sampled (a scene that validated has none such).
     #[error(transparent)]
     Probe(#[from] ProbeError),
+}
+
+impl From<RunError<OutputError>> for SimulateError {
+    fn from(error: RunError<OutputError>) -> Self {
+        match error {
+            RunError::Step(error) => Self::Step(error),
+            RunError::Observer(error) => Self::Output(error),
+        }
+    }
 }
 
 /// What a run did, as printed and written to `summary.csv`.
@@ -138,90 +150,16 @@ pub fn run_scene(
         scene.frames = frames;
         scene.validate()?;
     }
-    match scene.dim {
-        2 => run::<DVec2>(&scene, output, progress),
-        _ => run::<DVec3>(&scene, output, progress),
-    }
+    run(&scene, output, progress)
 }
 
-/// Density-error statistics of the fluid.
-#[derive(Debug, Default)]
-struct Stats {
-    mean_sum: f64,
-    samples: u64,
-    max_density_error: f64,
-    max_speed: f64,
-    solves: SolveStats,
-}
-
-/// The implicit solves of a run.
-#[derive(Debug, Default, Clone, Copy)]
-pub struct SolveStats {
-    /// Steps with a solve.
-    pub steps: u64,
-    /// Density-solve iterations, summed.
-    pub iterations: u64,
-    /// The most of one step.
-    pub max_iterations: u32,
-    /// Divergence-solve iterations, summed.
-    pub divergence_iterations: u64,
-    /// Density errors left, summed.
-    pub density_error_sum: f64,
-    /// The largest.
-    pub max_density_error: f64,
-    /// Divergence errors left, summed.
-    pub divergence_error_sum: f64,
-    /// Steps that did not converge.
-    pub unconverged: u64,
-}
-
-impl SolveStats {
-    /// Adds one step's report (nothing for WCSPH).
-    pub fn record(&mut self, report: &StepReport) {
-        let Some(solve) = report.solve else { return };
-        self.steps += 1;
-        self.iterations += u64::from(solve.iterations);
-        self.max_iterations = self.max_iterations.max(solve.iterations);
-        self.divergence_iterations += u64::from(solve.divergence_iterations);
-        self.density_error_sum += solve.density_error;
-        self.max_density_error = self.max_density_error.max(solve.density_error);
-        self.divergence_error_sum += solve.divergence_error;
-        self.unconverged += u64::from(!solve.converged);
-    }
-
-    /// A sum over the steps as a mean per step.
-    pub fn per_step(&self, sum: f64) -> f64 {
-        sum / self.steps.max(1) as f64
-    }
-}
-
-impl Stats {
-    fn record<V: Vector>(&mut self, particles: &Particles<V>, rho0: f64) {
-        let (mut sum, mut count) = (0.0, 0);
-        for i in (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid) {
-            let error = (particles.density[i] / rho0 - 1.0).abs();
-            sum += error;
-            count += 1;
-            self.max_density_error = self.max_density_error.max(error);
-            self.max_speed = self.max_speed.max(particles.velocity[i].length());
-        }
-        self.mean_sum += sum / count.max(1) as f64;
-        self.samples += 1;
-    }
-}
-
-fn run<V: Vector>(
+fn run(
     scene: &Scene,
     output: &RunOutput,
     progress: &Progress,
 ) -> Result<RunSummary, SimulateError> {
     let start = Instant::now();
-    let params = scene.run_params();
-    let mut particles = scene.build::<V>()?;
-    let mut solver = Solver::<V>::new(&params)?;
-    if let Some(domain) = scene.domain() {
-        solver = solver.with_domain(domain);
-    }
+    let mut simulation = Simulation::new(scene)?;
     let warnings: Vec<String> = scene.warnings().iter().map(ToString::to_string).collect();
     for warning in &warnings {
         progress.warn(warning);
@@ -231,138 +169,174 @@ fn run<V: Vector>(
         probes: !scene.probes.is_empty(),
     };
     let folder = RunFolder::prepare(&output.folder, plan, output.overwrite)?;
-    let mut run = Run {
+    let mut record = Record::default();
+    let result = simulation.visit(Go {
         scene,
-        params: &params,
-        stats: Stats::default(),
-        relaxed: None,
-        frames: 0,
-    };
-    let result = run.go(&mut solver, &mut particles, &folder, progress);
+        folder: &folder,
+        progress,
+        record: &mut record,
+    });
     progress.finish();
-    let summary = run.summary(&solver, &particles, start, &warnings, result.as_ref().err());
+    let summary = record.summary(&simulation, scene, start, &warnings, result.as_ref().err());
     let written = folder.write_summary(|w| write_summary(w, &summary));
     result?;
     written?;
     Ok(summary)
 }
 
-/// One run of a scene: what it has done so far.
-struct Run<'a> {
-    scene: &'a Scene,
-    params: &'a Params,
-    stats: Stats,
+/// What a run has done so far, for its summary.
+#[derive(Debug, Default)]
+struct Record {
+    statistics: RunStatistics,
     relaxed: Option<RelaxReport>,
     /// Frames written.
     frames: usize,
 }
 
-impl Run<'_> {
-    /// Relaxes (with `[relax]`), then runs to the end time, writing frames, probe rows and
-    /// the final state.
-    fn go<V: Vector>(
-        &mut self,
-        solver: &mut Solver<V>,
-        particles: &mut Particles<V>,
-        folder: &RunFolder,
-        progress: &Progress,
-    ) -> Result<(), SimulateError> {
-        let (scene, params) = (self.scene, self.params);
-        let estimate = scene.estimate();
-        let relax_time = scene.relaxation().map_or(0.0, |phase| phase.time);
-        // The bar runs over the relaxation's time and then the run's, in thousandths.
-        let ticks = 1000;
-        let total = relax_time + scene.end_time;
-        let tick = |time: f64| (time / total * ticks as f64).min(ticks as f64) as u64;
-        progress.set_length(ticks);
-        if let Some(phase) = scene.relaxation() {
+/// The run in its dimension: relaxes (with `[relax]`), then runs to the end time, writing
+/// frames, probe rows and the final state.
+struct Go<'a> {
+    scene: &'a Scene,
+    folder: &'a RunFolder,
+    progress: &'a Progress,
+    record: &'a mut Record,
+}
+
+impl RunVisitor for Go<'_> {
+    type Output = Result<(), SimulateError>;
+
+    fn visit<V: Space>(self, run: &mut Run<V>) -> Result<(), SimulateError> {
+        let Self {
+            scene,
+            folder,
+            progress,
+            record,
+        } = self;
+        let relax_time = run.relaxation().map_or(0.0, |phase| phase.time);
+        let mut bar = Bar::new(scene, progress, relax_time);
+        if let Some(phase) = run.relaxation() {
             progress.set_message(&format!(
                 "relaxing for {:.3e} s (~{:.0} steps)",
-                phase.time, estimate.relax_steps
+                phase.time, bar.estimate.relax_steps
             ));
-            let on_step =
-                |_: &Particles<V>, step: &StepReport| progress.set_position(tick(step.time));
-            self.relaxed = Some(phase.run(solver, particles, on_step)?);
+            let mut relaxing = every_step(|_: &mut Run<V>, step: &StepReport| {
+                progress.set_position(bar.tick(step.time));
+            });
+            record.relaxed = run.relax(&mut relaxing).map_err(RunError::into_step)?;
         }
-        let mut series = folder.frame_series()?;
-        let mut probes = ProbeLog::new(scene, params, folder)?;
-        solver.compute_forces(particles, params);
-        series.write_frame(particles, 0.0)?;
-        self.frames = series.len();
-        probes.sample_if_due(particles, 0.0);
-        probes.commit()?;
         let frame_interval = scene.end_time / scene.frames as f64;
-        let mut next_frame = frame_interval;
-        let message = |excluded: u64| {
-            format!(
-                "{:.0} particles, ~{:.0} steps, {excluded} left the domain",
-                estimate.particles(),
-                estimate.steps
-            )
+        let frames = FrameWriter::new(folder.frame_series()?, frame_interval);
+        let probes = match scene.probes.is_empty() {
+            true => None,
+            false => Some(ProbeLog::new(
+                scene.probe_sampler(run.params())?,
+                folder.probe_file(&scene.probes)?,
+                scene.probe_sampling_interval(),
+                frame_interval,
+            )),
         };
-        progress.set_message(&message(0));
-        let mut excluded = solver.excluded();
-        while solver.time() < scene.end_time {
-            let report = solver.step(particles, params)?;
-            self.stats.record(particles, params.rho0);
-            self.stats.solves.record(&report);
-            probes.sample_if_due(particles, report.time);
-            if report.time >= next_frame * (1.0 - 1e-12) {
-                series.write_frame(particles, report.time)?;
-                self.frames = series.len();
-                probes.commit()?;
-                next_frame += frame_interval;
-            }
-            if solver.excluded() != excluded {
-                excluded = solver.excluded();
-                progress.set_message(&message(excluded));
-            }
-            progress.set_position(tick(relax_time + report.time));
-        }
-        probes.commit()?;
-        folder.write_final(|w| write_csv_rows(w, particles))?;
+        bar.show_excluded(0);
+        let mut observers = (frames, (probes, (&mut record.statistics, bar)));
+        let result = run.run_until(scene.end_time, &mut observers);
+        record.frames = observers.0.len();
+        result?;
+        folder.write_final(|w| write_csv_rows(w, run.particles()))?;
         Ok(())
     }
+}
 
+/// The progress bar of a run: over the relaxation's time and then the run's, in
+/// thousandths, with the particles that left the domain.
+struct Bar<'a> {
+    progress: &'a Progress,
+    estimate: SceneEstimate,
+    relax_time: f64,
+    total: f64,
+    excluded: u64,
+}
+
+impl<'a> Bar<'a> {
+    const TICKS: u64 = 1000;
+
+    fn new(scene: &Scene, progress: &'a Progress, relax_time: f64) -> Self {
+        progress.set_length(Self::TICKS);
+        Self {
+            progress,
+            estimate: scene.estimate(),
+            relax_time,
+            total: relax_time + scene.end_time,
+            excluded: 0,
+        }
+    }
+
+    fn tick(&self, time: f64) -> u64 {
+        (time / self.total * Self::TICKS as f64).min(Self::TICKS as f64) as u64
+    }
+
+    fn show_excluded(&mut self, excluded: u64) {
+        self.excluded = excluded;
+        self.progress.set_message(&format!(
+            "{:.0} particles, ~{:.0} steps, {excluded} left the domain",
+            self.estimate.particles(),
+            self.estimate.steps
+        ));
+    }
+}
+
+impl<V: Space> Observer<V> for Bar<'_> {
+    type Error = Infallible;
+
+    fn observe(&mut self, run: &mut Run<V>, report: &StepReport) -> Result<(), Infallible> {
+        if run.excluded() != self.excluded {
+            self.show_excluded(run.excluded());
+        }
+        self.progress
+            .set_position(self.tick(self.relax_time + report.time));
+        Ok(())
+    }
+}
+
+impl Record {
     /// The summary of the run so far; `error` for a run that failed.
-    fn summary<V: Vector>(
+    fn summary(
         &self,
-        solver: &Solver<V>,
-        particles: &Particles<V>,
+        simulation: &Simulation,
+        scene: &Scene,
         start: Instant,
         warnings: &[String],
         error: Option<&SimulateError>,
     ) -> RunSummary {
         let wall_time = start.elapsed().as_secs_f64();
-        let (stats, solves, relaxed) = (&self.stats, self.stats.solves, self.relaxed);
+        let (stats, relaxed) = (&self.statistics, self.relaxed);
         let relax_steps = relaxed.map_or(0, |r| r.steps);
+        let steps = simulation.steps();
         RunSummary {
-            dim: V::DIM,
-            fluid_particles: particles.fluid_count(),
-            wall_particles: particles.len() - particles.fluid_count(),
-            steps: solver.steps(),
-            sim_time: solver.time(),
-            mean_density_error: stats.mean_sum / stats.samples.max(1) as f64,
+            dim: simulation.dim(),
+            fluid_particles: simulation.fluid_count(),
+            wall_particles: simulation.len() - simulation.fluid_count(),
+            steps,
+            sim_time: simulation.time(),
+            mean_density_error: stats.mean_density_error(),
             max_density_error: stats.max_density_error,
             max_speed: stats.max_speed,
             frames: self.frames,
             wall_time,
-            ms_per_step: 1e3 * wall_time / (solver.steps() + relax_steps).max(1) as f64,
-            probes: self.scene.probes.len(),
+            ms_per_step: 1e3 * wall_time / (steps + relax_steps).max(1) as f64,
+            probes: scene.probes.len(),
             relax_steps,
             relax_time: relaxed.map_or(0.0, |r| r.time),
             relax_kinetic_ratio: relaxed.map_or(0.0, |r| {
                 r.final_kinetic_energy / r.peak_kinetic_energy.max(f64::MIN_POSITIVE)
             }),
-            solver: self.params.solver.to_string(),
-            iterations_per_step: solves.per_step(solves.iterations as f64),
-            max_iterations: solves.max_iterations,
-            divergence_iterations_per_step: solves.per_step(solves.divergence_iterations as f64),
-            solve_density_error: solves.per_step(solves.density_error_sum),
-            max_solve_density_error: solves.max_density_error,
-            solve_divergence_error: solves.per_step(solves.divergence_error_sum),
-            unconverged_steps: solves.unconverged,
-            excluded_particles: solver.excluded(),
+            solver: simulation.params().solver.to_string(),
+            iterations_per_step: stats.per_solve(stats.iterations as f64),
+            max_iterations: stats.max_iterations,
+            divergence_iterations_per_step: stats.per_solve(stats.divergence_iterations as f64),
+            solve_density_error: stats.per_solve(stats.solve_density_error_sum),
+            max_solve_density_error: stats.max_solve_density_error,
+            solve_divergence_error: stats.per_solve(stats.solve_divergence_error_sum),
+            unconverged_steps: stats.unconverged,
+            excluded_particles: simulation.excluded(),
             outcome: if error.is_some() {
                 "failed"
             } else {
@@ -371,55 +345,6 @@ impl Run<'_> {
             error: error.map_or_else(String::new, ToString::to_string),
             warnings: warnings.join(" | "),
         }
-    }
-}
-
-/// The probes of a run: the sampler, the file, when the next sample is due. A scene without
-/// probes samples and writes nothing.
-struct ProbeLog<V> {
-    sampler: ProbeSampler<V>,
-    file: Option<ProbeFile<V>>,
-    /// Time between samples (s).
-    interval: f64,
-    /// The next sampling time (s).
-    next: f64,
-}
-
-impl<V: Vector> ProbeLog<V> {
-    fn new(scene: &Scene, params: &Params, folder: &RunFolder) -> Result<Self, SimulateError> {
-        let file = if scene.probes.is_empty() {
-            None
-        } else {
-            Some(folder.probe_file(&scene.probes)?)
-        };
-        Ok(Self {
-            sampler: scene.probe_sampler(params)?,
-            file,
-            interval: scene.probe_sampling_interval(),
-            next: 0.0,
-        })
-    }
-
-    /// Samples the probes if `time` (s) has reached the next sampling time, which then moves
-    /// to the first multiple of the interval after `time` (every step, if the interval is too
-    /// small for that multiple to be told from `time`).
-    fn sample_if_due(&mut self, particles: &Particles<V>, time: f64) {
-        let Some(file) = &mut self.file else { return };
-        if time < self.next * (1.0 - 1e-12) {
-            return;
-        }
-        file.record(time, self.sampler.sample(particles));
-        let multiple = ((time / self.interval) * (1.0 + 1e-12)).floor() + 1.0;
-        self.next = multiple * self.interval;
-        if !self.next.is_finite() {
-            self.next = time;
-        }
-    }
-
-    /// Appends the rows sampled since the last commit to `probes.csv` (nothing without
-    /// probes).
-    fn commit(&mut self) -> Result<(), OutputError> {
-        self.file.as_mut().map_or(Ok(()), ProbeFile::commit)
     }
 }
 

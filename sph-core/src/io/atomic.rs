@@ -69,6 +69,14 @@ pub enum OutputError {
     },
 }
 
+/// An observer that cannot fail combined with one that writes output
+/// ([`crate::simulation::Observer`]).
+impl From<std::convert::Infallible> for OutputError {
+    fn from(never: std::convert::Infallible) -> Self {
+        match never {}
+    }
+}
+
 /// Creates `folder` (and its parents) if needed, and checks that files can be created in it.
 pub fn ensure_folder(folder: &Path) -> Result<(), OutputError> {
     OutputFolder::create(folder)?.check_writable()

@@ -445,7 +445,7 @@ impl Advice {
     pub fn relaxation_time(&self) -> f64 {
         self.scene
             .relax
-            .map_or(0.0, |relax| relax.duration(&self.scene))
+            .map_or(0.0, |relax| relax.duration(self.scene.crossing_time()))
     }
 
     /// The steps of a run: the relaxation's at the bound at rest, the run proper's between the

@@ -45,9 +45,9 @@
 
 use crate::geometry;
 use crate::relaxation::Relaxation;
-use crate::{
-    Geometry, Kind, Mass, MassRule, Particles, Scene, SceneError, Solver, StepError, Vector,
-};
+use crate::simulation::{Run, every_step};
+use crate::{Geometry, Kind, Mass, MassRule, Particles, Scene, SceneError, Space, StepError};
+use crate::{StepReport, Vector};
 use sph_kernels::glam::{DVec2, DVec3};
 
 /// The phases of a settling run, in acoustic crossing times `H / c` of the fluid's height.
@@ -266,7 +266,7 @@ pub fn settle(
     }
 }
 
-fn settle_in<V: Vector>(
+fn settle_in<V: Space>(
     scene: &Scene,
     mass: f64,
     options: &SettlingOptions,
@@ -283,28 +283,27 @@ fn settle_in<V: Vector>(
         }),
         ..settling_column(scene)?
     };
-    let mut particles = column.build::<V>()?;
-    let params = column.run_params();
     let failed = |source| CalibrationError::Run {
         mass,
         source: Box::new(source),
     };
-    let mut solver = Solver::<V>::new(&params).map_err(failed)?;
-    let relaxed = match column.relaxation() {
-        Some(phase) => phase.run(&mut solver, &mut particles, |_, _| {}),
-        None => unreachable!("the settling column has a [relax] table"),
-    }
-    .map_err(failed)?;
-    let mut window = Window::new(&column, &particles);
+    let mut run = Run::<V>::new(column.build()?, column.run_params())
+        .map_err(|e| failed(e.into()))?
+        .with_relaxation(column.relaxation());
+    let relaxed = run.relax(&mut ()).map_err(|e| failed(e.into_step()))?;
+    let relaxed = relaxed.expect("the settling column has a [relax] table");
+    let mut window = Window::new(&column, run.particles());
     let window_from = options.gap_crossings * crossing;
-    while solver.time() < column.end_time {
-        let report = solver.step(&mut particles, &params).map_err(failed)?;
+    let mut sample = every_step(|run: &mut Run<V>, report: &StepReport| {
         if report.time >= window_from {
-            window.sample(&particles);
+            window.sample(run.particles());
         }
-    }
+    });
+    run.run_until(column.end_time, &mut sample)
+        .map_err(|e| failed(e.into_step()))?;
+    let (steps, particles) = (run.steps(), run.into_particles());
     let settled = window
-        .settled(mass, relaxed.steps + solver.steps())
+        .settled(mass, relaxed.steps + steps)
         .ok_or(CalibrationError::NoInterior { mass })?;
     Ok(Settled {
         escaped_fraction: escaped_fraction(&column, &particles),

@@ -4,10 +4,10 @@
 //! own scale, and the advice that follows the cause; each with a healthy control.
 
 use super::scene::{accepted, edit, example_scenes};
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::{
     BlowUpHint, BlowUpQuantity, ParamError, Params, Scene, SceneError, Solver, StepError, TimeStep,
-    Vector,
 };
 use std::time::{Duration, Instant};
 
@@ -19,7 +19,7 @@ fn base() -> String {
 
 /// Runs `scene` with its run parameters to its end time but at most `steps` steps, within
 /// `budget`; the steps taken, or the error.
-fn run<V: Vector>(scene: &Scene, steps: u64, budget: Duration) -> Result<u64, StepError> {
+fn run<V: Space>(scene: &Scene, steps: u64, budget: Duration) -> Result<u64, StepError> {
     let params = scene.run_params();
     let mut particles = scene.build::<V>().unwrap();
     let mut solver = Solver::<V>::new(&params)?;
@@ -253,7 +253,7 @@ struct Healthy {
     impulse_scale: f64,
 }
 
-fn run_healthy<V: Vector>(scene: &Scene) -> Healthy {
+fn run_healthy<V: Space>(scene: &Scene) -> Healthy {
     let params = scene.run_params();
     let mut p = scene.build::<V>().unwrap();
     let mut solver = Solver::<V>::new(&params).unwrap();

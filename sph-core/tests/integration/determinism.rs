@@ -2,6 +2,7 @@
 //! and the implicit solvers), blow-up detection with a stable control, and the typed error of
 //! a fixed dt above the bound.
 
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::{
@@ -62,7 +63,7 @@ fn scene(text: &str) -> Scene {
 }
 
 /// The scene after `steps` steps, inside a rayon pool of `threads` threads.
-fn run<V: Vector>(scene: &Scene, steps: u64, threads: usize) -> Particles<V> {
+fn run<V: Space>(scene: &Scene, steps: u64, threads: usize) -> Particles<V> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -145,7 +146,7 @@ fn assert_bit_identical<V: Vector>(what: &str, one: &Particles<V>, other: &Parti
 /// The fraction of neighbours in memory that the neighbour grid's cell order also keeps as
 /// neighbours (`order[k + 1] == order[k] + 1`): 1 right after a reordering, 0 in the reversed
 /// build order the runs start from.
-fn cell_ordered_fraction<V: Vector>(particles: &Particles<V>, h: f64) -> f64 {
+fn cell_ordered_fraction<V: Space>(particles: &Particles<V>, h: f64) -> f64 {
     let mut grid = NeighbourGrid::new(h);
     grid.build(&particles.position);
     let order = grid.sort_order();
@@ -153,7 +154,7 @@ fn cell_ordered_fraction<V: Vector>(particles: &Particles<V>, h: f64) -> f64 {
     kept as f64 / (order.len() - 1) as f64
 }
 
-fn assert_thread_count_does_not_matter<V: Vector>(text: &str, steps: u64) {
+fn assert_thread_count_does_not_matter<V: Space>(text: &str, steps: u64) {
     let scene = scene(text);
     let serial = run::<V>(&scene, steps, 1);
     let fluid_moved = serial
@@ -375,11 +376,11 @@ fn a_fixed_step_above_the_bound_without_allow_unstable_is_refused_before_steppin
     // and by the solver
     let error = Solver::<DVec2>::new(&scene.params).unwrap_err();
     match &error {
-        StepError::Params(ParamError::TimeStepTooLarge {
+        ParamError::TimeStepTooLarge {
             dt: d,
             bound,
             limit,
-        }) => {
+        } => {
             assert_eq!(*d, dt);
             assert!(
                 (bound - CFL_BOUND_2D).abs() < 1e-12 * CFL_BOUND_2D,

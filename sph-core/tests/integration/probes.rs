@@ -6,6 +6,7 @@
 //! fluid particle carries exactly the pressure `rho0 g (H - y_j)` of its height (the equation
 //! of state inverted, round-off aside) and the only error a probe adds is its interpolation's.
 
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::KernelSetName;
 use sph_core::probes::{
@@ -37,7 +38,7 @@ fn column(dim: usize, kernel_set: KernelSetName) -> Scene {
 }
 
 /// The column's particles with the pressures of the engine's equation-of-state pass.
-fn column_at_rest<V: Vector>(scene: &Scene) -> Particles<V> {
+fn column_at_rest<V: Space>(scene: &Scene) -> Particles<V> {
     let mut particles = scene.build::<V>().unwrap();
     Solver::<V>::new(&scene.params)
         .unwrap()
@@ -86,7 +87,7 @@ fn interior_rows() -> impl Iterator<Item = f64> {
         .take_while(|&y| y <= HEIGHT - H_SUPPORT)
 }
 
-fn interior_and_wall_face<V: Vector>() {
+fn interior_and_wall_face<V: Space>() {
     for kernel_set in KernelSetName::ALL {
         let scene = column(V::DIM, kernel_set);
         let particles = column_at_rest::<V>(&scene);

@@ -3,6 +3,7 @@
 
 use sph_core::glam::DVec2;
 use sph_core::relaxation::{RelaxReport, Relaxation};
+use sph_core::simulation::Run;
 use sph_core::survival::calibration::{Settled, SettlingOptions, settle};
 use sph_core::{Kind, Params, Particles, Scene, SceneError, Solver, Viscosity};
 use std::f64::consts::PI;
@@ -37,11 +38,9 @@ const CROSSING: f64 = 0.16 / 12.53;
 
 /// Relaxes `scene` (its `[relax]` table) and returns the report.
 fn relaxed(scene: &Scene) -> (RelaxReport, Particles<DVec2>) {
-    let mut particles = scene.build::<DVec2>().unwrap();
-    let mut solver = Solver::new(&scene.run_params()).unwrap();
-    let phase = scene.relaxation().unwrap();
-    let report = phase.run(&mut solver, &mut particles, |_, _| {}).unwrap();
-    (report, particles)
+    let mut run = Run::<DVec2>::from_scene(scene).unwrap();
+    let report = run.relax(&mut ()).unwrap().expect("the scene relaxes");
+    (report, run.into_particles())
 }
 
 #[test]

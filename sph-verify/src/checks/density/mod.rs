@@ -23,7 +23,8 @@ use super::{Check, Size, run_part};
 use crate::progress::Progress;
 use crate::report::{Report, ReportError};
 use sph_core::glam::DVec2;
-use sph_core::{DensityDiffusion, DensityFormulation, Eos, Kind, Particles, Scene, Solver};
+use sph_core::simulation::{self, every_step};
+use sph_core::{DensityDiffusion, DensityFormulation, Eos, Kind, Particles, Scene, StepReport};
 
 /// The check's subcommand and summary section.
 const NAME: &str = "density";
@@ -216,15 +217,15 @@ pub fn run(config: &DensityCheckConfig, progress: &Progress) -> DensityCheck {
 
 fn run_one(variant: &Variant, end_time: f64, progress: &Progress) -> Run {
     let scene = variant.scene(end_time);
-    let mut particles = scene.build::<DVec2>().expect("the example scene builds");
+    let particles = scene.build::<DVec2>().expect("the example scene builds");
     // The blow-up limits `simulate` uses: scene-relative (see `Scene::run_params`).
-    let params = scene.run_params();
-    let mut solver = Solver::<DVec2>::new(&params).expect("valid parameters");
+    let mut simulation =
+        simulation::Run::new(particles, scene.run_params()).expect("valid parameters");
     let tank = scene.geometry.tank().map_or(f64::INFINITY, |t| t[0]);
     let dx = scene.spacing;
     let mut run = Run {
         variant: *variant,
-        samples: vec![sample(&particles, &scene, 0.0)],
+        samples: vec![sample(simulation.particles(), &scene, 0.0)],
         steps: 0,
         failure: None,
         max_speed: 0.0,
@@ -232,13 +233,10 @@ fn run_one(variant: &Variant, end_time: f64, progress: &Progress) -> Run {
         impact_time: None,
     };
     let mut next = SAMPLE_INTERVAL;
-    while solver.time() < end_time {
-        if let Err(error) = solver.step(&mut particles, &params) {
-            run.failure = Some(error.to_string());
-            break;
-        }
+    let mut observe = every_step(|simulation: &mut simulation::Run<DVec2>, _: &StepReport| {
+        let time = simulation.time();
         run.steps += 1;
-        let now = sample(&particles, &scene, solver.time());
+        let now = sample(simulation.particles(), &scene, time);
         run.max_speed = run.max_speed.max(now.max_speed);
         if run.impact_time.is_none() {
             run.max_speed_before_impact = run.max_speed;
@@ -246,11 +244,14 @@ fn run_one(variant: &Variant, end_time: f64, progress: &Progress) -> Run {
                 run.impact_time = Some(now.time);
             }
         }
-        if solver.time() >= next - 1e-12 || solver.time() >= end_time {
+        if time >= next - 1e-12 || time >= end_time {
             run.samples.push(now);
             next += SAMPLE_INTERVAL;
             progress.inc(1);
         }
+    });
+    if let Err(error) = simulation.run_until(end_time, &mut observe) {
+        run.failure = Some(error.to_string());
     }
     run
 }

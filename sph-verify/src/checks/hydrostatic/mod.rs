@@ -101,11 +101,11 @@ use crate::report::{Report, ReportError};
 use rayon::prelude::*;
 use sph_core::geometry;
 use sph_core::lattice::gradient_moment;
-use sph_core::relaxation::damp;
+use sph_core::simulation::{self, every_step};
 use sph_core::{
     DensityDiffusion, DensityFormulation, Eos, Geometry, InitialDensity, Integrator, Kind, Mass,
-    MassRule, Params, Particles, PressureForm, Scene, Solver, TimeStep, Viscosity, WallTreatment,
-    lattice_mass,
+    MassRule, Params, Particles, PressureForm, Scene, Space, StepReport, TimeStep, Viscosity,
+    WallTreatment, lattice_mass,
 };
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor, Vector};
@@ -757,7 +757,17 @@ struct Runner<V> {
     heights: Vec<f64>,
 }
 
-impl<V: Vector> Runner<V> {
+/// The height of the highest fluid particle (m).
+fn highest_fluid<V: Vector>(p: &Particles<V>) -> f64 {
+    p.position
+        .iter()
+        .zip(&p.kind)
+        .filter(|(_, kind)| **kind == Kind::Fluid)
+        .map(|(x, _)| x.component(1))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+impl<V: Space> Runner<V> {
     fn run(
         case: &ColumnCase,
         scene: &Scene,
@@ -815,16 +825,17 @@ impl<V: Vector> Runner<V> {
             heights: Vec::new(),
         };
         let top = column.height - dx;
-        runner.layer = (0..runner.particles.len())
-            .filter(|&i| runner.in_core(i) && runner.particles.position[i].component(1) > top)
+        let p = &runner.particles;
+        runner.layer = (0..p.len())
+            .filter(|&i| runner.in_core(p, i) && p.position[i].component(1) > top)
             .count();
         runner
     }
 
     /// A fluid particle at least h from every side wall.
-    fn in_core(&self, i: usize) -> bool {
-        let x = self.particles.position[i];
-        self.particles.kind[i] == Kind::Fluid
+    fn in_core(&self, particles: &Particles<V>, i: usize) -> bool {
+        let x = particles.position[i];
+        particles.kind[i] == Kind::Fluid
             && (0..V::DIM)
                 .filter(|&a| a != 1)
                 .all(|a| (self.core.0..=self.core.1).contains(&x.component(a)))
@@ -839,7 +850,8 @@ impl<V: Vector> Runner<V> {
         estimate: u64,
         progress: &Progress,
     ) -> Result<Window, String> {
-        let mut solver = Solver::<V>::new(&self.params).map_err(|e| e.to_string())?;
+        let particles = std::mem::take(&mut self.particles);
+        let mut run = simulation::Run::new(particles, self.params).map_err(|e| e.to_string())?;
         let crossing = column.crossing_time();
         let damp_until = DAMPING_CROSSINGS * crossing;
         let window_from = scene.end_time - WINDOW_CROSSINGS * crossing;
@@ -851,45 +863,32 @@ impl<V: Vector> Runner<V> {
             max_speed: 0.0,
             peak_height: f64::NEG_INFINITY,
         };
-        while solver.time() < scene.end_time {
-            let report = solver
-                .step(&mut self.particles, &self.params)
-                .map_err(|e| e.to_string())?;
+        let mut observe = every_step(|run: &mut simulation::Run<V>, report: &StepReport| {
             *steps = report.step;
             if report.step <= estimate {
                 progress.inc(1);
             }
-            window.peak_height = window.peak_height.max(self.highest_fluid());
+            window.peak_height = window.peak_height.max(highest_fluid(run.particles()));
             if report.time < damp_until {
-                damp(&mut self.particles, gamma, report.dt);
-                solver.invalidate();
+                run.damp(gamma, report.dt);
             } else if report.time >= window_from {
-                let half = usize::from(report.time >= halfway);
-                window.max_speed = window.max_speed.max(self.sample(&mut window.halves[half]));
+                let half = &mut window.halves[usize::from(report.time >= halfway)];
+                window.max_speed = window.max_speed.max(self.sample(run.particles(), half));
             }
-        }
+        });
+        let result = run.run_until(scene.end_time, &mut observe);
+        self.particles = run.into_particles();
+        result.map_err(|e| e.to_string())?;
         if window.halves.iter().any(|h| h.samples == 0) {
             return Err("the run ended before its averaging window".into());
         }
         Ok(window)
     }
 
-    /// The height of the highest fluid particle (m).
-    fn highest_fluid(&self) -> f64 {
-        let p = &self.particles;
-        p.position
-            .iter()
-            .zip(&p.kind)
-            .filter(|(_, kind)| **kind == Kind::Fluid)
-            .map(|(x, _)| x.component(1))
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-
     /// Adds the current state to one half-window's sums and returns the largest fluid speed.
     /// Densities and pressures are those the step's forces were computed with, positions
     /// those after it: they differ by one step's motion, far below a bin.
-    fn sample(&mut self, half: &mut HalfWindow) -> f64 {
-        let p = &self.particles;
+    fn sample(&mut self, p: &Particles<V>, half: &mut HalfWindow) -> f64 {
         self.heights.clear();
         let (mut max_speed, mut kinetic, mut height_sum, mut fluid) = (0.0_f64, 0.0, 0.0, 0usize);
         for i in 0..p.len() {
@@ -902,7 +901,7 @@ impl<V: Vector> Runner<V> {
             kinetic += 0.5 * p.mass[i] * v.length_squared();
             height_sum += y;
             fluid += 1;
-            if !self.in_core(i) {
+            if !self.in_core(p, i) {
                 continue;
             }
             self.heights.push(y);

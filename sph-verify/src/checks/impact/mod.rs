@@ -46,9 +46,10 @@ use rayon::prelude::*;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::KernelSetName;
 use sph_core::probes::{Probe, ProbeReading};
+use sph_core::simulation::{self, every_step};
 use sph_core::{
-    DensityDiffusion, DensityFormulation, Eos, Kind, PressureForm, PressureSolver, Scene, Solver,
-    Vector, WallTreatment,
+    DensityDiffusion, DensityFormulation, Eos, Kind, PressureForm, PressureSolver, Scene, Space,
+    StepReport, Vector, WallTreatment,
 };
 
 /// The check's subcommand and summary section.
@@ -377,19 +378,21 @@ pub fn run_one(variant: &Variant, end_time: f64, progress: &Progress) -> Run {
 }
 
 /// [`run_one`] in `V::DIM` dimensions, `scene` the variant's.
-fn run_scene<V: Vector>(variant: &Variant, scene: &Scene, progress: &Progress) -> Run {
+fn run_scene<V: Space>(variant: &Variant, scene: &Scene, progress: &Progress) -> Run {
     let end_time = scene.end_time;
     let mut particles = scene.build::<V>().expect("the variant's scene builds");
     if let Change::Jitter(seed) = variant.change {
         jitter(&mut particles, JITTER * scene.spacing, seed);
     }
     // The blow-up limits and the domain `simulate` uses.
-    let params = scene.run_params();
-    let mut solver = Solver::<V>::new(&params).expect("valid parameters");
+    let mut simulation =
+        simulation::Run::new(particles, scene.run_params()).expect("valid parameters");
     if let Some(domain) = scene.domain() {
-        solver = solver.with_domain(domain);
+        simulation = simulation.with_domain(domain);
     }
-    let mut sampler = scene.probe_sampler(&params).expect("the probes are valid");
+    let mut sampler = scene
+        .probe_sampler(simulation.params())
+        .expect("the probes are valid");
     let probes: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
     let mut run = Run {
         variant: *variant,
@@ -406,21 +409,18 @@ fn run_scene<V: Vector>(variant: &Variant, scene: &Scene, progress: &Progress) -
             series.push(sample.pressure);
         }
     };
-    record(&mut run, &particles, 0.0);
+    record(&mut run, simulation.particles(), 0.0);
     let start = std::time::Instant::now();
     let mut shown = 0;
-    while solver.time() < end_time {
-        match solver.step(&mut particles, &params) {
-            Ok(report) => run.steps.push(report.dt),
-            Err(error) => {
-                run.failure = Some(error.to_string());
-                break;
-            }
-        }
-        record(&mut run, &particles, solver.time());
-        let now = (solver.time().min(end_time) * 1e3) as u64;
+    let mut observe = every_step(|simulation: &mut simulation::Run<V>, report: &StepReport| {
+        run.steps.push(report.dt);
+        record(&mut run, simulation.particles(), simulation.time());
+        let now = (simulation.time().min(end_time) * 1e3) as u64;
         progress.inc(now - shown);
         shown = now;
+    });
+    if let Err(error) = simulation.run_until(end_time, &mut observe) {
+        run.failure = Some(error.to_string());
     }
     progress.inc(((end_time * 1e3) as u64).saturating_sub(shown));
     run.seconds = start.elapsed().as_secs_f64();

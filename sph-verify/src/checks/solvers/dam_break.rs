@@ -14,8 +14,9 @@
 use super::contender::Contender;
 use crate::checks::dynamics::configuration::{Configuration, dam_break_scene};
 use crate::checks::dynamics::dam_break::{Case, Recorder, Run, Scales, Study, simulate};
+use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::{Kind, Particles, Scene, SolveReport, StepReport, Vector};
+use sph_core::{Kind, Particles, Scene, SolveReport, StepReport};
 
 /// One contender's dam break.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,7 +79,7 @@ pub struct Tally {
 
 impl Tally {
     /// Adds a step: its solve report (none for WCSPH) and the densities it left.
-    pub fn add<V: Vector>(
+    pub fn add<V: Space>(
         &mut self,
         particles: &Particles<V>,
         rho0: f64,
@@ -144,7 +145,7 @@ pub fn run(case: &Case, contender: &Contender, end_time: f64) -> SolverRun {
     }
 }
 
-fn run_scene<V: Vector>(case: &Case, contender: &Contender, scene: &Scene) -> SolverRun {
+fn run_scene<V: Space>(case: &Case, contender: &Contender, scene: &Scene) -> SolverRun {
     let mut recorder = Recorder::<V>::new(scene, 0, false);
     let mut tally = Tally::default();
     let (mut time, mut fluid_particles) = (0.0, 0);

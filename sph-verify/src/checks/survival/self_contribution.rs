@@ -37,9 +37,10 @@ use sph_core::geometry::Geometry;
 use sph_core::glam::DVec2;
 use sph_core::params::MIN_SUPPORT_RATIO;
 use sph_core::relaxation::Relaxation;
+use sph_core::simulation::{Run, every_step};
 use sph_core::survival::calibration::SettlingOptions;
 use sph_core::survival::smoothing::{smoothing_at, volume_mass_crossing};
-use sph_core::{Eos, Kind, Mass, MassRule, Particles, Scene, Solver};
+use sph_core::{Eos, Kind, Mass, MassRule, Particles, Scene, StepReport};
 use sph_kernels::KernelSetName;
 
 /// The study's section of the summary.
@@ -259,24 +260,22 @@ fn settle_unchecked(
     options: &SettlingOptions,
     self_density: f64,
 ) -> Result<BoundState, String> {
-    let mut particles = build_unchecked(scene)?;
-    let params = scene.run_params();
-    let mut solver = Solver::<DVec2>::new(&params).map_err(|e| e.to_string())?;
-    let relaxed = match scene.relaxation() {
-        Some(phase) => phase.run(&mut solver, &mut particles, |_, _| {}),
-        None => unreachable!("the bound runs' scenes have a [relax] table"),
-    }
-    .map_err(|e| e.to_string())?;
-    let crossing = scene.geometry.fluid_height() / scene.params.sound_speed;
+    let mut run = Run::<DVec2>::new(build_unchecked(scene)?, scene.run_params())
+        .map_err(|e| e.to_string())?
+        .with_relaxation(scene.relaxation());
+    let relaxed = run.relax(&mut ()).map_err(|e| e.to_string())?;
+    let relaxed = relaxed.expect("the bound runs' scenes have a [relax] table");
+    let crossing = scene.crossing_time();
     let mut window = WindowMeans::default();
-    while solver.time() < scene.end_time {
-        let report = solver
-            .step(&mut particles, &params)
-            .map_err(|e| e.to_string())?;
+    let mut sample = every_step(|run: &mut Run<DVec2>, report: &StepReport| {
         if report.time >= options.gap_crossings * crossing {
-            window.sample(&particles);
+            window.sample(run.particles());
         }
-    }
+    });
+    run.run_until(scene.end_time, &mut sample)
+        .map_err(|e| e.to_string())?;
+    let steps = run.steps();
+    let particles = run.into_particles();
     let fluid_count = particles.fluid_count() as f64;
     let share = |keep: &dyn Fn(usize) -> bool| {
         fluid(&particles).filter(|&i| keep(i)).count() as f64 / fluid_count
@@ -296,7 +295,7 @@ fn settle_unchecked(
             .fold(f64::NEG_INFINITY, f64::max)
             / scene.geometry.fluid_height(),
         isolated_fraction: share(&|i| particles.density[i] <= self_density * (1.0 + 1e-12)),
-        steps: relaxed.steps + solver.steps(),
+        steps: relaxed.steps + steps,
     })
 }
 

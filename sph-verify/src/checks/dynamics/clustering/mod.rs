@@ -72,9 +72,10 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::glam::DVec2;
 use sph_core::lattice::block_points;
+use sph_core::simulation::{Run, every_step};
 use sph_core::{
-    Eos, Integrator, Kind, Params, Particles, PressureForm, Solver, StepError, TimeStep, Viscosity,
-    lattice_mass,
+    Eos, Integrator, Kind, Params, Particles, PressureForm, StepError, StepReport, TimeStep,
+    Viscosity, lattice_mass,
 };
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor};
 
@@ -370,7 +371,7 @@ struct Start {
 /// Runs one case to its end time or its failure, sampling every 1/[`SAMPLES`] of it.
 pub fn run_case(case: &Case, config: &ClusteringConfig) -> ClusteringRun {
     let Start {
-        mut particles,
+        particles,
         params,
         dx,
         end_time,
@@ -387,28 +388,26 @@ pub fn run_case(case: &Case, config: &ClusteringConfig) -> ClusteringRun {
     let mut samples = vec![sample(&particles, 0, 0.0)];
     let mut last = particles.clone();
     let mut failure = None;
-    // `Solver::new` validates what the study built; the parameters are fixed and valid.
-    let mut solver = Solver::<DVec2>::new(&params).expect("the study's parameters are valid");
+    // `Run::new` validates what the study built; the parameters are fixed and valid.
+    let mut run = Run::new(particles, params).expect("the study's parameters are valid");
     let interval = end_time / SAMPLES as f64;
     let (mut next, mut reached) = (interval, (0, 0.0));
-    while reached.1 < end_time * (1.0 - 1e-12) {
-        match solver.step(&mut particles, &params) {
-            Ok(report) => reached = (report.step, report.time),
-            Err(error) => {
-                failure = Some(Failure {
-                    step: failed_step(&error).unwrap_or(reached.0 + 1),
-                    time: reached.1,
-                    message: error.to_string(),
-                });
-                break;
-            }
-        }
+    let mut observe = every_step(|run: &mut Run<DVec2>, report: &StepReport| {
+        reached = (report.step, report.time);
         let (step, time) = reached;
         if time >= next * (1.0 - 1e-12) || time >= end_time * (1.0 - 1e-12) {
-            samples.push(sample(&particles, step, time));
-            last.clone_from(&particles);
+            samples.push(sample(run.particles(), step, time));
+            last.clone_from(run.particles());
             next += interval;
         }
+    });
+    if let Err(error) = run.run_until(end_time * (1.0 - 1e-12), &mut observe) {
+        let error = error.into_step();
+        failure = Some(Failure {
+            step: failed_step(&error).unwrap_or(reached.0 + 1),
+            time: reached.1,
+            message: error.to_string(),
+        });
     }
     let fluid: Vec<usize> = (0..last.len())
         .filter(|&i| last.kind[i] == Kind::Fluid)

@@ -47,7 +47,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
-use sph_core::{Kind, Particles, Scene, Solver, StepReport, Vector};
+use sph_core::simulation::{self, every_step};
+use sph_core::{Kind, Particles, Scene, Space, StepReport, Vector};
 use std::time::Instant;
 use surface::Surface;
 
@@ -434,7 +435,7 @@ pub fn run_case(case: &Case, frames: usize) -> Run {
 ///
 /// # Panics
 /// If the scene's probes do not make a sampler (a scene that validates always does).
-pub fn run_scene<V: Vector>(case: &Case, scene: &Scene, frames: usize) -> Run {
+pub fn run_scene<V: Space>(case: &Case, scene: &Scene, frames: usize) -> Run {
     let sampled = case.samples_probes() && !scene.probes.is_empty();
     let mut recorder = Recorder::<V>::new(scene, frames, sampled);
     let outcome = simulate::<V>(scene, |time, particles, _| {
@@ -460,7 +461,7 @@ pub struct Outcome {
     pub steps: u64,
     /// The error that stopped it before its end time, if any.
     pub failure: Option<String>,
-    /// Wall-clock seconds spent in [`Solver::step`] (the observer's time left out).
+    /// Wall-clock seconds spent stepping (the observer's time left out).
     pub step_seconds: f64,
 }
 
@@ -471,34 +472,26 @@ pub struct Outcome {
 ///
 /// # Panics
 /// If the scene does not build in `V`'s dimension or its parameters are invalid.
-pub fn simulate<V: Vector>(
+pub fn simulate<V: Space>(
     scene: &Scene,
     mut observe: impl FnMut(f64, &Particles<V>, Option<&StepReport>),
 ) -> Outcome {
-    let mut particles = scene.build::<V>().expect("the dam-break scene builds");
-    let params = scene.run_params();
-    let mut solver = Solver::<V>::new(&params).expect("valid parameters");
-    let mut step_seconds = 0.0;
-    observe(0.0, &particles, None);
-    while solver.time() < scene.end_time {
+    let particles = scene.build::<V>().expect("the dam-break scene builds");
+    let mut run = simulation::Run::new(particles, scene.run_params()).expect("valid parameters");
+    observe(0.0, run.particles(), None);
+    let mut observer_seconds = 0.0;
+    let mut watch = every_step(|run: &mut simulation::Run<V>, report: &StepReport| {
         let start = Instant::now();
-        let step = solver.step(&mut particles, &params);
-        step_seconds += start.elapsed().as_secs_f64();
-        match step {
-            Ok(report) => observe(solver.time(), &particles, Some(&report)),
-            Err(error) => {
-                return Outcome {
-                    steps: solver.steps(),
-                    failure: Some(error.to_string()),
-                    step_seconds,
-                };
-            }
-        }
-    }
+        observe(run.time(), run.particles(), Some(report));
+        observer_seconds += start.elapsed().as_secs_f64();
+    });
+    let start = Instant::now();
+    let result = run.run_until(scene.end_time, &mut watch);
+    let seconds = start.elapsed().as_secs_f64();
     Outcome {
-        steps: solver.steps(),
-        failure: None,
-        step_seconds,
+        steps: run.steps(),
+        failure: result.err().map(|error| error.to_string()),
+        step_seconds: seconds - observer_seconds,
     }
 }
 

@@ -45,8 +45,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sph_core::glam::DVec2;
 use sph_core::lattice::block_points;
+use sph_core::simulation::{Run, every_step};
 use sph_core::{
-    Eos, Integrator, Kind, Params, Particles, PressureForm, Solver, TimeStep, Viscosity,
+    Eos, Integrator, Kind, Params, Particles, PressureForm, StepReport, TimeStep, Viscosity,
 };
 use sph_kernels::KernelSetName;
 
@@ -187,28 +188,26 @@ pub struct Trajectory {
 impl Trajectory {
     /// Runs `case` at `dt` to `end_time`.
     pub fn run(case: &RandomFieldCase, dt: f64, end_time: f64, progress: &Progress) -> Self {
-        let params = case.params(dt);
-        let mut particles = case.particles();
+        let particles = case.particles();
         let mut trajectory = Self {
             kinetic: vec![(0.0, kinetic_energy(&particles))],
             failure: None,
         };
-        let mut solver = match Solver::new(&params) {
-            Ok(solver) => solver,
+        let mut run = match Run::new(particles, case.params(dt)) {
+            Ok(run) => run,
             Err(error) => {
                 trajectory.failure = Some(error.to_string());
                 return trajectory;
             }
         };
-        for _ in 0..(end_time / dt).ceil() as u64 {
-            if let Err(error) = solver.step(&mut particles, &params) {
-                trajectory.failure = Some(error.to_string());
-                break;
-            }
+        let mut observe = every_step(|run: &mut Run<DVec2>, _: &StepReport| {
             progress.inc(1);
-            trajectory
-                .kinetic
-                .push((solver.time(), kinetic_energy(&particles)));
+            let energy = kinetic_energy(run.particles());
+            trajectory.kinetic.push((run.time(), energy));
+        });
+        let steps = (end_time / dt).ceil() as u64;
+        if let Err(error) = run.run_steps(steps, &mut observe) {
+            trajectory.failure = Some(error.to_string());
         }
         trajectory
     }

@@ -55,8 +55,9 @@ use serde::Serialize;
 use sph_core::glam::DVec2;
 use sph_core::lattice::{block_points, for_each_point_around_origin};
 use sph_core::periodic::PeriodicBox;
+use sph_core::simulation::{Run, every_step};
 use sph_core::{
-    Eos, Integrator, Kind, Params, Particles, PressureForm, Solver, TimeStep, Viscosity,
+    Eos, Integrator, Kind, Params, Particles, PressureForm, StepReport, TimeStep, Viscosity,
 };
 use sph_kernels::{Kernel, KernelSet, KernelSetName, KernelSetVisitor};
 use std::f64::consts::PI;
@@ -391,8 +392,7 @@ pub fn step_count(dt: f64, end_time: f64) -> u64 {
 /// Runs `case` to `end_time`, sampling every [`SAMPLE_INTERVAL`] (the first step at or after
 /// each sample time); a step error ends the run and is recorded.
 pub fn run_case(case: &TaylorGreenCase, end_time: f64, progress: &Progress) -> TaylorGreenRun {
-    let params = case.params();
-    let mut particles = case.particles();
+    let particles = case.particles();
     let mut run = TaylorGreenRun {
         case: *case,
         dt: case.dt(),
@@ -400,8 +400,8 @@ pub fn run_case(case: &TaylorGreenCase, end_time: f64, progress: &Progress) -> T
         failure: None,
         end_time,
     };
-    let mut solver = match periodic_solver(&params) {
-        Ok(solver) => solver,
+    let mut simulation = match periodic_run(particles, case.params()) {
+        Ok(simulation) => simulation,
         Err(failure) => {
             run.failure = Some(failure);
             return run;
@@ -409,24 +409,24 @@ pub fn run_case(case: &TaylorGreenCase, end_time: f64, progress: &Progress) -> T
     };
     let steps = step_count(run.dt, end_time);
     let mut next_sample = SAMPLE_INTERVAL;
-    for _ in 0..steps {
-        if let Err(error) = solver.step(&mut particles, &params) {
-            run.failure = Some(error.to_string());
-            break;
-        }
+    let mut observe = every_step(|simulation: &mut Run<DVec2>, _: &StepReport| {
         progress.inc(1);
-        if solver.time() >= next_sample {
-            run.samples.push(Sample::of(&particles, solver.time()));
+        if simulation.time() >= next_sample {
+            let sample = Sample::of(simulation.particles(), simulation.time());
+            run.samples.push(sample);
             next_sample += SAMPLE_INTERVAL;
         }
+    });
+    if let Err(error) = simulation.run_steps(steps, &mut observe) {
+        run.failure = Some(error.to_string());
     }
     run
 }
 
-/// A solver in the periodic box [0, L)^2.
-fn periodic_solver(params: &Params) -> Result<Solver<DVec2>, String> {
+/// A run of `particles` in the periodic box [0, L)^2.
+fn periodic_run(particles: Particles<DVec2>, params: Params) -> Result<Run<DVec2>, String> {
     let domain = PeriodicBox::new(DVec2::ZERO, DVec2::splat(LENGTH)).map_err(|e| e.to_string())?;
-    Solver::new(params)
+    Run::new(particles, params)
         .map_err(|e| e.to_string())?
         .with_periodic_box(domain)
         .map_err(|e| e.to_string())

@@ -44,8 +44,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::geometry::Column;
 use sph_core::glam::DVec2;
+use sph_core::simulation::{self, RunError, watch};
 use sph_core::{
-    Eos, Geometry, Integrator, Kind, Params, Particles, Scene, Solver, TimeStep, WallTreatment,
+    Eos, Geometry, Integrator, Kind, Params, Particles, Scene, StepReport, TimeStep, WallTreatment,
 };
 
 /// The study's section of the summary.
@@ -407,7 +408,7 @@ pub fn run_trial(scene: &Scene) -> Trial {
 }
 
 /// Runs `scene` (2D, with walls) with `params` to its end time or the engine's first error,
-/// handing the time and the fluid's state after every step to `watch`, which stops the run
+/// handing the time and the fluid's state after every step to `stop`, which stops the run
 /// by returning a failure.
 ///
 /// # Panics
@@ -415,10 +416,11 @@ pub fn run_trial(scene: &Scene) -> Trial {
 pub fn run_watched(
     scene: &Scene,
     params: &Params,
-    mut watch: impl FnMut(f64, &FluidState) -> Option<Failure>,
+    mut stop: impl FnMut(f64, &FluidState) -> Option<Failure>,
 ) -> Run {
-    let mut particles = scene.build::<DVec2>().expect("the study's scenes build");
-    let mut solver = Solver::<DVec2>::new(params).expect("the study's parameters are valid");
+    let particles = scene.build::<DVec2>().expect("the study's scenes build");
+    let mut simulation =
+        simulation::Run::new(particles, *params).expect("the study's parameters are valid");
     let tank = Tank::of(scene).expect("the study's scenes have a tank");
     let free_fall = free_fall_speed(scene);
     let mut run = Run {
@@ -429,24 +431,22 @@ pub fn run_watched(
         max_density_error: 0.0,
         min_cfl_bound: f64::INFINITY,
     };
-    while solver.time() < scene.end_time {
-        match solver.step(&mut particles, params) {
-            Err(error) => {
-                run.failure = Some(Failure::Engine(error.to_string()));
-                break;
-            }
-            Ok(report) => run.min_cfl_bound = run.min_cfl_bound.min(report.bounds.cfl),
-        }
-        run.steps += 1;
-        run.reached_time = solver.time();
-        let state = FluidState::of(&particles, params.rho0, &tank);
-        run.max_speed_ratio = run.max_speed_ratio.max(state.max_speed / free_fall);
-        run.max_density_error = run.max_density_error.max(state.mean_density_error);
-        if let Some(failure) = watch(solver.time(), &state) {
-            run.failure = Some(failure);
-            break;
-        }
-    }
+    let mut observe = watch(
+        |simulation: &mut simulation::Run<DVec2>, report: &StepReport| {
+            run.min_cfl_bound = run.min_cfl_bound.min(report.bounds.cfl);
+            run.steps += 1;
+            run.reached_time = simulation.time();
+            let state = FluidState::of(simulation.particles(), params.rho0, &tank);
+            run.max_speed_ratio = run.max_speed_ratio.max(state.max_speed / free_fall);
+            run.max_density_error = run.max_density_error.max(state.mean_density_error);
+            stop(simulation.time(), &state).map_or(Ok(()), Err)
+        },
+    );
+    let end = simulation.run_until(scene.end_time, &mut observe);
+    run.failure = end.err().map(|error| match error {
+        RunError::Step(error) => Failure::Engine(error.to_string()),
+        RunError::Observer(failure) => failure,
+    });
     run
 }
 

@@ -101,9 +101,10 @@ use sph_core::forces::ForcePasses;
 use sph_core::geometry::Blob;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
+use sph_core::simulation::{Run, every_step};
 use sph_core::{
     DensityFormulation, Eos, Geometry, Integrator, Mass, Params, Particles, PressureForm, Scene,
-    Solver, TimeStep, Vector, Viscosity,
+    Space, StepReport, TimeStep, Vector, Viscosity,
 };
 use sph_kernels::{KernelSet, KernelSetName, KernelSetVisitor};
 
@@ -695,7 +696,7 @@ struct Start<V> {
 }
 
 /// Relaxes the group's blob once, then runs each of its cases from it.
-fn run_group<V: Vector>(
+fn run_group<V: Space>(
     cases: &[Case],
     config: &DriftCheckConfig,
     progress: &Progress,
@@ -720,7 +721,7 @@ fn run_group<V: Vector>(
 
 /// Builds the blob with [`Geometry::Blob`], relaxes it at rest (see [`RELAX_STEPS`]), then
 /// gives each particle its blob velocity, with the spin re-evaluated at its relaxed position.
-fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Start<V>, String> {
+fn relaxed_blob<V: Space>(case: &Case, config: &DriftCheckConfig) -> Result<Start<V>, String> {
     let scene = Scene {
         dim: V::DIM,
         spacing: DX,
@@ -770,15 +771,15 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
         ..scene.params
     };
     particles.velocity.fill(V::ZERO);
-    let mut solver = Solver::<V>::new(&relax).map_err(|e| e.to_string())?;
-    for _ in 0..RELAX_STEPS {
-        solver
-            .step(&mut particles, &relax)
-            .map_err(|e| e.to_string())?;
-        for v in &mut particles.velocity {
+    let mut run = Run::new(particles, relax).map_err(|e| e.to_string())?;
+    let mut damp = every_step(|run: &mut Run<V>, _: &StepReport| {
+        for v in &mut run.particles_mut().velocity {
             *v *= RELAX_DAMPING;
         }
-    }
+    });
+    run.run_steps(RELAX_STEPS, &mut damp)
+        .map_err(|e| e.to_string())?;
+    let mut particles = run.into_particles();
     let residual_ke = totals(&particles, &relax).kinetic;
     for (i, n) in noise.into_iter().enumerate() {
         particles.velocity[i] = spin(particles.position[i]) + n;
@@ -792,13 +793,12 @@ fn relaxed_blob<V: Vector>(case: &Case, config: &DriftCheckConfig) -> Result<Sta
 
 /// Runs a case from its relaxed start, filling `run` as it goes, so that a failure keeps
 /// what came before it.
-fn simulate<V: Vector>(
+fn simulate<V: Space>(
     case: &Case,
     config: &DriftCheckConfig,
     start: &Start<V>,
     run: &mut DriftRun,
 ) -> Result<(), String> {
-    let mut particles = start.particles.clone();
     let dt = start.dt / case.refinement as f64;
     let params = Params {
         time_step: TimeStep::Fixed {
@@ -807,11 +807,11 @@ fn simulate<V: Vector>(
         },
         ..params(case)
     };
+    let mut simulation = Run::new(start.particles.clone(), params).map_err(|e| e.to_string())?;
+    let particles = simulation.particles();
     run.particles = particles.fluid_count();
     run.dt = dt;
     run.relaxation_residual = start.residual;
-    let mut solver = Solver::<V>::new(&params).map_err(|e| e.to_string())?;
-
     let mut meter = Meter::new(&particles);
     // A continuity density is the state: its energy is `sum m e(rho)` of the stored
     // densities, which both integrators advance with the positions.
@@ -844,22 +844,23 @@ fn simulate<V: Vector>(
     run.samples.push(zero);
     let interval = config.sample_interval.max(1) * case.refinement;
     let steps = config.steps * case.refinement;
-    for step in 1..=steps {
-        let report = solver
-            .step(&mut particles, &params)
-            .map_err(|e| e.to_string())?;
-        run.steps = report.step;
-        let now = sample(
-            &meter.measure(&particles, &params, densities_current),
-            report.step,
-            report.time,
+    let mut observe = every_step(|simulation: &mut Run<V>, report: &StepReport| {
+        let step = report.step;
+        run.steps = step;
+        let state = meter.measure(
+            simulation.particles(),
+            simulation.params(),
+            densities_current,
         );
+        let now = sample(&state, step, report.time);
         run.maxima.include(&now);
         if step < interval || step % interval == 0 || step == steps {
             run.samples.push(now);
         }
-    }
-    Ok(())
+    });
+    simulation
+        .run_steps(steps, &mut observe)
+        .map_err(|e| e.to_string())
 }
 
 /// `sum_i f(m_i, x_i, v_i)` over the particles: the sums of magnitudes that normalise the
