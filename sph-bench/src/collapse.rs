@@ -27,7 +27,8 @@ use crate::solve_tally::{SolveSummary, SolveTally};
 use crate::solver_block::{ours, solver_block_scene};
 use sph_core::glam::DVec3;
 use sph_core::io::{OutputError, write_atomically};
-use sph_core::{Kind, PressureSolver, Solver};
+use sph_core::simulation::Run;
+use sph_core::{Kind, PressureSolver};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -253,28 +254,30 @@ fn run_scene(
     progress: OnStep<'_>,
 ) -> CollapseRun {
     let params = scene.run_params();
-    let mut particles = scene
+    let particles = scene
         .build::<DVec3>()
         .unwrap_or_else(|e| panic!("benchmark block: {e}"));
-    let mut stepper =
-        Solver::<DVec3>::new(&params).unwrap_or_else(|e| panic!("benchmark block: {e}"));
+    let mut run = Run::new(particles, params).unwrap_or_else(|e| panic!("benchmark block: {e}"));
     let mut clock = RunClock::new(progress);
     let mut tally = SolveTally::default();
     let mut outcome = String::from("ok");
     crate::thread_pool(threads).install(|| {
-        while stepper.time() < end_time {
-            match clock.time(|| stepper.step(&mut particles, &params)) {
+        // Each step timed alone: the loop calls `Run::step` itself.
+        while run.time() < end_time {
+            match clock.time(|| run.step()) {
                 Ok(report) => report.solve.iter().for_each(|s| tally.add(s)),
                 Err(error) => {
                     outcome = format!("stopped: {error}");
                     break;
                 }
             }
+            let particles = run.particles();
             let fluid = (0..particles.len()).filter(|&i| particles.kind[i] == Kind::Fluid);
             let ratios = || fluid.map(|i| particles.density[i] / params.rho0).collect();
-            clock.after_step(stepper.time(), ratios);
+            clock.after_step(run.time(), ratios);
         }
     });
+    let particles = run.particles();
     let max_speed = (0..particles.len())
         .filter(|&i| particles.kind[i] == Kind::Fluid)
         .map(|i| particles.velocity[i].length())
@@ -285,8 +288,8 @@ fn run_scene(
         n_boundary: particles.len() - particles.fluid_count(),
         threads,
         dt_rule: dt_rule(&params),
-        steps: stepper.steps(),
-        simulated_seconds: stepper.time(),
+        steps: run.steps(),
+        simulated_seconds: run.time(),
         wall_seconds: clock.stepping.as_secs_f64(),
         density: clock.history.summary(),
         max_speed,

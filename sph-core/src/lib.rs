@@ -1,40 +1,49 @@
-//! sph-core: a weakly compressible SPH engine in 2D and 3D.
+//! sph-core: a weakly compressible SPH engine in 2D and 3D, with implicit pressure solvers
+//! (IISPH, DFSPH).
 //!
-//! Particles are a plain structure of arrays ([`Particles`]); a [`Solver`] advances them
-//! with [`Params`]: density by summation, an equation of state ([`Eos`]), a pressure
-//! symmetrisation ([`PressureForm`]), viscosity ([`Viscosity`]), gravity, wall particles or a
-//! reflecting box ([`boundary`]), and symplectic Euler or leapfrog. Every pass is parallel in
-//! gather form, so results are bit-identical for any number of threads. Each particle keeps a
-//! stable id across the solver's re-sorts ([`Particles::id`]); [`probes`] samples the fluid's
-//! pressure and velocity at fixed points; [`io`] writes states, frame series and probe series.
+//! Start from five types:
+//! - [`Scene`]: a scene file (TOML) or a scene built in code: geometry, [`Params`], probes,
+//!   relaxation, domain;
+//! - [`Simulation`]: the run of a scene in its dimension, which owns the parameters, the
+//!   particles and the solver: [`relax`](Simulation::relax), [`step`](Simulation::step),
+//!   [`run_until`](Simulation::run_until);
+//! - [`simulation::Observer`]: what watches a run, after every step: frames for ParaView
+//!   ([`simulation::FrameWriter`]), probe series ([`simulation::ProbeLog`]), statistics
+//!   ([`simulation::RunStatistics`]), or a closure ([`simulation::every_step`]);
+//! - [`Params`]: the scheme: kernel set, pressure form, equation of state, viscosity, walls,
+//!   solver, time step;
+//! - [`Particles`]: the state, a structure of arrays, each particle with a stable id.
+//!
+//! [`simulation::Run`] is a run in a dimension known at compile time (its particles typed as
+//! [`glam::DVec2`] or [`glam::DVec3`]); [`Solver`] is the stepper inside it. Every pass is
+//! parallel in gather form, so results are bit-identical for any number of threads.
 //!
 //! ```
-//! use sph_core::{Scene, Solver, glam::DVec2};
+//! use sph_core::{Kind, Scene, Simulation, simulation::RunStatistics};
+//!
 //! let scene = Scene::from_toml_str(r#"
 //!     dim = 2
 //!     spacing = 0.01
-//!     end_time = 0.01
+//!     end_time = 0.05
 //!     [geometry]
-//!     kind = "column"
-//!     width = [0.1]
-//!     height = 0.1
+//!     kind = "dam-break"
+//!     fluid = [0.1, 0.2]
+//!     tank = [0.4, 0.3]
 //!     [params]
 //!     h = 0.02
 //!     rho0 = 1000.0
 //!     sound_speed = 20.0
 //!     kernel_set = "wendland-c2"
 //!     gravity = 9.81
-//!     time_step = { kind = "fixed", dt = 1e-4 }
+//!     time_step = { kind = "adaptive", max_dt = 1e-3 }
 //! "#)?;
-//! let mut particles = scene.build::<DVec2>()?;
-//! let mut solver = Solver::new(&scene.params)?;
-//! while solver.time() < scene.end_time {
-//!     solver.step(&mut particles, &scene.params)?;
-//! }
-//! assert!(solver.steps() >= 100); // 100 steps of 1e-4 s, give or take round-off in the sum
-//! // The wall particles hold the fluid up: no fluid particle reaches the floor y = 0.
-//! let fluid = (0..particles.len()).filter(|&i| particles.kind[i] == sph_core::Kind::Fluid);
-//! assert!(fluid.map(|i| particles.position[i].y).all(|y| y > 0.0));
+//! let mut simulation = Simulation::new(&scene)?;
+//! let mut statistics = RunStatistics::default();
+//! simulation.run_until(scene.end_time, &mut statistics)?;
+//! assert!(simulation.time() >= 0.05 && statistics.steps == simulation.steps());
+//! // The wall particles hold the water up: no fluid particle reaches the floor y = 0.
+//! let fluid = (0..simulation.len()).map(|i| simulation.particle(i)).filter(|p| p.kind == Kind::Fluid);
+//! assert!(fluid.map(|p| p.position[1]).all(|y| y > 0.0));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!

@@ -14,9 +14,11 @@ mod integration {
     mod periodic_solver;
     mod physics;
     mod probes;
+    mod readme;
     mod relaxation;
     mod reliability;
     mod scene;
+    mod simulation;
     mod survival;
     mod walls;
 }

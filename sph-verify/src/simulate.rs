@@ -236,11 +236,27 @@ impl RunVisitor for Go<'_> {
             )),
         };
         bar.show_excluded(0);
-        let mut observers = (frames, (probes, (&mut record.statistics, bar)));
+        let last = FinalState(folder);
+        let mut observers = (frames, (probes, (last, (&mut record.statistics, bar))));
         let result = run.run_until(scene.end_time, &mut observers);
         record.frames = observers.0.len();
-        result?;
-        folder.write_final(|w| write_csv_rows(w, run.particles()))?;
+        Ok(result?)
+    }
+}
+
+/// Writes `final.csv` at the end of a run that completed (a failed run's broken state is
+/// never written as data).
+struct FinalState<'a>(&'a RunFolder);
+
+impl<V: Space> Observer<V> for FinalState<'_> {
+    type Error = OutputError;
+
+    fn observe(&mut self, _: &mut Run<V>, _: &StepReport) -> Result<(), OutputError> {
+        Ok(())
+    }
+
+    fn finish(&mut self, run: &mut Run<V>) -> Result<(), OutputError> {
+        self.0.write_final(|w| write_csv_rows(w, run.particles()))?;
         Ok(())
     }
 }

@@ -7,10 +7,15 @@
 //! resolved for the scene), its domain and its relaxation phase; [`Run::from_scene_with`]
 //! overrides the parameters. [`Run::run_until`] steps to a time and hands the run to an
 //! [`Observer`] at the start and after every step: frames, probes, statistics and the
-//! checks' measurements are observers ([`observer`]).
+//! checks' measurements are observers.
+//!
+//! In a dimension known at compile time, [`Run`] gives the particles in their own vector
+//! type; a closure observes through [`every_step`] (or [`watch`], which can stop the run):
 //!
 //! ```
-//! use sph_core::{Scene, Simulation, simulation::RunStatistics};
+//! use sph_core::glam::DVec2;
+//! use sph_core::simulation::{Run, every_step};
+//! use sph_core::{Kind, Scene, StepReport};
 //! let scene = Scene::from_toml_str(r#"
 //!     dim = 2
 //!     spacing = 0.01
@@ -24,13 +29,19 @@
 //!     rho0 = 1000.0
 //!     sound_speed = 20.0
 //!     kernel_set = "wendland-c2"
+//!     gravity = 9.81
 //!     time_step = { kind = "fixed", dt = 1e-4 }
 //! "#)?;
-//! let mut simulation = Simulation::new(&scene)?;
-//! let mut statistics = RunStatistics::default();
-//! simulation.run_until(scene.end_time, &mut statistics)?;
-//! assert!(simulation.steps() >= 100); // 100 steps of 1e-4 s, give or take round-off in the sum
-//! assert!(statistics.max_density_error < 0.01); // c = 20 m/s: (v/c)^2 well below 1 %
+//! let mut run = Run::<DVec2>::from_scene(&scene)?;
+//! let mut lowest = f64::INFINITY; // the lowest fluid particle over the run (m)
+//! let mut observe = every_step(|run: &mut Run<DVec2>, _: &StepReport| {
+//!     let p = run.particles();
+//!     let fluid = (0..p.len()).filter(|&i| p.kind[i] == Kind::Fluid);
+//!     lowest = fluid.map(|i| p.position[i].y).fold(lowest, f64::min);
+//! });
+//! run.run_until(scene.end_time, &mut observe)?;
+//! assert!(run.steps() >= 100); // 100 steps of 1e-4 s, give or take round-off in the sum
+//! assert!(lowest > 0.0); // the wall particles hold the column up
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
