@@ -1,7 +1,8 @@
 //! Density by the continuity equation, with optional density diffusion.
 //!
-//! With [`DensityFormulation::Summation`] (the default) a fluid particle's density is
-//! `rho_i = sum_j m_j W_ij` at every step. With [`DensityFormulation::Continuity`] it is a
+//! With [`DensityFormulation::Summation`](crate::params::DensityFormulation::Summation) (the
+//! default) a fluid particle's density is `rho_i = sum_j m_j W_ij` at every step. With
+//! [`DensityFormulation::Continuity`](crate::params::DensityFormulation::Continuity) it is a
 //! state variable advanced by the discrete continuity equation, in the form that pairs
 //! variationally with the step's pressure form (the energy `sum m v^2/2 + sum m e(rho)` with
 //! `de/drho = p/rho^2` is conserved by the semi-discrete system; Bonet & Lok 1999; the pairing
@@ -49,63 +50,10 @@
 //!   up it, towards the lower density).
 
 use crate::neighbours::NeighbourGrid;
-use crate::params::{ParamError, Params};
+use crate::params::{DensityDiffusion, Params};
 use crate::{Kind, Particles, PressureForm, Vector};
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 use sph_kernels::Kernel;
-
-/// How the density of a fluid particle is found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum DensityFormulation {
-    /// `rho_i = sum_j m_j W_ij` every step.
-    #[default]
-    #[serde(rename = "summation")]
-    Summation,
-    /// Advanced by the continuity equation paired with the pressure form.
-    #[serde(rename = "continuity")]
-    Continuity,
-}
-
-/// Density diffusion for continuity density, with coefficient `delta` (typically 0.1).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", deny_unknown_fields)]
-pub enum DensityDiffusion {
-    /// Molteni & Colagrossi (2009).
-    #[serde(rename = "molteni-colagrossi")]
-    MolteniColagrossi {
-        /// The coefficient delta.
-        delta: f64,
-    },
-    /// Fourtakas et al. (2019): Molteni & Colagrossi less the hydrostatic density difference.
-    #[serde(rename = "fourtakas")]
-    Fourtakas {
-        /// The coefficient delta.
-        delta: f64,
-    },
-}
-
-impl DensityDiffusion {
-    /// The coefficient delta.
-    pub fn delta(self) -> f64 {
-        match self {
-            DensityDiffusion::MolteniColagrossi { delta }
-            | DensityDiffusion::Fourtakas { delta } => delta,
-        }
-    }
-
-    /// [`ParamError`] unless delta is in [0, 1] and the density is by continuity.
-    pub fn validate(self, density: DensityFormulation) -> Result<(), ParamError> {
-        let delta = self.delta();
-        if !(0.0..=1.0).contains(&delta) {
-            return Err(ParamError::DiffusionCoefficient { delta });
-        }
-        if density != DensityFormulation::Continuity {
-            return Err(ParamError::DiffusionWithoutContinuity);
-        }
-        Ok(())
-    }
-}
 
 /// Which continuity equation a pressure form pairs with (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -32,11 +32,10 @@
 //! assert!((particles.density[12] - expected).abs() < 1e-12 * expected);
 //! ```
 
-use crate::boundary::{WallFit, WallSums, WallTreatment, wall_value};
-use crate::continuity::DensityFormulation;
+use crate::boundary::{WallFit, WallSums, wall_value};
 use crate::neighbour_list::{NeighbourList, PairLists};
 use crate::neighbours::NeighbourGrid;
-use crate::params::Params;
+use crate::params::{DensityFormulation, Params, WallTreatment};
 use crate::pressure::{
     DensityWeightedPair, MeanPressurePair, NoPressurePair, NonConservativePair, PairPressure,
     PressureSumPair,

@@ -67,15 +67,14 @@ pub mod survival;
 mod viscosity;
 pub mod warnings;
 
-pub use boundary::{ReflectingBox, WallTreatment};
-pub use continuity::{DensityDiffusion, DensityFormulation};
 pub use domain::Domain;
 pub use eos::Eos;
 pub use geometry::Geometry;
-pub use incompressible::{OnNonConvergence, PressureSolve, PressureSolver, SolveKind, SolveReport};
+pub use incompressible::{SolveKind, SolveReport};
 pub use params::{
-    BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep, lattice_mass,
-    lattice_neighbours,
+    BoundKind, DensityDiffusion, DensityFormulation, Integrator, OnNonConvergence, ParamError,
+    Params, PressureSolve, PressureSolver, ReflectingBox, StepBounds, TimeStep, WallTreatment,
+    lattice_mass, lattice_neighbours,
 };
 pub use particles::{Kind, Particles, PermuteScratch};
 pub use pressure::PressureForm;

@@ -23,16 +23,18 @@
 //! assert_eq!(particles.fluid_count(), 20 * 30);
 //! ```
 
-use crate::continuity::{DensityFormulation, hydrostatic_density};
+use crate::continuity::hydrostatic_density;
 use crate::domain::{DEFAULT_MAX_EXCLUDED_FRACTION, Domain, DomainTable};
 use crate::geometry::{Blob, Geometry};
-use crate::incompressible::PressureSolver;
 use crate::lattice::block_points;
-use crate::params::{DEFAULT_MAX_DENSITY_ERROR, ParamError, Params};
+use crate::params::{
+    DEFAULT_MAX_DENSITY_ERROR, DensityFormulation, ParamError, Params, PressureSolver,
+    ReflectingBox,
+};
 use crate::probes::{Probe, ProbeError, ProbeSampler, WallFaces, validate_probes};
 use crate::relaxation::{RelaxPhase, Relaxation};
 use crate::solver::bytes_per_particle;
-use crate::{Kind, Particles, ReflectingBox, Vector, lattice_neighbours};
+use crate::{Kind, Particles, Vector, lattice_neighbours};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};

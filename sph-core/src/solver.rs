@@ -11,13 +11,14 @@
 //! wraps the fluid's positions back into the box after each drift; without a box every step
 //! is what it was, bit for bit.
 
-use crate::continuity::{ContinuityForm, DensityFormulation, advance_density, density_rate_pass};
+use crate::continuity::{ContinuityForm, advance_density, density_rate_pass};
 use crate::forces::{ForcePasses, Forces};
-use crate::incompressible::{
-    Implicit, ImplicitPasses, OnNonConvergence, PressureSolver, SolveKind, SolveReport, Stage,
-};
+use crate::incompressible::{Implicit, ImplicitPasses, SolveKind, SolveReport, Stage};
 use crate::neighbours::{GridError, NeighbourGrid};
-use crate::params::{BoundKind, Integrator, ParamError, Params, StepBounds, TimeStep};
+use crate::params::{
+    BoundKind, DensityFormulation, Integrator, OnNonConvergence, ParamError, Params,
+    PressureSolver, StepBounds, TimeStep,
+};
 use crate::periodic::PeriodicBox;
 use crate::{Domain, Eos, Kind, Particles, PermuteScratch, Vector};
 use glam::{DVec2, DVec3};

@@ -7,8 +7,9 @@
 //! not move ([`WallWeights`]), so the weights are found once per step.
 
 use crate::Vector;
-use crate::boundary::{WallFit, WallTreatment, WallWeights, wall_value};
+use crate::boundary::{WallFit, WallWeights, wall_value};
 use crate::neighbour_list::NeighbourList;
+use crate::params::WallTreatment;
 use crate::pressure::PairPressure;
 use crate::{Kind, Particles};
 use sph_kernels::Kernel;

@@ -6,7 +6,7 @@
 use super::limits::BASE;
 use super::scene::{accepted, assert_mentions, edit, rejected};
 use sph_core::glam::DVec2;
-use sph_core::incompressible::MAX_SOLVE_ITERATIONS;
+use sph_core::params::MAX_SOLVE_ITERATIONS;
 use sph_core::probes::{MAX_PROBE_NAME_BYTES, MAX_PROBES, ProbeError};
 use sph_core::{BlowUpQuantity, Domain, Kind, ParamError, Scene, SceneError, Solver, StepError};
 

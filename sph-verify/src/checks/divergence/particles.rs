@@ -24,12 +24,12 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
-use sph_core::Vector;
-use sph_core::boundary::{WallFit, WallTreatment};
+use sph_core::boundary::WallFit;
 use sph_core::kernels::Kernel;
 use sph_core::lattice::block_points;
 use sph_core::neighbours::NeighbourGrid;
 use sph_core::periodic::PeriodicBox;
+use sph_core::{Vector, WallTreatment};
 
 /// The reference density rho0 (kg/m^3); every result is relative, so its value only sets
 /// the units.

@@ -1,9 +1,17 @@
-//! Simulation parameters, their validation, and the time-step bounds.
+//! Simulation parameters, their validation, and the time-step bounds: the configuration
+//! layer, below the algorithms that read it. The options of the density, pressure-solve and
+//! boundary algorithms live in submodules of their own, re-exported here.
 
-use crate::continuity::{DensityDiffusion, DensityFormulation};
-use crate::incompressible::{MAX_SOLVE_ITERATIONS, PressureSolve, PressureSolver};
+mod boundary;
+mod density;
+mod solve;
+
+pub use boundary::{ReflectingBox, WallTreatment};
+pub use density::{DensityDiffusion, DensityFormulation};
+pub use solve::{MAX_SOLVE_ITERATIONS, OnNonConvergence, PressureSolve, PressureSolver};
+
 use crate::lattice::for_each_point_around_origin;
-use crate::{Eos, PressureForm, ReflectingBox, Viscosity, WallTreatment};
+use crate::{Eos, PressureForm, Viscosity};
 use serde::{Deserialize, Serialize};
 use sph_kernels::{Kernel, KernelSetName, Vector};
 
