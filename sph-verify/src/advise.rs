@@ -9,7 +9,7 @@
 
 use crate::progress::Progress;
 use sph_core::io::{OutputError, write_atomically, write_new_atomically};
-use sph_core::survival::advice::{Advice, AdviceRequest, Shape};
+use sph_core::survival::advice::{Advice, AdviceOption, AdviceRequest, Shape};
 use sph_core::survival::calibration::{CalibrationOptions, Settled};
 use sph_core::{BoundKind, Scene, SceneError, Simulation, StepBounds, StepError, StepReport};
 use std::fmt::{self, Write as _};
@@ -29,6 +29,21 @@ pub const TIMING_MAX_PARTICLES: f64 = 2e5;
 /// at the default 1 % density variation (a column's mean compression is `g H / (2 c^2)`, a
 /// quarter of `(sqrt(2 g H)/c)^2`).
 pub const VOLUME_NOTE: f64 = 0.01;
+
+/// The flag by which `advise` takes a request's option (`--no-calibrate` leaves the
+/// calibration out), and names it in errors
+/// ([`AdviceError::named`](sph_core::survival::advice::AdviceError::named)).
+pub fn flag(option: AdviceOption) -> &'static str {
+    match option {
+        AdviceOption::Volume => "--volume",
+        AdviceOption::Particles => "--particles",
+        AdviceOption::Dim => "--dim",
+        AdviceOption::SoundSpeed => "--sound-speed",
+        AdviceOption::HOverDx => "--h-over-dx",
+        AdviceOption::DensityVariation => "--density-variation",
+        AdviceOption::Calibration => "--no-calibrate",
+    }
+}
 
 /// The first steps of a scene, timed.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,7 +7,7 @@ use sph_core::survival::advice::{self, AdviceError, AdviceRequest, Shape};
 use sph_core::survival::calibration::CalibrationOptions;
 use sph_core::{Scene, SceneError};
 use sph_verify::advise::{
-    advice_table, calibration_progress, command_line, iterate_table, scene_file, time_steps,
+    advice_table, calibration_progress, command_line, flag, iterate_table, scene_file, time_steps,
 };
 use sph_verify::checks::{CHECKS, Size};
 use sph_verify::progress::Progress;
@@ -355,7 +355,7 @@ fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
     if let Some(runs) = advice.as_ref().err().and_then(AdviceError::settling_runs) {
         println!("settling runs of the calibration:\n{}", iterate_table(runs));
     }
-    let advice = advice?;
+    let advice = advice.map_err(|error| anyhow::anyhow!("{}", error.named(flag)))?;
     let timing = time_steps(advice.scene()).context("timing the scene's first steps")?;
     print!("{}", advice_table(&advice, timing.as_ref()));
     if let Some(path) = &args.write {

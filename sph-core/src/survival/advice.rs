@@ -207,21 +207,25 @@ impl AdviceRequest {
     }
 }
 
-/// A request's option, named in errors as its field and its `sph-verify advise` flag.
+/// A request's option. Errors name it by its field of [`AdviceRequest`] ([`field`](Self::field),
+/// also its `Display`); a front end that takes the options under names of its own shows an
+/// error with [`AdviceError::named`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum AdviceOption {
-    /// `volume_litres`, `--volume`.
+    /// `volume_litres`.
     Volume,
-    /// `particles`, `--particles`.
+    /// `particles`.
     Particles,
-    /// `dim`, `--dim`.
+    /// `dim`.
     Dim,
-    /// `sound_speed`, `--sound-speed`.
+    /// `sound_speed`.
     SoundSpeed,
-    /// `h_over_dx`, `--h-over-dx`.
+    /// `h_over_dx`.
     HOverDx,
-    /// `density_variation`, `--density-variation`.
+    /// `density_variation`.
     DensityVariation,
+    /// `calibration` (`None` leaves it out).
+    Calibration,
 }
 
 impl AdviceOption {
@@ -234,34 +238,22 @@ impl AdviceOption {
             AdviceOption::SoundSpeed => "sound_speed",
             AdviceOption::HOverDx => "h_over_dx",
             AdviceOption::DensityVariation => "density_variation",
-        }
-    }
-
-    /// The command-line flag.
-    pub const fn flag(self) -> &'static str {
-        match self {
-            AdviceOption::Volume => "--volume",
-            AdviceOption::Particles => "--particles",
-            AdviceOption::Dim => "--dim",
-            AdviceOption::SoundSpeed => "--sound-speed",
-            AdviceOption::HOverDx => "--h-over-dx",
-            AdviceOption::DensityVariation => "--density-variation",
+            AdviceOption::Calibration => "calibration",
         }
     }
 }
 
 impl fmt::Display for AdviceOption {
-    /// `field (--flag)`.
+    /// The request's field.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} ({})", self.field(), self.flag())
+        f.write_str(self.field())
     }
 }
 
 /// A request that cannot be advised, or a calibration that failed.
-#[derive(Debug, thiserror::Error)]
+#[derive(Debug)]
 pub enum AdviceError {
     /// An option's value is out of range.
-    #[error("{option} = {value}: {fix}")]
     Invalid {
         /// The option.
         option: AdviceOption,
@@ -271,13 +263,6 @@ pub enum AdviceError {
         fix: String,
     },
     /// Too few particles for [`MIN_FLUID_SUPPORTS`] support radii across the block.
-    #[error(
-        "{} = {particles}: the block would be {across} particles ({:.2} h) wide, narrower \
-         than {MIN_FLUID_SUPPORTS} h = {:.1} spacings at h/dx = {h_over_dx}: ask for at least \
-         {needed} particles, or lower --h-over-dx",
-        AdviceOption::Particles, *across as f64 / h_over_dx,
-        MIN_FLUID_SUPPORTS * h_over_dx
-    )]
     TooFewParticles {
         /// The particles asked for.
         particles: usize,
@@ -289,14 +274,6 @@ pub enum AdviceError {
         needed: usize,
     },
     /// A sound speed whose density variation exceeds [`MAX_DENSITY_VARIATION`].
-    #[error(
-        "{} = {sound_speed} m/s implies a density variation (sqrt(2 g H)/c)^2 = {:.1} % with \
-         sqrt(2 g H) = {free_fall_speed:.4} m/s, above the {:.0} % the advice accepts: use at \
-         least {minimum:.4} m/s ({target:.4} m/s gives the target {:.2} %), or leave \
-         --sound-speed out",
-        AdviceOption::SoundSpeed, 100.0 * variation, 100.0 * MAX_DENSITY_VARIATION,
-        100.0 * target_variation
-    )]
     SoundSpeedTooLow {
         /// The sound speed asked for (m/s).
         sound_speed: f64,
@@ -312,10 +289,6 @@ pub enum AdviceError {
         target_variation: f64,
     },
     /// The advised scene is above one of the engine's size limits ([`crate::Limits`]).
-    #[error(
-        "{option} makes the scene too large for the engine's default limits; change {}: {error}",
-        option.flag()
-    )]
     Limit {
         /// The option that sets the size.
         option: AdviceOption,
@@ -323,10 +296,8 @@ pub enum AdviceError {
         error: SceneError,
     },
     /// The advised scene is invalid for another reason (a bug in the advice if it happens).
-    #[error("the advised scene is invalid: {0}")]
     Scene(SceneError),
     /// The calibration failed (did not converge, or a settling run blew up).
-    #[error("calibrating the mass (leave it out with --no-calibrate): {0}")]
     Calibration(CalibrationError),
 }
 
@@ -338,7 +309,99 @@ impl From<CalibrationError> for AdviceError {
     }
 }
 
+impl std::error::Error for AdviceError {}
+
+impl fmt::Display for AdviceError {
+    /// The message, naming the options by their fields.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write(f, None)
+    }
+}
+
 impl AdviceError {
+    /// The message with the options named by `name` as well (a front end's names for them,
+    /// such as command-line flags): where an option's value is quoted, as `field (name)`;
+    /// where the message says what to change, as `name`.
+    pub fn named(&self, name: fn(AdviceOption) -> &'static str) -> impl fmt::Display + '_ {
+        struct Named<'a>(&'a AdviceError, fn(AdviceOption) -> &'static str);
+        impl fmt::Display for Named<'_> {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                self.0.write(f, Some(self.1))
+            }
+        }
+        Named(self, name)
+    }
+
+    /// The message, with the options named by their fields and by `name` if given (see
+    /// [`named`](Self::named)).
+    fn write(
+        &self,
+        f: &mut fmt::Formatter<'_>,
+        name: Option<fn(AdviceOption) -> &'static str>,
+    ) -> fmt::Result {
+        let quoted = |option: AdviceOption| match name {
+            Some(name) => format!("{option} ({})", name(option)),
+            None => option.to_string(),
+        };
+        let to_change = |option: AdviceOption| match (name, option) {
+            (Some(name), _) => name(option).to_owned(),
+            (None, AdviceOption::Calibration) => "calibration = None".to_owned(),
+            (None, _) => option.to_string(),
+        };
+        match self {
+            AdviceError::Invalid { option, value, fix } => {
+                write!(f, "{} = {value}: {fix}", quoted(*option))
+            }
+            AdviceError::TooFewParticles {
+                particles,
+                across,
+                h_over_dx,
+                needed,
+            } => write!(
+                f,
+                "{} = {particles}: the block would be {across} particles ({:.2} h) wide, \
+                 narrower than {MIN_FLUID_SUPPORTS} h = {:.1} spacings at h/dx = {h_over_dx}: \
+                 ask for at least {needed} particles, or lower {}",
+                quoted(AdviceOption::Particles),
+                *across as f64 / h_over_dx,
+                MIN_FLUID_SUPPORTS * h_over_dx,
+                to_change(AdviceOption::HOverDx),
+            ),
+            AdviceError::SoundSpeedTooLow {
+                sound_speed,
+                free_fall_speed,
+                variation,
+                minimum,
+                target,
+                target_variation,
+            } => write!(
+                f,
+                "{} = {sound_speed} m/s implies a density variation (sqrt(2 g H)/c)^2 = {:.1} % \
+                 with sqrt(2 g H) = {free_fall_speed:.4} m/s, above the {:.0} % the advice \
+                 accepts: use at least {minimum:.4} m/s ({target:.4} m/s gives the target \
+                 {:.2} %), or leave {} out",
+                quoted(AdviceOption::SoundSpeed),
+                100.0 * variation,
+                100.0 * MAX_DENSITY_VARIATION,
+                100.0 * target_variation,
+                to_change(AdviceOption::SoundSpeed),
+            ),
+            AdviceError::Limit { option, error } => write!(
+                f,
+                "{} makes the scene too large for the engine's default limits; change {}: \
+                 {error}",
+                quoted(*option),
+                to_change(*option),
+            ),
+            AdviceError::Scene(error) => write!(f, "the advised scene is invalid: {error}"),
+            AdviceError::Calibration(error) => write!(
+                f,
+                "calibrating the mass (leave it out with {}): {error}",
+                to_change(AdviceOption::Calibration),
+            ),
+        }
+    }
+
     /// The option the error names, if it is about one.
     pub fn option(&self) -> Option<AdviceOption> {
         match self {
@@ -347,7 +410,8 @@ impl AdviceError {
             }
             AdviceError::TooFewParticles { .. } => Some(AdviceOption::Particles),
             AdviceError::SoundSpeedTooLow { .. } => Some(AdviceOption::SoundSpeed),
-            AdviceError::Scene(_) | AdviceError::Calibration(_) => None,
+            AdviceError::Calibration(_) => Some(AdviceOption::Calibration),
+            AdviceError::Scene(_) => None,
         }
     }
 

@@ -172,9 +172,13 @@ fn a_sound_speed_above_the_variation_bound_is_refused_and_one_just_inside_is_not
     assert_eq!(error.option(), Some(AdviceOption::SoundSpeed));
     let message = error.to_string();
     assert!(
-        message.contains("--sound-speed") && message.contains("use at least"),
+        message.contains("leave sound_speed out") && message.contains("use at least"),
         "{message}"
     );
+    // A front end's name for the option replaces the field where the message says what to
+    // change.
+    let named = error.named(|_| "--c").to_string();
+    assert!(named.contains("leave --c out"), "{named}");
     // The notes' 1 m/s, below the free-fall speed, is refused too.
     assert!(matches!(
         refused(&AdviceRequest {
@@ -295,9 +299,10 @@ fn bad_requests_are_refused_naming_the_option() {
         let error = refused(&bad);
         assert_eq!(error.option(), Some(option), "{bad:?}: {error}");
         let message = error.to_string();
+        let named = error.named(|_| "NAME").to_string();
         assert!(
-            message.contains(option.flag()) && message.contains(option.field()),
-            "{bad:?}: the message names {option:?}: {message}"
+            message.contains(option.field()) && named.contains(&format!("{option} (NAME)")),
+            "{bad:?}: the message names {option:?}: {message}; {named}"
         );
     }
     // The controls, just on the valid side of each bound.
