@@ -9,7 +9,7 @@ use sph_core::{Scene, SceneError};
 use sph_verify::advise::{
     advice_table, calibration_progress, command_line, flag, iterate_table, scene_file, time_steps,
 };
-use sph_verify::checks::{CHECKS, Size};
+use sph_verify::checks::{CHECKS, Size, sections};
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
 use sph_verify::simulate::{RunOutput, run_scene};
@@ -243,7 +243,8 @@ fn escape_controls(text: &str) -> String {
 /// summary is.
 fn run_checks(chosen: &str, cli: Cli) -> anyhow::Result<()> {
     let out = cli.out.unwrap_or_else(default_out);
-    let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
+    let report = Report::new(&out, sections())
+        .with_context(|| format!("output folder {}", out.display()))?;
     let size = if cli.quick {
         Size::Quick
     } else if cli.full {

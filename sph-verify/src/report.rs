@@ -1,7 +1,6 @@
 //! The report: CSV tables under `results/`, plots under `plots/`, and `results/summary.md`,
 //! one row per measured figure of every check that has been run.
 
-use crate::checks::section_rank;
 use crate::plot::{Drawing, PlotError};
 use serde::{Deserialize, Serialize};
 use sph_core::PressureForm;
@@ -95,13 +94,18 @@ impl SummaryRow {
 #[derive(Debug, Clone)]
 pub struct Report {
     root: PathBuf,
+    /// The summary's sections in the order it lists them.
+    sections: Vec<&'static str>,
 }
 
 impl Report {
-    /// Opens (creating if needed) the report folder `root`; says so if it cannot be written.
-    pub fn new(root: &Path) -> Result<Self, ReportError> {
+    /// Opens (creating if needed) the report folder `root`, whose summary lists `sections` in
+    /// their order (the check registry's, `checks::sections()`) and any other section after
+    /// them; says so if the folder cannot be written.
+    pub fn new(root: &Path, sections: Vec<&'static str>) -> Result<Self, ReportError> {
         let report = Self {
             root: root.to_owned(),
+            sections,
         };
         ensure_folder(&report.results())?;
         ensure_folder(&report.plots())?;
@@ -151,19 +155,28 @@ impl Report {
 
     /// Replaces the rows of `check` in the summary (kept in `results/summary.csv`, so that
     /// running one check keeps the others' rows), orders the rows by their section's place in
-    /// the registry ([`section_rank`]: checks run one at a time in any order give the summary
-    /// of `all`) and rewrites `results/summary.md`.
+    /// the report's sections (checks run one at a time in any order give the summary of
+    /// `all`) and rewrites `results/summary.md`.
     pub fn update_summary(&self, check: &str, rows: &[SummaryRow]) -> Result<PathBuf, ReportError> {
         let table = self.results().join("summary.csv");
         let mut all: Vec<SummaryRow> = self.read_summary(&table)?;
         all.retain(|row| row.check != check);
         all.extend_from_slice(rows);
-        all.sort_by_key(|row| section_rank(&row.check));
+        all.sort_by_key(|row| self.section_rank(&row.check));
         self.write_csv("summary.csv", &all)?;
         let path = self.results().join("summary.md");
         let markdown = summary_markdown(&all);
         write_atomically(&path, |w| w.write_all(markdown.as_bytes()))?;
         Ok(path)
+    }
+
+    /// The position of `section` in the report's sections; after all of them if it is not
+    /// one.
+    fn section_rank(&self, section: &str) -> usize {
+        self.sections
+            .iter()
+            .position(|&s| s == section)
+            .unwrap_or(usize::MAX)
     }
 
     fn read_summary(&self, table: &Path) -> Result<Vec<SummaryRow>, ReportError> {

@@ -68,14 +68,10 @@ pub trait Check: Sync {
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError>;
 }
 
-/// The position of summary section `section` in the registry's order ([`CHECKS`], then each
-/// check's [`Check::sections`]); after all of them if no registered check writes it.
-pub fn section_rank(section: &str) -> usize {
-    CHECKS
-        .iter()
-        .flat_map(|check| check.sections())
-        .position(|s| s == section)
-        .unwrap_or(usize::MAX)
+/// Every summary section in the registry's order ([`CHECKS`], then each check's
+/// [`Check::sections`]): the order of the summary ([`Report::new`]).
+pub fn sections() -> Vec<&'static str> {
+    CHECKS.iter().flat_map(|check| check.sections()).collect()
 }
 
 /// Runs one part of a check: `measure` under a progress bar labelled `section`, then `write`

@@ -16,6 +16,7 @@ use sph_verify::checks::divergence::particles::{
 use sph_verify::checks::divergence::projection::{Laplacian, MAX_ITERATIONS, TOLERANCE, project};
 use sph_verify::checks::divergence::{self, DivergenceCheckConfig, Operator};
 use sph_verify::checks::kernels::lattice_figures;
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 
 use super::table::{Table, assert_printed, assert_same};
@@ -383,7 +384,7 @@ fn the_projection_removes_the_divergence_and_approaches_u_df() {
 #[test]
 fn the_report_writes_its_tables_plots_and_verdicts() {
     let dir = tempfile::tempdir().unwrap();
-    let report = sph_verify::report::Report::new(dir.path()).unwrap();
+    let report = sph_verify::report::Report::new(dir.path(), sections()).unwrap();
     let mut config = DivergenceCheckConfig::new(sph_verify::checks::Size::Quick);
     config.n_2d = vec![8, 16];
     config.n_3d = vec![8];

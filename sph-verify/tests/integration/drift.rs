@@ -23,6 +23,7 @@ use sph_verify::checks::momentum::drift::{
     self, DriftCheck, DriftCheckConfig, DriftMaxima, DriftRun, ViscosityCase, round_off_tolerance,
     write_drift_report,
 };
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 use sph_verify::report::{Report, SummaryRow, Verdict};
 use std::sync::OnceLock;
@@ -402,7 +403,7 @@ fn a_failed_run_is_recorded_with_its_message() {
 #[test]
 fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let check = check();
     write_drift_report(&report, check).unwrap();
 
@@ -510,7 +511,7 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
 /// The drift summary rows written for `check` (through the report, as a user reads them).
 fn summary_of(check: &DriftCheck) -> Vec<SummaryRow> {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     write_drift_report(&report, check).unwrap();
     csv::Reader::from_path(dir.path().join("results/summary.csv"))
         .unwrap()

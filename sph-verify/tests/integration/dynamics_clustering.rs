@@ -16,6 +16,7 @@ use sph_verify::checks::dynamics::clustering::{
     write_clustering_report,
 };
 use sph_verify::checks::dynamics::configuration::Configuration;
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 use sph_verify::report::{Report, Verdict};
 use std::sync::OnceLock;
@@ -326,7 +327,7 @@ fn a_run_gives_the_same_numbers_on_one_and_two_threads() {
 #[test]
 fn the_report_writes_its_files_and_states_the_verdict_by_its_rule() {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let files = write_clustering_report(&report, study()).unwrap();
     for name in [
         "results/clustering.csv",

@@ -14,6 +14,7 @@ use sph_verify::checks::dynamics::dam_break::{
     Case, DamBreakCheck, DamBreakConfig, Run, Scales, Study, experiment, release, run_case,
     run_scene, write_dam_break_report,
 };
+use sph_verify::checks::sections;
 use sph_verify::report::Report;
 
 /// The example configuration in 2D at `a_over_dx`, to T = 3.2.
@@ -326,7 +327,7 @@ fn the_probe_table_has_a_row_per_probe_and_sample() {
         experiment: experiment::Experiment::martin_moyce(),
     };
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     write_dam_break_report(&report, &check).unwrap();
 
     let mut reader = csv::Reader::from_path(report.results().join("dam_break_probes.csv")).unwrap();

@@ -11,6 +11,7 @@ use sph_verify::checks::hydrostatic::{
     SETTLED_TOLERANCE, convergence_order, write_hydrostatic_report,
 };
 use sph_verify::checks::kernels::lattice_figures;
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 use sph_verify::quadrature::{gauss_legendre, integrate};
 use sph_verify::report::Report;
@@ -370,7 +371,7 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
         wall_runs: Vec::new(),
     };
     let dir = tempfile::tempdir().expect("temporary folder");
-    let report = Report::new(dir.path()).expect("report folder");
+    let report = Report::new(dir.path(), sections()).expect("report folder");
     let files = write_hydrostatic_report(&report, &check).expect("report written");
     for name in [
         "results/hydrostatic.csv",

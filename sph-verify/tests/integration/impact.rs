@@ -9,6 +9,7 @@ use sph_verify::checks::impact::reference::{self, GRAVITY, HEIGHT};
 use sph_verify::checks::impact::{
     Change, ImpactCheck, Run, SENSORS, Variant, shipped, write_impact_report,
 };
+use sph_verify::checks::sections;
 use sph_verify::report::{Report, SummaryRow, Verdict};
 
 /// A run at dx = 5 mm whose every probe reads `factor` times the experiment's curve,
@@ -57,7 +58,7 @@ fn synthetic(factor: f64) -> ImpactCheck {
 
 fn summary_of(check: &ImpactCheck) -> Vec<SummaryRow> {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     write_impact_report(&report, check).unwrap();
     csv::Reader::from_path(dir.path().join("results/summary.csv"))
         .unwrap()

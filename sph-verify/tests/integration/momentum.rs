@@ -12,6 +12,7 @@ use sph_verify::checks::momentum::{
     self, CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumCheckConfig,
     MomentumFigures, write_momentum_report,
 };
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 use sph_verify::report::{Report, SummaryRow, Verdict};
 
@@ -110,7 +111,7 @@ fn non_conservative_control_fails_the_force_sum() {
 /// The momentum summary rows written for `check`.
 fn summary_of(check: &MomentumCheck) -> Vec<SummaryRow> {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     write_momentum_report(&report, check).unwrap();
     csv::Reader::from_path(dir.path().join("results/summary.csv"))
         .unwrap()

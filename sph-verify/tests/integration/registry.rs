@@ -1,15 +1,10 @@
 //! The check registry: one name and one set of summary sections per check, the summary in
 //! registry order, and `--help` built from it.
 
-use sph_verify::checks::{CHECKS, section_rank};
+use sph_verify::checks::{CHECKS, sections};
 use sph_verify::report::{Report, SummaryRow, Verdict};
 use std::collections::HashSet;
 use std::process::Command;
-
-/// Every summary section of the registered checks, in registry order.
-fn sections() -> Vec<&'static str> {
-    CHECKS.iter().flat_map(|check| check.sections()).collect()
-}
 
 #[test]
 fn every_check_has_its_own_subcommand_and_summary_sections() {
@@ -39,7 +34,7 @@ fn every_check_has_its_own_subcommand_and_summary_sections() {
 #[test]
 fn the_summary_is_in_registry_order_whatever_order_the_checks_ran_in() {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let row = |section: &str| {
         SummaryRow::new(
             section,
@@ -64,7 +59,6 @@ fn the_summary_is_in_registry_order_whatever_order_the_checks_ran_in() {
     let mut expected = sections();
     expected.push("unregistered");
     assert_eq!(listed, expected, "{summary}");
-    assert_eq!(section_rank("unregistered"), usize::MAX);
 }
 
 #[test]

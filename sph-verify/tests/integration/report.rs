@@ -2,13 +2,14 @@
 
 use sph_verify::checks::Size;
 use sph_verify::checks::kernels::{self, KernelCheckConfig, write_kernel_report};
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
 
 #[test]
 fn the_kernel_report_writes_readable_tables_plots_and_a_summary() {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let check = kernels::run(&KernelCheckConfig::new(Size::Quick), &Progress::hidden());
     write_kernel_report(&report, &check).unwrap();
 
@@ -64,7 +65,7 @@ fn the_kernel_report_writes_readable_tables_plots_and_a_summary() {
 fn rerunning_one_check_keeps_the_other_checks_summary_rows() {
     use sph_verify::report::{SummaryRow, Verdict};
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let row = |check: &str, item: &str| SummaryRow {
         check: check.into(),
         item: item.into(),
@@ -88,6 +89,6 @@ fn an_output_folder_that_cannot_be_created_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("a-file");
     std::fs::write(&file, "not a folder").unwrap();
-    let err = Report::new(&file).unwrap_err().to_string();
+    let err = Report::new(&file, sections()).unwrap_err().to_string();
     assert!(err.contains("a-file") && err.contains("--out"), "{err}");
 }

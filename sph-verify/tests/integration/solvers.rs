@@ -7,6 +7,7 @@ use sph_core::glam::DVec2;
 use sph_core::{Kind, PressureForm, PressureSolver, Scene, SolveReport};
 use sph_verify::checks::Size;
 use sph_verify::checks::dynamics::dam_break::run_scene;
+use sph_verify::checks::sections;
 use sph_verify::checks::solvers::column::{self, ColumnSetting};
 use sph_verify::checks::solvers::contender::{Contender, SoundSpeed};
 use sph_verify::checks::solvers::dam_break::{self, Tally};
@@ -277,7 +278,7 @@ fn the_report_writes_its_files() {
     }];
     let check: SolversCheck = run(&config, &Progress::hidden());
     let out = tempfile::tempdir().unwrap();
-    let report = Report::new(out.path()).unwrap();
+    let report = Report::new(out.path(), sections()).unwrap();
     let files = write_solvers_report(&report, &check).unwrap();
     // The tables hold the check's numbers, row by row in run order (compared to the bit).
     let runs = Table::read(&report.results().join("solvers_runs.csv"));

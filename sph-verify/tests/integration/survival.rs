@@ -11,6 +11,7 @@ use sph_core::survival::calibration::{
 use sph_core::survival::rescale::RescaleMode;
 use sph_core::survival::smoothing::{smoothing_at, volume_mass_crossing};
 use sph_kernels::KernelSetName;
+use sph_verify::checks::sections;
 use sph_verify::checks::survival::calibration::{CalibrationOutcome, TOLERANCE, calibrate};
 use sph_verify::checks::survival::rescaling::{ROUND_OFF, RescaleCase, Variant, run_case};
 use sph_verify::checks::survival::{
@@ -45,7 +46,7 @@ fn tiny_config() -> SurvivalConfig {
 #[test]
 fn every_study_writes_a_row_per_configuration_and_its_summary_rows() {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let config = tiny_config();
     run_with(&config, &report).unwrap();
     let sets = KernelSetName::ALL.len();
