@@ -812,18 +812,18 @@ fn simulate<V: Space>(
     run.particles = particles.fluid_count();
     run.dt = dt;
     run.relaxation_residual = start.residual;
-    let mut meter = Meter::new(&particles);
+    let mut meter = Meter::new(particles);
     // A continuity density is the state: its energy is `sum m e(rho)` of the stored
     // densities, which both integrators advance with the positions.
     let continuity = case.density == DensityFormulation::Continuity;
     // A summation start's densities lag its last drift: recompute them.
-    let first = meter.measure(&particles, &params, continuity);
+    let first = meter.measure(particles, &params, continuity);
     // Leapfrog evaluates summation densities at the positions it ends a step with;
     // symplectic Euler's lag one drift behind.
     let densities_current = continuity || params.integrator == Integrator::Leapfrog;
     run.scales = DriftScales {
-        momentum: sum_over(&particles, |m, _, v| m * v.length()),
-        angular_momentum: sum_over(&particles, |m, x, v| {
+        momentum: sum_over(particles, |m, _, v| m * v.length()),
+        angular_momentum: sum_over(particles, |m, x, v| {
             m * (x.embed3() - first.centre).length() * v.length()
         }),
         kinetic_energy: first.totals.kinetic,
