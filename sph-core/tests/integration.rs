@@ -7,6 +7,7 @@ mod integration {
     mod determinism;
     mod ids;
     mod io;
+    mod layers;
     mod limits;
     mod neighbour_list;
     mod neighbours;

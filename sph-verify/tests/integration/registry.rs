@@ -1,5 +1,6 @@
 //! The check registry: one name and one set of summary sections per check, the summary in
-//! registry order, and `--help` built from it.
+//! registry order, and `--help` built from it; the registry sits above the report, which
+//! does not import it.
 
 use sph_verify::checks::{CHECKS, sections};
 use sph_verify::report::{Report, SummaryRow, Verdict};
@@ -80,4 +81,21 @@ fn help_lists_every_check_with_its_about_line() {
             check.about()
         );
     }
+}
+
+/// The registry imports the report and the report does not import the registry (it takes the
+/// section order from its caller): `report.rs` has no line of code naming `crate::checks`,
+/// where the registry's `checks/mod.rs` names `crate::report` (the control).
+#[test]
+fn the_report_does_not_import_the_check_registry() {
+    let names = |source: &str, path: &str| {
+        source
+            .lines()
+            .filter(|line| !line.trim_start().starts_with("//"))
+            .any(|line| line.contains(path))
+    };
+    let report = include_str!("../../src/report.rs");
+    let registry = include_str!("../../src/checks/mod.rs");
+    assert!(!names(report, "crate::checks"));
+    assert!(names(registry, "crate::report"));
 }
