@@ -7,9 +7,9 @@ use sph_core::survival::advice::{self, AdviceError, AdviceRequest, Shape};
 use sph_core::survival::calibration::CalibrationOptions;
 use sph_core::{Scene, SceneError};
 use sph_verify::advise::{
-    advice_table, calibration_progress, command_line, iterate_table, scene_file, time_steps,
+    advice_table, calibration_progress, command_line, flag, iterate_table, scene_file, time_steps,
 };
-use sph_verify::checks::{CHECKS, Size};
+use sph_verify::checks::{CHECKS, Size, sections};
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
 use sph_verify::simulate::{RunOutput, run_scene};
@@ -243,7 +243,8 @@ fn escape_controls(text: &str) -> String {
 /// summary is.
 fn run_checks(chosen: &str, cli: Cli) -> anyhow::Result<()> {
     let out = cli.out.unwrap_or_else(default_out);
-    let report = Report::new(&out).with_context(|| format!("output folder {}", out.display()))?;
+    let report = Report::new(&out, sections())
+        .with_context(|| format!("output folder {}", out.display()))?;
     let size = if cli.quick {
         Size::Quick
     } else if cli.full {
@@ -355,7 +356,7 @@ fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
     if let Some(runs) = advice.as_ref().err().and_then(AdviceError::settling_runs) {
         println!("settling runs of the calibration:\n{}", iterate_table(runs));
     }
-    let advice = advice?;
+    let advice = advice.map_err(|error| anyhow::anyhow!("{}", error.named(flag)))?;
     let timing = time_steps(advice.scene()).context("timing the scene's first steps")?;
     print!("{}", advice_table(&advice, timing.as_ref()));
     if let Some(path) = &args.write {

@@ -1,15 +1,11 @@
 //! The check registry: one name and one set of summary sections per check, the summary in
-//! registry order, and `--help` built from it.
+//! registry order, and `--help` built from it; the registry sits above the report, which
+//! does not import it.
 
-use sph_verify::checks::{CHECKS, section_rank};
+use sph_verify::checks::{CHECKS, sections};
 use sph_verify::report::{Report, SummaryRow, Verdict};
 use std::collections::HashSet;
 use std::process::Command;
-
-/// Every summary section of the registered checks, in registry order.
-fn sections() -> Vec<&'static str> {
-    CHECKS.iter().flat_map(|check| check.sections()).collect()
-}
 
 #[test]
 fn every_check_has_its_own_subcommand_and_summary_sections() {
@@ -39,7 +35,7 @@ fn every_check_has_its_own_subcommand_and_summary_sections() {
 #[test]
 fn the_summary_is_in_registry_order_whatever_order_the_checks_ran_in() {
     let dir = tempfile::tempdir().unwrap();
-    let report = Report::new(dir.path()).unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
     let row = |section: &str| {
         SummaryRow::new(
             section,
@@ -64,7 +60,6 @@ fn the_summary_is_in_registry_order_whatever_order_the_checks_ran_in() {
     let mut expected = sections();
     expected.push("unregistered");
     assert_eq!(listed, expected, "{summary}");
-    assert_eq!(section_rank("unregistered"), usize::MAX);
 }
 
 #[test]
@@ -86,4 +81,21 @@ fn help_lists_every_check_with_its_about_line() {
             check.about()
         );
     }
+}
+
+/// The registry imports the report and the report does not import the registry (it takes the
+/// section order from its caller): `report.rs` has no line of code naming `crate::checks`,
+/// where the registry's `checks/mod.rs` names `crate::report` (the control).
+#[test]
+fn the_report_does_not_import_the_check_registry() {
+    let names = |source: &str, path: &str| {
+        source
+            .lines()
+            .filter(|line| !line.trim_start().starts_with("//"))
+            .any(|line| line.contains(path))
+    };
+    let report = include_str!("../../src/report.rs");
+    let registry = include_str!("../../src/checks/mod.rs");
+    assert!(!names(report, "crate::checks"));
+    assert!(names(registry, "crate::report"));
 }
