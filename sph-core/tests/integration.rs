@@ -6,6 +6,7 @@ mod integration {
     mod continuity;
     mod determinism;
     mod ids;
+    mod incompressible;
     mod io;
     mod layers;
     mod limits;

@@ -229,7 +229,7 @@ mod tests {
     const SETTLED: f64 = 0.5;
 
     /// A 2D column of water at rest in its tank, 15 x 25 particles (the column of
-    /// `tests/incompressible.rs`): cubic spline at h = 2 dx, lattice mass, artificial
+    /// `tests/integration/incompressible.rs`): cubic spline at h = 2 dx, lattice mass, artificial
     /// viscosity alpha = 0.05, symplectic Euler at an adaptive step of at most 2 ms, the
     /// default tolerance 1e-3 with up to 1000 iterations (the first solve that builds the
     /// hydrostatic pressure needs more than 100).
