@@ -10,10 +10,10 @@ mod common;
 use criterion::{BenchmarkGroup, BenchmarkId, Criterion, Throughput, measurement::WallTime};
 use sph_bench::{BLOCK_SIDES_2D, BLOCK_SIDES_3D, function_id, limit_pass, thread_pool};
 use sph_core::Space;
-use sph_core::forces::ForcePasses;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{KernelSet, KernelSetName, KernelSetVisitor};
 use sph_core::neighbours::NeighbourGrid;
+use sph_core::passes::ForcePasses;
 use sph_core::{Params, Particles, Solver, Vector};
 use std::time::Duration;
 

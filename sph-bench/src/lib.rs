@@ -148,7 +148,7 @@ pub fn thread_pool(threads: usize) -> rayon::ThreadPool {
 ///
 /// ```
 /// use sph_core::glam::DVec2;
-/// use sph_core::neighbour_list::NeighbourList;
+/// use sph_core::passes::NeighbourList;
 /// use sph_core::neighbours::NeighbourGrid;
 /// let positions = [DVec2::ZERO, DVec2::new(0.5, 0.0), DVec2::new(3.0, 0.0)];
 /// let mut grid = NeighbourGrid::new(1.0);
@@ -159,7 +159,7 @@ pub fn thread_pool(threads: usize) -> rayon::ThreadPool {
 /// sph_bench::limit_pass(&list, &mut out);
 /// assert_eq!(out, [0.25, 0.25, 0.0]);
 /// ```
-pub fn limit_pass<V: Vector>(list: &sph_core::neighbour_list::NeighbourList<V>, out: &mut [f64]) {
+pub fn limit_pass<V: Vector>(list: &sph_core::passes::NeighbourList<V>, out: &mut [f64]) {
     list.par_gather(out, |slot, sum| {
         let mut total = 0.0;
         list.for_each_neighbour(slot, |_, _, r2| total += r2);

@@ -17,9 +17,9 @@
 
 use crate::solve_tally::{SolveSummary, SolveTally};
 use serde::{Deserialize, Serialize};
-use sph_core::Space;
 use sph_core::io::{OutputError, ensure_folder, write_atomically};
-use sph_core::{Params, Particles, Solver, StepError, StepReport};
+use sph_core::simulation::{Run, RunError};
+use sph_core::{Params, Particles, Space, StepError, StepReport};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -66,13 +66,12 @@ impl WindowStats {
     }
 }
 
-/// A solver and particles that replay one window of steps (module documentation).
+/// A run that replays one window of steps (module documentation).
 #[derive(Debug)]
-pub struct StepWindow<V> {
-    params: Params,
-    start: (Solver<V>, Particles<V>),
-    solver: Solver<V>,
-    particles: Particles<V>,
+pub struct StepWindow<V: Space> {
+    /// The run at the window's start.
+    start: Run<V>,
+    run: Run<V>,
     /// Steps taken since the last return to the start.
     taken: usize,
     stats: WindowStats,
@@ -89,24 +88,21 @@ impl<V: Space> StepWindow<V> {
     /// If `window_steps` is 0.
     pub fn new(
         params: &Params,
-        mut particles: Particles<V>,
+        particles: Particles<V>,
         settle_steps: usize,
         window_steps: usize,
     ) -> Result<Self, StepError> {
         assert!(window_steps > 0, "a window of at least one step");
-        let mut solver = Solver::new(params)?;
-        for _ in 0..settle_steps {
-            solver.step(&mut particles, params)?;
-        }
-        let start = (solver.clone(), particles.clone());
+        let mut run = Run::new(particles, *params)?;
+        run.run_steps(settle_steps as u64, &mut ())
+            .map_err(RunError::into_step)?;
+        let start = run.clone();
         let reports = (0..window_steps)
-            .map(|_| solver.step(&mut particles, params))
+            .map(|_| run.step())
             .collect::<Result<Vec<_>, _>>()?;
         Ok(Self {
-            stats: WindowStats::of(settle_steps, start.0.time(), &reports),
-            params: *params,
-            solver,
-            particles,
+            stats: WindowStats::of(settle_steps, start.time(), &reports),
+            run,
             taken: window_steps,
             start,
         })
@@ -119,7 +115,7 @@ impl<V: Space> StepWindow<V> {
 
     /// The number of fluid particles.
     pub fn fluid_count(&self) -> usize {
-        self.particles.fluid_count()
+        self.run.particles().fluid_count()
     }
 
     /// Takes the next step of the window, first going back to its start if the last pass is
@@ -129,7 +125,7 @@ impl<V: Space> StepWindow<V> {
     /// If the step fails: it did not when the window was recorded, and the steps repeat.
     pub fn step(&mut self) -> StepReport {
         self.rewind_if_done();
-        let result = self.solver.step(&mut self.particles, &self.params);
+        let result = self.run.step();
         self.count(result)
     }
 
@@ -143,7 +139,7 @@ impl<V: Space> StepWindow<V> {
         for _ in 0..steps {
             self.rewind_if_done();
             let start = Instant::now();
-            let result = self.solver.step(&mut self.particles, &self.params);
+            let result = self.run.step();
             total += start.elapsed();
             self.count(result);
         }
@@ -153,8 +149,7 @@ impl<V: Space> StepWindow<V> {
     /// Back to the window's start after a complete pass.
     fn rewind_if_done(&mut self) {
         if self.taken == self.stats.window_steps {
-            self.solver.clone_from(&self.start.0);
-            self.particles.clone_from(&self.start.1);
+            self.run.clone_from(&self.start);
             self.taken = 0;
         }
     }
@@ -315,9 +310,7 @@ mod tests {
         let stats = *window.stats();
         // Continuing from the end of the recording instead of going back (the control):
         // a later step, from t = end_time on.
-        let mut continued = (window.solver.clone(), window.particles.clone());
-        let params = window.params;
-        let later = continued.0.step(&mut continued.1, &params).unwrap();
+        let later = window.run.clone().step().unwrap();
         let first = pass(&mut window, 2);
         let second = pass(&mut window, 2);
         assert_eq!(first, second, "two passes of the window differ");
@@ -350,7 +343,7 @@ mod tests {
         // Control: a fluid particle's start velocity perturbed by 1e-9 m/s, far below
         // anything physical (the block falls at 0.3 m/s), changes the steps, so that the
         // equality above is not the comparison of a constant.
-        let start = &mut window.start.1;
+        let start = window.start.particles_mut();
         let fluid = (0..start.len()).find(|&i| start.kind[i] == sph_core::Kind::Fluid);
         start.velocity[fluid.unwrap()].x += 1e-9;
         let perturbed = pass(&mut window, 2);

@@ -55,14 +55,21 @@ pub mod continuity;
 pub mod diagnostics;
 pub mod domain;
 mod eos;
-pub mod forces;
+mod forces;
 pub mod geometry;
 pub mod incompressible;
 pub mod io;
 pub mod lattice;
 mod mls;
-pub mod neighbour_list;
+mod neighbour_list;
 pub mod neighbours;
+/// Pass-level building blocks, for benchmarks and for checks that measure one pass: the
+/// fluid's neighbour lists and the force passes over them. A run needs none of them
+/// ([`Simulation`] steps them all).
+pub mod passes {
+    pub use crate::forces::{ForcePasses, gravity, pressure_pass};
+    pub use crate::neighbour_list::{CHUNK, NeighbourList, PairLists};
+}
 pub mod params;
 mod particles;
 pub mod periodic;

@@ -4,7 +4,7 @@
 //!
 //! Both solvers find a pressure field that makes the next step's predicted density rho0 (and
 //! DFSPH also its velocity divergence zero), instead of computing pressure from an equation
-//! of state. They share two passes over the step's [`PairLists`](crate::neighbour_list):
+//! of state. They share two passes over the step's [`PairLists`](crate::passes::PairLists):
 //!
 //! - the **density rate** of a vector field u, `R_i(u) = sum_j m_j (u_i - u_j) . gradW_ij`
 //!   (the continuity equation's `D rho_i/Dt` for u = v; walls have u = 0), and

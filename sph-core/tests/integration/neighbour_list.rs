@@ -5,8 +5,8 @@
 
 use proptest::prelude::*;
 use sph_core::glam::{DVec2, DVec3};
-use sph_core::neighbour_list::PairLists;
 use sph_core::neighbours::{NeighbourGrid, brute_force_neighbours};
+use sph_core::passes::PairLists;
 use sph_core::periodic::PeriodicBox;
 use sph_core::{Kind, Vector};
 
@@ -44,7 +44,7 @@ fn query<V: Vector>(
 }
 
 fn listed<V: Vector>(
-    list: &sph_core::neighbour_list::NeighbourList<V>,
+    list: &sph_core::passes::NeighbourList<V>,
     slot: usize,
 ) -> Vec<(usize, [u64; 3], u64)> {
     let mut found = Vec::new();

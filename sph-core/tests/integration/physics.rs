@@ -1,10 +1,10 @@
 //! Engine physics on lattices and pairs, each claim with a control that must fail it.
 
-use sph_core::forces::ForcePasses;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{Kernel, KernelSet, KernelSetName, KernelSetVisitor};
 use sph_core::lattice::block_points;
 use sph_core::neighbours::NeighbourGrid;
+use sph_core::passes::ForcePasses;
 use sph_core::*;
 
 const RHO0: f64 = 1000.0;

@@ -8,10 +8,10 @@
 //! all `rho0 g (H - y_w)`); only the first-order fit also carries a pressure that varies
 //! along the wall.
 
-use sph_core::forces::ForcePasses;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{Kernel, WendlandC2};
 use sph_core::neighbours::NeighbourGrid;
+use sph_core::passes::ForcePasses;
 use sph_core::{Kind, Particles, Scene, Vector, WallTreatment};
 
 const DX: f64 = 0.01;

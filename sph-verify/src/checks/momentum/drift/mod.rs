@@ -97,10 +97,10 @@ use crate::progress::Progress;
 use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::diagnostics::{Totals, totals};
-use sph_core::forces::ForcePasses;
 use sph_core::geometry::Blob;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::neighbours::NeighbourGrid;
+use sph_core::passes::ForcePasses;
 use sph_core::simulation::{Run, every_step};
 use sph_core::{
     DensityFormulation, Eos, Geometry, Integrator, Mass, Params, Particles, PressureForm, Scene,
