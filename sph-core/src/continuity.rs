@@ -49,6 +49,7 @@
 //!   a column at hydrostatic rest is not diffused (Molteni & Colagrossi's term would move mass
 //!   up it, towards the lower density).
 
+use crate::neighbour_list::par_each;
 use crate::neighbours::NeighbourGrid;
 use crate::params::{DensityDiffusion, Params};
 use crate::{Kind, Particles, PressureForm, Vector};
@@ -99,7 +100,7 @@ pub fn density_rate_pass<V: Vector, K: Kernel<V>>(
     let form = ContinuityForm::paired_with(params.pressure_form);
     let diffusion = params.density_diffusion.map(|d| Diffusion::new(d, params));
     rate.resize(kind.len(), 0.0);
-    rate.par_iter_mut().enumerate().for_each(|(i, rate_i)| {
+    par_each(rate, |i, rate_i| {
         if kind[i] != Kind::Fluid {
             *rate_i = 0.0;
             return;

@@ -33,7 +33,7 @@
 //! ```
 
 use crate::boundary::{WallFit, WallSums, wall_value};
-use crate::neighbour_list::{NeighbourList, PairLists};
+use crate::neighbour_list::{NeighbourList, PairLists, par_each};
 use crate::neighbours::NeighbourGrid;
 use crate::params::{DensityFormulation, Params, WallTreatment};
 use crate::pressure::{
@@ -203,22 +203,7 @@ impl<V: Vector> ForcePasses<V> {
                 }
             });
         });
-        let dry = state(0.0);
-        let Particles {
-            pressure,
-            density,
-            kind,
-            ..
-        } = particles;
-        let walls = pressure
-            .par_iter_mut()
-            .zip(density.par_iter_mut())
-            .zip(kind.par_iter());
-        walls.for_each(|((p, rho), &kind)| {
-            if kind == Kind::Wall {
-                (*p, *rho) = dry;
-            }
-        });
+        dry_walls(particles, state(0.0));
         for (&w, &(p, rho)) in self.lists.walls.owners().iter().zip(&self.wall_states) {
             (
                 particles.pressure[w as usize],
@@ -265,11 +250,11 @@ impl<V: Vector> ForcePasses<V> {
         params: &Params,
     ) {
         self.factors.resize(particles.len(), [0.0; 2]);
-        self.factors
-            .par_iter_mut()
-            .zip(particles.pressure.par_iter())
-            .zip(particles.density.par_iter())
-            .for_each(|((f, &p), &rho)| *f = [form.factor(p, rho), 1.0 / rho]);
+        let (pressure, density) = (&particles.pressure, &particles.density);
+        par_each(&mut self.factors, |i, f| {
+            let (p, rho) = (pressure[i], density[i]);
+            *f = [form.factor(p, rho), 1.0 / rho];
+        });
         let pass = AccelerationPass {
             list: &self.lists.fluid,
             factors: &self.factors,
@@ -284,6 +269,26 @@ impl<V: Vector> ForcePasses<V> {
             }
         }
     }
+}
+
+/// Sets every wall particle's (pressure, density) to `dry`, the state of a wall without
+/// fluid neighbours (those with neighbours are set after).
+fn dry_walls<V: Vector>(particles: &mut Particles<V>, dry: (f64, f64)) {
+    let Particles {
+        pressure,
+        density,
+        kind,
+        ..
+    } = particles;
+    let walls = pressure
+        .par_iter_mut()
+        .zip(density.par_iter_mut())
+        .zip(kind.par_iter());
+    walls.for_each(|((p, rho), &kind)| {
+        if kind == Kind::Wall {
+            (*p, *rho) = dry;
+        }
+    });
 }
 
 /// `m_i W(0) + sum_j m_j W(r_ij)` over the listed neighbours of particle i.

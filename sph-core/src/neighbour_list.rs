@@ -268,11 +268,7 @@ impl<V: Vector> NeighbourList<V> {
     /// form: each slot writes only its own output). `out.len()` must be [`len`](Self::len).
     pub fn par_gather<T: Send>(&self, out: &mut [T], f: impl Fn(usize, &mut T) + Sync) {
         assert_eq!(out.len(), self.len, "one output per slot");
-        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, outs)| {
-            for (k, out) in outs.iter_mut().enumerate() {
-                f(c * CHUNK + k, out);
-            }
-        });
+        par_each(out, f);
     }
 }
 
@@ -288,14 +284,12 @@ impl<V: Vector> NeighbourList<V> {
             a.len() == self.len && b.len() == self.len,
             "one output per slot"
         );
-        a.par_chunks_mut(CHUNK)
-            .zip(b.par_chunks_mut(CHUNK))
-            .enumerate()
-            .for_each(|(c, (a, b))| {
-                for (k, (a, b)) in a.iter_mut().zip(b).enumerate() {
-                    f(c * CHUNK + k, a, b);
-                }
-            });
+        let chunk = |c: usize, a: &mut [A], b: &mut [B]| {
+            for (k, (a, b)) in a.iter_mut().zip(b).enumerate() {
+                f(c * CHUNK + k, a, b);
+            }
+        };
+        par_chunks2(a, b, &chunk);
     }
 }
 
@@ -313,6 +307,39 @@ fn image_shift<V: Vector>(domain: &PeriodicBox<V>, h: f64, r: V) -> V {
             domain.length(axis)
         }
     })
+}
+
+/// `f(i, &mut out[i])` for every i, in parallel over chunks of [`CHUNK`] (see
+/// [`par_chunks`]): the gather form of a pass that needs no neighbour list.
+pub(crate) fn par_each<T: Send>(out: &mut [T], f: impl Fn(usize, &mut T) + Sync) {
+    let chunk = |c: usize, outs: &mut [T]| {
+        for (k, out) in outs.iter_mut().enumerate() {
+            f(c * CHUNK + k, out);
+        }
+    };
+    par_chunks(out, &chunk);
+}
+
+/// `chunk(c, outs)` on every chunk `c` of [`CHUNK`] outputs, in parallel. The closure is
+/// passed as a trait object so that rayon's machinery is compiled once per output type
+/// rather than once per pass and kernel set (half of the engine's generated code before;
+/// one indirect call per chunk of 256 slots costs nothing measurable). The chunks, and so
+/// the results, are those of a direct `par_chunks_mut`.
+fn par_chunks<T: Send>(out: &mut [T], chunk: &(dyn Fn(usize, &mut [T]) + Sync)) {
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, outs)| chunk(c, outs));
+}
+
+/// The work on chunk `c` of two output arrays ([`par_chunks2`]).
+type ChunkPair<'a, A, B> = dyn Fn(usize, &mut [A], &mut [B]) + Sync + 'a;
+
+/// [`par_chunks`] over two output arrays of the same length, chunked alike.
+fn par_chunks2<A: Send, B: Send>(a: &mut [A], b: &mut [B], chunk: &ChunkPair<'_, A, B>) {
+    a.par_chunks_mut(CHUNK)
+        .zip(b.par_chunks_mut(CHUNK))
+        .enumerate()
+        .for_each(|(c, (a, b))| chunk(c, a, b));
 }
 
 /// The two lists of a WCSPH step: every fluid particle's neighbours (fluid and wall), and

@@ -379,7 +379,7 @@ fn widened(values: impl Iterator<Item = f64>) -> Range<f64> {
 /// integer multiple if that gives less than three labels), with light grid lines at every
 /// integer multiple (plotters' own log ticks leave the part below
 /// the first power of ten unlabelled and crowd the labels above it).
-fn log_axis(range: &Range<f64>) -> WithKeyPoints<LogCoord<f64>> {
+pub fn log_axis(range: &Range<f64>) -> WithKeyPoints<LogCoord<f64>> {
     let multiples = |factors: &[f64]| -> Vec<f64> {
         let (first, last) = (range.start.log10().floor(), range.end.log10().ceil());
         let decades = (first as i32)..=(last as i32);
@@ -403,7 +403,7 @@ fn log_axis(range: &Range<f64>) -> WithKeyPoints<LogCoord<f64>> {
 
 /// An axis label of a log axis: `1e4` for a power of ten, else the value with up to three
 /// significant digits in the same notation (`2e4`, `2.5e4`), plain below 1000 (`200`, `0.5`).
-fn log_axis_label(value: f64) -> String {
+pub fn log_axis_label(value: f64) -> String {
     if value.abs() < 1e3 && value.abs() >= 1e-2 {
         format!("{}", (value * 1e3).round() / 1e3)
     } else {
@@ -874,26 +874,4 @@ fn draw_measured_panel<DB: DrawingBackend>(
             SeriesLabelPosition::UpperRight
         })
         .draw()
-}
-
-#[cfg(test)]
-mod log_axis_tests {
-    use super::*;
-    use plotters::coord::ranged1d::BoldPoints;
-
-    #[test]
-    fn log_axis_labels_read_as_numbers() {
-        let labels: Vec<String> = [1e4, 2e4, 2.5e4, 5e5, 200.0, 0.5, 1e-3]
-            .into_iter()
-            .map(log_axis_label)
-            .collect();
-        assert_eq!(labels, ["1e4", "2e4", "2.5e4", "5e5", "200", "0.5", "1e-3"]);
-    }
-
-    #[test]
-    fn log_axis_ticks_are_one_two_five_or_every_multiple_in_a_short_range() {
-        let bold = |range: Range<f64>| log_axis(&range).key_points(BoldPoints(100));
-        assert_eq!(bold(7e3..6e5), [1e4, 2e4, 5e4, 1e5, 2e5, 5e5]);
-        assert_eq!(bold(25.0..95.0), [30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0]);
-    }
 }

@@ -43,7 +43,7 @@ const SUMMARY: &str = "summary.csv";
 /// The largest manifest read (a manifest of 10^5 frames is about 3 MB).
 const MANIFEST_LIMIT: u64 = 64 << 20;
 /// The manifest's first line.
-const MANIFEST_HEADER: &str = "# sph-verify simulate: the entries its runs wrote in this folder; a later run replaces or removes these and no others";
+pub const MANIFEST_HEADER: &str = "# sph-verify simulate: the entries its runs wrote in this folder; a later run replaces or removes these and no others";
 /// How many names an error lists before it says how many more there are.
 const LISTED_NAMES: usize = 8;
 
@@ -145,11 +145,15 @@ impl RunPlan {
 /// The entries a manifest lists: files of the root and of `frames/`, whether `frames/` is
 /// the command's own, and the tags of temporaries.
 #[derive(Debug, Clone, Default, PartialEq)]
-struct Manifest {
-    root: BTreeSet<String>,
-    frames: BTreeSet<String>,
-    frames_folder: bool,
-    tags: BTreeSet<String>,
+pub struct Manifest {
+    /// Files of the folder's root.
+    pub root: BTreeSet<String>,
+    /// Files of `frames/`.
+    pub frames: BTreeSet<String>,
+    /// Whether `frames/` is the command's own.
+    pub frames_folder: bool,
+    /// The tags of the temporaries its writes leave while they run.
+    pub tags: BTreeSet<String>,
 }
 
 impl Manifest {
@@ -169,7 +173,10 @@ impl Manifest {
         Self::parse(&text).map(Some).map_err(problem)
     }
 
-    fn parse(text: &str) -> Result<Self, String> {
+    /// The manifest in `text`: its header line, then `file NAME`, `file frames/NAME`,
+    /// `folder frames` and `tag TAG` lines; a line that names anything else, or a path that
+    /// would reach outside the folder, is an error that says which.
+    pub fn parse(text: &str) -> Result<Self, String> {
         let mut lines = text.lines();
         if lines.next() != Some(MANIFEST_HEADER) {
             return Err("line 1 is not the manifest's header".into());
@@ -198,7 +205,8 @@ impl Manifest {
         Ok(manifest)
     }
 
-    fn write(&self, w: &mut dyn Write) -> io::Result<()> {
+    /// Writes the manifest as [`Manifest::parse`] reads it.
+    pub fn write(&self, w: &mut dyn Write) -> io::Result<()> {
         writeln!(w, "{MANIFEST_HEADER}")?;
         if self.frames_folder {
             writeln!(w, "folder {FRAMES}")?;
@@ -216,7 +224,7 @@ impl Manifest {
     }
 
     /// Whether `name` is a temporary of one of the manifest's tags (`NAME.TAG.tmp`).
-    fn is_temporary(&self, name: &str) -> bool {
+    pub fn is_temporary(&self, name: &str) -> bool {
         name.strip_suffix(".tmp")
             .and_then(|rest| rest.rsplit_once('.'))
             .is_some_and(|(_, tag)| self.tags.contains(tag))
@@ -422,51 +430,4 @@ fn kind(folder: &OutputFolder, name: &str) -> Result<Option<EntryKind>, RunFolde
         folder: folder.path().to_owned(),
         source,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_manifest_reads_back_what_it_wrote() {
-        let manifest = Manifest {
-            root: BTreeSet::from(["summary.csv".to_owned()]),
-            frames: BTreeSet::from(["frame_00000.vtk".to_owned()]),
-            frames_folder: true,
-            tags: BTreeSet::from(["1a-2b-0".to_owned()]),
-        };
-        let mut text = Vec::new();
-        manifest.write(&mut text).unwrap();
-        let parsed = Manifest::parse(&String::from_utf8(text).unwrap()).unwrap();
-        assert_eq!(parsed, manifest);
-        assert!(parsed.is_temporary("summary.csv.1a-2b-0.tmp"));
-        assert!(!parsed.is_temporary("summary.csv.tmp"), "another tag's");
-        assert!(
-            !parsed.is_temporary("summary.csv.1a-2b-1.tmp"),
-            "another tag's"
-        );
-    }
-
-    /// A manifest is data from disk: a line that would reach outside the folder, or that is
-    /// not an entry, makes it invalid rather than obeyed.
-    #[test]
-    fn a_manifest_that_names_a_path_outside_is_refused() {
-        for line in [
-            "file ../thesis.tex",
-            "file frames/../../x",
-            "file /etc/passwd",
-            "file other/x.vtk",
-            "folder data",
-            "tag ../x",
-            "file",
-            "delete everything",
-        ] {
-            let text = format!("{MANIFEST_HEADER}\n{line}\n");
-            assert!(Manifest::parse(&text).is_err(), "{line:?} was accepted");
-        }
-        assert!(Manifest::parse("file summary.csv\n").is_err(), "no header");
-        let control = format!("{MANIFEST_HEADER}\nfile summary.csv\nfile frames/frame.pvd\n");
-        assert!(Manifest::parse(&control).is_ok());
-    }
 }

@@ -3,7 +3,7 @@
 //! pressures, [`super::walls`]), the diagonal, and the mean error of a sweep.
 
 use super::walls::{WallPressures, Walls};
-use crate::neighbour_list::{CHUNK, NeighbourList};
+use crate::neighbour_list::{CHUNK, NeighbourList, par_each};
 use crate::pressure::PairPressure;
 use crate::{Kind, Particles, Vector};
 use rayon::prelude::*;
@@ -166,7 +166,7 @@ pub(super) fn set_pressures<V: Vector>(
     value: impl Fn(usize) -> f64 + Sync,
 ) {
     let (density, kind) = (&particles.density, &particles.kind);
-    factors.par_iter_mut().enumerate().for_each(|(i, f)| {
+    par_each(factors, |i, f| {
         if kind[i] == Kind::Fluid {
             f[0] = form.factor(value(i), density[i]);
         }
