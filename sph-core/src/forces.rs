@@ -10,7 +10,7 @@
 //! kind ([`PairViscosity`]), with no branch on them in the pair loop.
 //!
 //! ```
-//! use sph_core::forces::ForcePasses;
+//! use sph_core::passes::ForcePasses;
 //! use sph_core::kernels::{Kernel, Poly6};
 //! use sph_core::neighbours::NeighbourGrid;
 //! use sph_core::{Kind, Particles, glam::DVec2};

@@ -28,7 +28,7 @@
 //!
 //! ```
 //! use sph_core::glam::DVec2;
-//! use sph_core::neighbour_list::NeighbourList;
+//! use sph_core::passes::NeighbourList;
 //! use sph_core::neighbours::NeighbourGrid;
 //!
 //! let positions: Vec<DVec2> = (0..100)
