@@ -56,7 +56,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Slots per chunk: the unit of parallel work of a build and of a pass over a list.
 pub const CHUNK: usize = 256;
 
-/// The neighbours of a set of owner particles (see the [module documentation](self)).
+/// The neighbours of a set of owner particles, in the slot layout the passes read (the
+/// layout is described at the top of `neighbour_list.rs`).
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList<V> {
     /// Every particle's position at the build (wrapped into the periodic box, if any).
@@ -343,8 +344,7 @@ fn par_chunks2<A: Send, B: Send>(a: &mut [A], b: &mut [B], chunk: &ChunkPair<'_,
 }
 
 /// The two lists of a WCSPH step: every fluid particle's neighbours (fluid and wall), and
-/// the fluid neighbours of the wall particles that have any (see the [module
-/// documentation](self)).
+/// the fluid neighbours of the wall particles that have any.
 #[derive(Debug, Default)]
 pub struct PairLists<V> {
     /// Slot i: the neighbours of particle i if it is fluid, nothing for a wall.
