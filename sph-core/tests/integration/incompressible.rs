@@ -6,12 +6,12 @@
 //! (Bit-identity across thread counts is in `integration/determinism.rs`, the allocation
 //! count in `no_allocation.rs`.)
 
+use super::scene::example_scenes;
 use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::kernels::{Kernel, KernelSet, KernelSetVisitor};
 use sph_core::lattice::block_points;
 use sph_core::*;
-use std::path::{Path, PathBuf};
 
 /// The two implicit solvers.
 const IMPLICIT: [PressureSolver; 2] = [PressureSolver::Iisph, PressureSolver::Dfsph];
@@ -732,18 +732,6 @@ fn invalid_implicit_settings_are_typed_param_errors() {
         }
         Scene::from_toml_str(&text(valid)).unwrap_or_else(|e| panic!("control {valid}: {e}"));
     }
-}
-
-/// The example scenes, `data/scenes/*.toml`.
-fn example_scenes() -> Vec<PathBuf> {
-    let folder = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
-        .unwrap_or_else(|e| panic!("{}: {e}", folder.display()))
-        .map(|entry| entry.unwrap().path())
-        .filter(|path| path.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
 }
 
 /// The fluid's total momentum `sum m v`, and `sum m |v|` (the scale of its round-off).
