@@ -30,7 +30,7 @@
 //! continuity), by the antisymmetry `gradW_ji = -gradW_ij` (swap i and j in the double sum).
 
 use super::particles::ParticleSet;
-use rayon::prelude::*;
+use crate::parallel;
 use serde::Serialize;
 use sph_core::Vector;
 use sph_core::kernels::Kernel;
@@ -259,21 +259,18 @@ fn for_each_gradient<V: Vector, K: Kernel<V>>(
 
 /// The renormalisation `L_i = M_i^-T` of every fluid particle (NaN where `M_i` is singular).
 pub fn corrections<V: Vector, K: Kernel<V>>(set: &ParticleSet<V>, kernel: &K) -> Vec<Matrix> {
-    (0..set.fluid)
-        .into_par_iter()
-        .map(|i| {
-            let mut moment = Matrix::ZERO;
-            for_each_gradient(set, kernel, i, |j, r_ij, grad| {
-                // x_j - x_i = -r_ij.
-                for a in 0..V::DIM {
-                    for b in 0..V::DIM {
-                        moment.0[a][b] -= set.volume[j] * r_ij.component(a) * grad.component(b);
-                    }
+    parallel::map(set.fluid, |i| {
+        let mut moment = Matrix::ZERO;
+        for_each_gradient(set, kernel, i, |j, r_ij, grad| {
+            // x_j - x_i = -r_ij.
+            for a in 0..V::DIM {
+                for b in 0..V::DIM {
+                    moment.0[a][b] -= set.volume[j] * r_ij.component(a) * grad.component(b);
                 }
-            });
-            moment.inverse_transpose(V::DIM)
-        })
-        .collect()
+            }
+        });
+        moment.inverse_transpose(V::DIM)
+    })
 }
 
 /// The gradient `op` of `f` (given at every particle) at every fluid particle; `correction`
@@ -286,19 +283,16 @@ pub fn gradient<V: Vector, K: Kernel<V>>(
     correction: &[Matrix],
 ) -> Vec<V> {
     let sums = Sums::of(set);
-    (0..set.fluid)
-        .into_par_iter()
-        .map(|i| {
-            let mut sum = V::ZERO;
-            for_each_gradient(set, kernel, i, |j, _, grad| {
-                sum += grad * op.weight(&sums, i, j, f);
-            });
-            match op {
-                Gradient::Corrected => correction[i].apply(sum),
-                _ => sum,
-            }
-        })
-        .collect()
+    parallel::map(set.fluid, |i| {
+        let mut sum = V::ZERO;
+        for_each_gradient(set, kernel, i, |j, _, grad| {
+            sum += grad * op.weight(&sums, i, j, f);
+        });
+        match op {
+            Gradient::Corrected => correction[i].apply(sum),
+            _ => sum,
+        }
+    })
 }
 
 /// The divergence `op` of `u` (given at every particle) at every fluid particle.
@@ -310,18 +304,15 @@ pub fn divergence<V: Vector, K: Kernel<V>>(
     correction: &[Matrix],
 ) -> Vec<f64> {
     let sums = Sums::of(set);
-    (0..set.fluid)
-        .into_par_iter()
-        .map(|i| {
-            let mut sum = 0.0;
-            for_each_gradient(set, kernel, i, |j, _, grad| {
-                let grad = match op {
-                    Divergence::Corrected => correction[i].apply(grad),
-                    _ => grad,
-                };
-                sum += op.term(&sums, i, j, u).dot(grad);
-            });
-            sum
-        })
-        .collect()
+    parallel::map(set.fluid, |i| {
+        let mut sum = 0.0;
+        for_each_gradient(set, kernel, i, |j, _, grad| {
+            let grad = match op {
+                Divergence::Corrected => correction[i].apply(grad),
+                _ => grad,
+            };
+            sum += op.term(&sums, i, j, u).dot(grad);
+        });
+        sum
+    })
 }

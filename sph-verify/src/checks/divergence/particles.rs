@@ -20,9 +20,9 @@
 //! corner: within h of two faces or more. Periodic sets use the same regions, where they
 //! show that the seams carry no error.
 
+use crate::parallel;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
 use serde::Serialize;
 use sph_core::boundary::WallFit;
 use sph_core::kernels::Kernel;
@@ -268,10 +268,8 @@ impl<V: Vector> ParticleSet<V> {
         };
         set.density = set.densities(density, kernel);
         set.volume = set.density.iter().map(|rho| mass / rho).collect();
-        set.wall_sources = (fluid..set.positions.len())
-            .into_par_iter()
-            .map(|w| set.wall_weights(w, kernel))
-            .collect();
+        set.wall_sources =
+            parallel::map(set.len() - fluid, |k| set.wall_weights(fluid + k, kernel));
         set
     }
 
@@ -295,34 +293,29 @@ impl<V: Vector> ParticleSet<V> {
     /// A scalar field at every particle: its value at the fluid particles, the walls'
     /// extrapolation at the walls.
     pub fn scalar(&self, f: impl Fn(V) -> f64 + Sync) -> Vec<f64> {
-        let fluid: Vec<f64> = self.positions[..self.fluid]
-            .par_iter()
-            .map(|&x| f(x))
-            .collect();
-        let walls = self
-            .wall_sources
-            .par_iter()
-            .map(|sources| sources.iter().map(|&(j, w)| w * fluid[j]).sum::<f64>());
-        fluid.par_iter().copied().chain(walls).collect()
+        let fluid = parallel::map(self.fluid, |i| f(self.positions[i]));
+        let walls = parallel::map(self.wall_sources.len(), |w| {
+            self.wall_sources[w]
+                .iter()
+                .map(|&(j, w)| w * fluid[j])
+                .sum::<f64>()
+        });
+        [fluid, walls].concat()
     }
 
     /// A vector field at every particle, extended to the walls component by component.
     pub fn vector(&self, u: impl Fn(V) -> V + Sync) -> Vec<V> {
-        let fluid: Vec<V> = self.positions[..self.fluid]
-            .par_iter()
-            .map(|&x| u(x))
-            .collect();
-        self.extend(&fluid)
+        self.extend(&parallel::map(self.fluid, |i| u(self.positions[i])))
     }
 
     /// Vector values at the fluid particles, extended to the walls component by component.
     pub fn extend(&self, fluid: &[V]) -> Vec<V> {
-        let walls = self.wall_sources.par_iter().map(|sources| {
-            sources
+        let walls = parallel::map(self.wall_sources.len(), |w| {
+            self.wall_sources[w]
                 .iter()
                 .fold(V::ZERO, |sum, &(j, w)| sum + fluid[j] * w)
         });
-        fluid.par_iter().copied().chain(walls).collect()
+        [fluid, &walls].concat()
     }
 
     /// The fluid particles alone, with their densities and volumes (a copy; itself where
@@ -371,18 +364,15 @@ impl<V: Vector> ParticleSet<V> {
     fn densities<K: Kernel<V>>(&self, density: Density, kernel: &K) -> Vec<f64> {
         match density {
             Density::Rest => vec![RHO0; self.len()],
-            Density::Summation => (0..self.len())
-                .into_par_iter()
-                .map(|i| {
-                    if i >= self.fluid {
-                        return RHO0;
-                    }
-                    let mut rho = 0.0;
-                    self.grid
-                        .for_each_neighbour(i, |_, _, r2| rho += self.mass * kernel.w(r2.sqrt()));
-                    rho
-                })
-                .collect(),
+            Density::Summation => parallel::map(self.len(), |i| {
+                if i >= self.fluid {
+                    return RHO0;
+                }
+                let mut rho = 0.0;
+                self.grid
+                    .for_each_neighbour(i, |_, _, r2| rho += self.mass * kernel.w(r2.sqrt()));
+                rho
+            }),
         }
     }
 }

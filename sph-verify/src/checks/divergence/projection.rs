@@ -36,7 +36,7 @@
 use super::fields::{NoFluxSplit, ScalarField, VectorField};
 use super::operators::{Divergence, Gradient, Matrix, corrections, divergence, gradient};
 use super::particles::{Boundary, ParticleSet, Region};
-use rayon::prelude::*;
+use crate::parallel;
 use serde::Serialize;
 use sph_core::Vector;
 use sph_core::kernels::Kernel;
@@ -287,19 +287,16 @@ impl<'a, V: Vector, K: Kernel<V>> Problem<'a, V, K> {
 /// Brookshaw's Laplacian of psi at every particle of `set` (no walls).
 fn brookshaw<V: Vector, K: Kernel<V>>(set: &ParticleSet<V>, kernel: &K, psi: &[f64]) -> Vec<f64> {
     let eta2 = 0.01 * set.layout.h() * set.layout.h();
-    (0..set.fluid)
-        .into_par_iter()
-        .map(|i| {
-            let mut sum = 0.0;
-            set.grid.for_each_neighbour(i, |j, r_ij, r2| {
-                if j != i {
-                    let grad = kernel.grad_w_at(r_ij, r2.sqrt());
-                    sum += set.volume[j] * (psi[i] - psi[j]) * r_ij.dot(grad) / (r2 + eta2);
-                }
-            });
-            2.0 * sum
-        })
-        .collect()
+    parallel::map(set.fluid, |i| {
+        let mut sum = 0.0;
+        set.grid.for_each_neighbour(i, |j, r_ij, r2| {
+            if j != i {
+                let grad = kernel.grad_w_at(r_ij, r2.sqrt());
+                sum += set.volume[j] * (psi[i] - psi[j]) * r_ij.dot(grad) / (r2 + eta2);
+            }
+        });
+        2.0 * sum
+    })
 }
 
 /// The conjugate gradient's result.

@@ -96,9 +96,9 @@ mod report;
 pub use report::write_hydrostatic_report;
 
 use super::{Check, Size, run_part};
+use crate::parallel;
 use crate::progress::Progress;
 use crate::report::{Report, ReportError};
-use rayon::prelude::*;
 use sph_core::geometry;
 use sph_core::lattice::gradient_moment;
 use sph_core::simulation::{self, every_step};
@@ -599,14 +599,9 @@ pub fn run(config: &HydrostaticCheckConfig, progress: &Progress) -> HydrostaticC
     progress.set_length(cases.iter().map(|c| c.estimated_steps(&column)).sum());
     let cost =
         |c: &ColumnCase| c.estimated_steps(&column) * (c.resolution as u64).pow(c.dim as u32);
-    let mut order: Vec<usize> = (0..cases.len()).collect();
-    order.sort_by_cached_key(|&i| std::cmp::Reverse(cost(&cases[i])));
-    let mut runs: Vec<(usize, ColumnRun)> = order
-        .par_iter()
-        .map(|&i| (i, run_case(&cases[i], &column, &column, progress)))
-        .collect();
-    runs.sort_by_key(|(i, _)| *i);
-    let mut runs: Vec<ColumnRun> = runs.into_iter().map(|(_, run)| run).collect();
+    let mut runs = parallel::by_cost(&cases, cost, |case| {
+        run_case(case, &column, &column, progress)
+    });
     let wall_runs = runs.split_off(adami);
     HydrostaticCheck {
         column,

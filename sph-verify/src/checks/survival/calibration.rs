@@ -8,7 +8,8 @@
 //! mass, and it stops at the first run in which fluid escapes), or whose settling run fails,
 //! is an outcome with every iterate it made, not a crash.
 
-use super::{LitreColumn, SettlingCase, SoundSpeed, SurvivalConfig, par_map};
+use super::{LitreColumn, SettlingCase, SoundSpeed, SurvivalConfig};
+use crate::parallel;
 use crate::progress::Progress;
 use sph_core::survival::calibration::{
     CalibrationError, CalibrationOptions, Settled, calibrate_mass,
@@ -111,7 +112,7 @@ pub fn run(config: &SurvivalConfig, progress: &Progress) -> CalibrationStudy {
         ..CalibrationOptions::default()
     };
     progress.set_length((cases.len() * options.max_runs) as u64);
-    let runs = par_map(
+    let runs = parallel::by_cost(
         &cases,
         |case| u64::from(case.sound_speed == SoundSpeed::Notes),
         |case| {

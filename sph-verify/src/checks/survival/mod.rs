@@ -41,9 +41,9 @@ pub mod too_dense;
 
 use super::hydrostatic::{Column, ColumnCase};
 use super::{Check, Size, run_part};
+use crate::parallel;
 use crate::progress::Progress;
 use crate::report::{Report, ReportError};
-use rayon::prelude::*;
 use sph_core::glam::DVec2;
 use sph_core::params::STANDARD_GRAVITY;
 use sph_core::survival::calibration::{Settled, SettlingOptions, settle};
@@ -391,7 +391,7 @@ pub struct SettlingRun {
 
 /// Every case's settling run of `config`'s column with its settling options, in the cases' order: those in `known` (runs of
 /// another study: a run is deterministic, so a known run of the same case is the same run)
-/// as they are, the others run in parallel (see [`par_map`]), moving `progress` by one each.
+/// as they are, the others run in parallel (see [`parallel::by_cost`]), moving `progress` by one each.
 pub fn settle_cases(
     config: &SurvivalConfig,
     cases: &[SettlingCase],
@@ -427,7 +427,7 @@ fn settle_new(
     progress.set_length(cases.len() as u64);
     // The slowest sound speed's runs take the most steps (the fluid's speed is of the order
     // of c there): they start first.
-    par_map(
+    parallel::by_cost(
         cases,
         |case| u64::from(case.sound_speed == SoundSpeed::Notes),
         |case| {
@@ -442,19 +442,4 @@ fn settle_new(
             }
         },
     )
-}
-
-/// `run` over `items` in parallel with rayon, the most costly by `cost` started first (so
-/// that no large run is left alone at the end), returned in the items' order. Each run is
-/// deterministic, so the results do not depend on the threads.
-pub fn par_map<T: Sync, R: Send>(
-    items: &[T],
-    cost: impl Fn(&T) -> u64,
-    run: impl Fn(&T) -> R + Sync,
-) -> Vec<R> {
-    let mut order: Vec<usize> = (0..items.len()).collect();
-    order.sort_by_cached_key(|&i| std::cmp::Reverse(cost(&items[i])));
-    let mut results: Vec<(usize, R)> = order.par_iter().map(|&i| (i, run(&items[i]))).collect();
-    results.sort_by_key(|(i, _)| *i);
-    results.into_iter().map(|(_, r)| r).collect()
 }

@@ -15,7 +15,8 @@
 //! interior's mean pressure over `rho0 g H`, and the settled height over H, each with its own
 //! H.
 
-use super::{LitreColumn, SoundSpeed, SurvivalConfig, par_map};
+use super::{LitreColumn, SoundSpeed, SurvivalConfig};
+use crate::parallel;
 use crate::progress::Progress;
 use sph_core::glam::DVec2;
 use sph_core::survival::calibration::{Settled, SettlingOptions, settle};
@@ -172,7 +173,7 @@ pub fn run(config: &SurvivalConfig, progress: &Progress) -> Rescaling {
         Variant::Rescaled(RescaleMode::KeepSpacing) => (1e3 * case.volume_ratio) as u64,
         _ => 1000,
     };
-    let runs = par_map(&cases, cost, |case| {
+    let runs = parallel::by_cost(&cases, cost, |case| {
         let run = run_case(&column, case, &config.settling);
         progress.inc(1);
         run

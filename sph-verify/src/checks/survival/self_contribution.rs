@@ -31,7 +31,8 @@
 //! everywhere and grows with every neighbour, and nothing but the walls holds the fluid
 //! together.
 
-use super::{LitreColumn, RHO0, SoundSpeed, SurvivalConfig, par_map};
+use super::{LitreColumn, RHO0, SoundSpeed, SurvivalConfig};
+use crate::parallel;
 use crate::progress::Progress;
 use sph_core::geometry::Geometry;
 use sph_core::glam::DVec2;
@@ -217,7 +218,7 @@ pub fn run(config: &SurvivalConfig, progress: &Progress) -> SelfContribution {
         .flat_map(|&kernel_set| Side::ALL.map(|side| BoundCase { kernel_set, side }))
         .collect();
     progress.set_length(cases.len() as u64);
-    let runs = par_map(
+    let runs = parallel::by_cost(
         &cases,
         |_| 1,
         |case| {
