@@ -4,6 +4,12 @@
 //! that loads and is small enough is built and stepped, and each step must succeed or give a
 //! typed error. Its own test binary, so that its allocator can measure the peak memory.
 //!
+//! The inputs are drawn first, from one seeded generator, then tried on two threads. Each
+//! input runs in a rayon pool of its own thread alone, so that everything it allocates is
+//! allocated on that thread, and the allocator counts bytes per thread: an input's peak is
+//! its own, whatever the other thread does. (The engine's results do not depend on the
+//! thread count, so the outcomes are those of a run on one thread.)
+//!
 //! The input count and the outcome counts are printed (`cargo test --test fuzz_scenes --
 //! --nocapture`).
 #![allow(unsafe_code)]
@@ -14,21 +20,43 @@ use sph_core::Space;
 use sph_core::glam::{DVec2, DVec3};
 use sph_core::{Scene, SceneError, Solver, StepError};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-/// Tracks the bytes allocated now and the peak since the last reset.
+/// Tracks, per thread, the bytes allocated now and the peak since the last reset.
 struct PeakTracking;
 
-static CURRENT: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Bytes allocated minus bytes freed on this thread (negative when it frees memory that
+    /// another thread allocated).
+    static CURRENT: Cell<isize> = const { Cell::new(0) };
+    /// The largest `CURRENT` since [`reset_peak`].
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+}
 
 fn grew(size: usize) {
-    let now = CURRENT.fetch_add(size, Ordering::Relaxed) + size;
-    PEAK.fetch_max(now, Ordering::Relaxed);
+    let now = CURRENT.get() + size as isize;
+    CURRENT.set(now);
+    PEAK.set(PEAK.get().max(now));
+}
+
+fn shrank(size: usize) {
+    CURRENT.set(CURRENT.get() - size as isize);
+}
+
+/// Starts a new peak on this thread and returns the bytes allocated now.
+fn reset_peak() -> isize {
+    let now = CURRENT.get();
+    PEAK.set(now);
+    now
+}
+
+/// This thread's peak since [`reset_peak`] returned `before`, in bytes above it.
+fn peak_since(before: isize) -> usize {
+    (PEAK.get() - before).max(0) as usize
 }
 
 // SAFETY: forwards to the system allocator unchanged; only counts bytes.
@@ -39,7 +67,7 @@ unsafe impl GlobalAlloc for PeakTracking {
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        CURRENT.fetch_sub(layout.size(), Ordering::Relaxed);
+        shrank(layout.size());
         // SAFETY: as above.
         unsafe { System.dealloc(ptr, layout) }
     }
@@ -47,7 +75,7 @@ unsafe impl GlobalAlloc for PeakTracking {
         if new_size > layout.size() {
             grew(new_size - layout.size());
         } else {
-            CURRENT.fetch_sub(layout.size() - new_size, Ordering::Relaxed);
+            shrank(layout.size() - new_size);
         }
         // SAFETY: as above.
         unsafe { System.realloc(ptr, layout, new_size) }
@@ -57,7 +85,7 @@ unsafe impl GlobalAlloc for PeakTracking {
 #[global_allocator]
 static GLOBAL: PeakTracking = PeakTracking;
 
-/// Inputs per run: about 15 s in the optimised test profile on two cores.
+/// Inputs per run: about 10 s in the optimised test profile on two cores.
 const INPUTS: usize = 20_000;
 /// Per input (parse, validate, build and the steps): far above the slowest healthy input
 /// (under 0.5 s), far below a hang.
@@ -364,38 +392,77 @@ fn step_variant(error: &StepError) -> &'static str {
     }
 }
 
+/// What one input did, or why it failed the test (a panic, or the time or memory budget).
+struct Tried {
+    outcome: Result<String, String>,
+    took: Duration,
+    peak: usize,
+}
+
+/// Runs `text` in `pool` (the calling thread's, of that thread alone), timing it and
+/// measuring its peak.
+fn try_input(pool: &rayon::ThreadPool, text: &str) -> Tried {
+    let before = reset_peak();
+    let start = Instant::now();
+    let result = pool.install(|| catch_unwind(AssertUnwindSafe(|| outcome(text))));
+    let took = start.elapsed();
+    let peak = peak_since(before);
+    let shown: String = text.chars().take(2000).collect();
+    let outcome = match result {
+        Err(_) => Err(format!("a panic on the input:\n{shown}")),
+        Ok(_) if took >= TIME_BUDGET => Err(format!(
+            "{took:?} (budget {TIME_BUDGET:?}) on the input:\n{shown}"
+        )),
+        Ok(_) if peak >= MEMORY_BUDGET => Err(format!(
+            "{peak} bytes (budget {MEMORY_BUDGET}) on the input:\n{shown}"
+        )),
+        Ok(outcome) => Ok(outcome),
+    };
+    Tried {
+        outcome,
+        took,
+        peak,
+    }
+}
+
 #[test]
 fn mutated_scene_files_give_a_scene_or_a_typed_error_within_budget() {
     let seeds = seeds();
     let mut rng = ChaCha8Rng::seed_from_u64(20261215);
+    let inputs: Vec<String> = (0..INPUTS)
+        .map(|_| {
+            let mut text = seeds[rng.random_range(0..seeds.len())].clone();
+            for _ in 0..rng.random_range(1..=3) {
+                text = mutate(&text, &mut rng);
+            }
+            text
+        })
+        .collect();
+    let halves: Vec<Vec<Tried>> = std::thread::scope(|scope| {
+        let workers: Vec<_> = inputs
+            .chunks(INPUTS.div_ceil(2))
+            .map(|half| {
+                scope.spawn(move || {
+                    let pool = rayon::ThreadPoolBuilder::new()
+                        .num_threads(1)
+                        .use_current_thread()
+                        .build()
+                        .expect("a pool of this thread alone");
+                    half.iter().map(|text| try_input(&pool, text)).collect()
+                })
+            })
+            .collect();
+        workers.into_iter().map(|w| w.join().unwrap()).collect()
+    });
     let mut counts: BTreeMap<String, usize> = BTreeMap::new();
     let mut slowest = (Duration::ZERO, String::new());
     let mut largest = 0usize;
-    for _ in 0..INPUTS {
-        let mut text = seeds[rng.random_range(0..seeds.len())].clone();
-        for _ in 0..rng.random_range(1..=3) {
-            text = mutate(&text, &mut rng);
+    for tried in halves.into_iter().flatten() {
+        let outcome = tried.outcome.unwrap_or_else(|failure| panic!("{failure}"));
+        if tried.took > slowest.0 {
+            slowest = (tried.took, outcome.clone());
         }
-        let before = CURRENT.load(Ordering::Relaxed);
-        PEAK.store(before, Ordering::Relaxed);
-        let start = Instant::now();
-        let result = catch_unwind(AssertUnwindSafe(|| outcome(&text)));
-        let took = start.elapsed();
-        let peak = PEAK.load(Ordering::Relaxed).saturating_sub(before);
-        let shown: String = text.chars().take(2000).collect();
-        let outcome = result.unwrap_or_else(|_| panic!("a panic on the input:\n{shown}"));
-        assert!(
-            took < TIME_BUDGET,
-            "{took:?} (budget {TIME_BUDGET:?}) on the input:\n{shown}"
-        );
-        assert!(
-            peak < MEMORY_BUDGET,
-            "{peak} bytes (budget {MEMORY_BUDGET}) on the input:\n{shown}"
-        );
-        if took > slowest.0 {
-            slowest = (took, outcome.clone());
-        }
-        largest = largest.max(peak);
+        largest = largest.max(tried.peak);
         *counts.entry(outcome).or_default() += 1;
     }
     eprintln!("scene fuzz: {INPUTS} inputs");
