@@ -40,7 +40,6 @@ use crate::parallel;
 use serde::Serialize;
 use sph_core::Vector;
 use sph_core::kernels::Kernel;
-use std::time::Instant;
 
 /// Relative residual `||b - A x||_V / ||b||_V` at which the conjugate gradient stops.
 pub const TOLERANCE: f64 = 1e-10;
@@ -110,8 +109,6 @@ pub struct Projection {
     pub iterations: usize,
     /// Final relative residual.
     pub residual: f64,
-    /// Wall-clock time of the solve (s).
-    pub solve_seconds: f64,
 }
 
 /// The exact fields of the projection on `boundary`: (u*, u_df, phi) at x.
@@ -148,14 +145,12 @@ pub fn project<V: Vector, K: Kernel<V>>(
     if problem.fix_mean {
         remove_mean(&mut b, problem.weights());
     }
-    let start = Instant::now();
     let solution = conjugate_gradient(
         |psi| problem.minus_laplacian(psi),
         &b,
         problem.weights(),
         &problem.dirichlet,
     );
-    let solve_seconds = start.elapsed().as_secs_f64();
     let g = problem.gradient(&solution.x);
     let u: Vec<V> = (0..set.fluid).map(|i| u_star[i] - g[i] * sign).collect();
     let div_after = problem.outer_divergence(&set.extend(&u));
@@ -190,7 +185,6 @@ pub fn project<V: Vector, K: Kernel<V>>(
         regions,
         iterations: solution.iterations,
         residual: solution.residual,
-        solve_seconds,
     }
 }
 

@@ -202,8 +202,6 @@ struct ProjectionRow {
     iterations: usize,
     #[serde(serialize_with = "four_digits")]
     residual: f64,
-    #[serde(serialize_with = "four_digits")]
-    solve_seconds: f64,
 }
 }
 
@@ -224,7 +222,6 @@ fn projection_rows(p: &ProjectionResult) -> Vec<ProjectionRow> {
                 psi_error: f.psi_error,
                 iterations: p.projection.iterations,
                 residual: p.projection.residual,
-                solve_seconds: p.projection.solve_seconds,
             })
         })
         .collect()
