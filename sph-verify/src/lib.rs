@@ -8,6 +8,7 @@
 
 pub mod advise;
 pub mod checks;
+pub mod pages;
 pub mod parallel;
 pub mod plot;
 pub mod progress;

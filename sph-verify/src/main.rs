@@ -10,6 +10,7 @@ use sph_verify::advise::{
     advice_table, calibration_progress, command_line, flag, iterate_table, scene_file, time_steps,
 };
 use sph_verify::checks::{CHECKS, Size, sections};
+use sph_verify::pages;
 use sph_verify::progress::Progress;
 use sph_verify::report::Report;
 use sph_verify::simulate::{RunOutput, run_scene};
@@ -258,9 +259,17 @@ fn run_checks(chosen: &str, cli: Cli) -> anyhow::Result<()> {
     for check in chosen {
         check
             .run(size, &report)
+            .and_then(|()| pages::write_check_page(&report, *check))
             .with_context(|| format!("writing the {} report", check.name()))?;
     }
+    let index = pages::write_index(&report).context("writing the index of the pages")?;
+    if out == default_out() {
+        let readme = out.with_file_name("README.md");
+        pages::update_readme(&report, &readme)
+            .with_context(|| format!("rewriting the verdicts of {}", readme.display()))?;
+    }
     println!("summary: {}", report.results().join("summary.md").display());
+    println!("pages: {}", index.display());
     Ok(())
 }
 

@@ -5,8 +5,10 @@ use crate::plot::{Drawing, PlotError};
 use serde::{Deserialize, Serialize};
 use sph_core::PressureForm;
 use sph_core::io::{OutputError, ensure_folder, write_atomically};
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// A report could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -54,6 +56,15 @@ impl Verdict {
     pub fn from_pass(ok: bool) -> Self {
         if ok { Verdict::Pass } else { Verdict::Fail }
     }
+
+    /// As a table shows it: `pass`, `**FAIL**` (bold, to be seen) or `finding`.
+    pub fn as_markdown(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::Fail => "**FAIL**",
+            Verdict::Finding => "finding",
+        }
+    }
 }
 
 /// One row of `summary.md`.
@@ -91,11 +102,13 @@ impl SummaryRow {
 }
 
 /// An output folder with `results/` and `plots/` in it.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Report {
     root: PathBuf,
     /// The summary's sections in the order it lists them.
     sections: Vec<&'static str>,
+    /// The files each section wrote in this run, for its check's page.
+    written: Mutex<BTreeMap<String, Vec<PathBuf>>>,
 }
 
 impl Report {
@@ -106,6 +119,7 @@ impl Report {
         let report = Self {
             root: root.to_owned(),
             sections,
+            written: Mutex::default(),
         };
         ensure_folder(&report.results())?;
         ensure_folder(&report.plots())?;
@@ -120,6 +134,24 @@ impl Report {
     /// The folder of plots.
     pub fn plots(&self) -> PathBuf {
         self.root.join("plots")
+    }
+
+    /// Records that `section` wrote `files` in this run (the last record of a section wins).
+    pub fn record(&self, section: &str, files: &[PathBuf]) {
+        let mut written = self.written.lock().unwrap_or_else(|e| e.into_inner());
+        written.insert(section.to_owned(), files.to_vec());
+    }
+
+    /// The files `section` wrote in this run, in the order it listed them (none if it did
+    /// not run).
+    pub fn written(&self, section: &str) -> Vec<PathBuf> {
+        let written = self.written.lock().unwrap_or_else(|e| e.into_inner());
+        written.get(section).cloned().unwrap_or_default()
+    }
+
+    /// Every row of the summary so far (`results/summary.csv`), in the summary's order.
+    pub fn summary_rows(&self) -> Result<Vec<SummaryRow>, ReportError> {
+        self.read_summary(&self.results().join("summary.csv"))
     }
 
     /// Writes `results/NAME` as CSV with a header from the rows' field names.
@@ -204,15 +236,14 @@ pub fn summary_markdown(rows: &[SummaryRow]) -> String {
          | check | item | measured | criterion | verdict |\n|---|---|---|---|---|\n",
     );
     for row in rows {
-        let verdict = match row.verdict {
-            Verdict::Pass => "pass",
-            Verdict::Fail => "**FAIL**",
-            Verdict::Finding => "finding",
-        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {verdict} |",
-            row.check, row.item, row.measured, row.criterion
+            "| {} | {} | {} | {} | {} |",
+            row.check,
+            row.item,
+            row.measured,
+            row.criterion,
+            row.verdict.as_markdown()
         );
     }
     md

@@ -17,6 +17,7 @@ mod integration {
     mod impact_reference;
     mod kernels;
     mod momentum;
+    mod pages;
     mod plot;
     mod quadrature;
     mod registry;

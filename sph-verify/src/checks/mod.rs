@@ -63,6 +63,11 @@ pub trait Check: Sync {
         vec![self.name()]
     }
 
+    /// The hand-written opening of its page `results/NAME.md` (title, what it checks, its
+    /// set-up, how to read it), which [`crate::pages`] follows with the generated findings,
+    /// tables and plots; `None` for a check that writes its whole page itself.
+    fn preamble(&self) -> Option<&'static str>;
+
     /// Runs the check at `size` and writes its CSV tables, plots and summary rows into
     /// `report`, each part with a progress bar and a line on standard output ([`run_part`]).
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError>;
@@ -87,6 +92,7 @@ pub fn run_part<R>(
     let result = measure(&progress);
     progress.finish();
     let files = write(report, &result)?;
+    report.record(section, &files);
     let seconds = start.elapsed().as_secs_f64();
     println!("{section}: {} files in {seconds:.1} s", files.len());
     Ok(())

@@ -43,6 +43,10 @@ impl Check for Density {
          density, with the linear EOS clamped and unclamped"
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = DensityCheckConfig::new(size);
         run_part(report, NAME, |p| run(&config, p), write_density_report)

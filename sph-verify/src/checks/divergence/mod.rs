@@ -8,8 +8,7 @@
 //! SPH Helmholtz-Hodge projection, a new vector Laplacian and "test problems for understanding
 //! the limitations of diffe[rent ...]". Its operators, fields, boundary treatment, norms and
 //! results are not known here, nor whether it compares the two pressure symmetrisations or
-//! claims anything near boundaries. This check follows `shared/REF1-PROTOCOL.md` and tests
-//! the notes' claim: that the mean-pressure form `(p_i + p_j)/(2 rho_i rho_j)` gives more
+//! claims anything near boundaries. This check tests the notes' claim: that the mean-pressure form `(p_i + p_j)/(2 rho_i rho_j)` gives more
 //! accurate differentials than form A, "in particular near boundaries where densities can be
 //! small due to lack of neighbours".
 //!
@@ -62,6 +61,12 @@ impl Check for DivergenceTest {
     fn about(&self) -> &'static str {
         "The Ref [1] divergence test: SPH gradient and divergence operators on analytic fields \
          near free surfaces, walls and in a periodic box, and the Helmholtz-Hodge projection"
+    }
+
+    /// None: the divergence check writes its whole page, `results/divergence.md`, with its
+    /// tables of errors.
+    fn preamble(&self) -> Option<&'static str> {
+        None
     }
 
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {

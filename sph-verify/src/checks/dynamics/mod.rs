@@ -48,6 +48,10 @@ impl Check for Dynamics {
         ]
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let clustering = clustering::ClusteringConfig::new(size);
         run_part(

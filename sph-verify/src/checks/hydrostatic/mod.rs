@@ -127,6 +127,10 @@ impl Check for Hydrostatic {
          with summation and continuity density, 2D at three resolutions and 3D at one"
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = HydrostaticCheckConfig::new(size);
         run_part(report, NAME, |p| run(&config, p), write_hydrostatic_report)

@@ -69,6 +69,10 @@ impl Check for Impact {
          impact time, peak, histories, by wall reading, kernel set, form, density, solver"
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = ImpactConfig::new(size);
         run_part(report, NAME, |p| run(&config, p), write_impact_report)

@@ -36,6 +36,10 @@ impl Check for Kernels {
         "Kernel normalisation, derivatives against finite differences, lattice sums"
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = KernelCheckConfig::new(size);
         run_part(report, NAME, |p| run(&config, p), write_kernel_report)

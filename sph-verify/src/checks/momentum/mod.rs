@@ -56,6 +56,10 @@ impl Check for Momentum {
     }
 
     /// The force sums take a moment and have one size; the drift runs at `size`.
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = MomentumCheckConfig::default();
         run_part(report, NAME, |p| run(&config, p), write_momentum_report)?;

@@ -48,6 +48,10 @@ impl Check for Solvers {
          hydrostatic column"
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         let config = SolversConfig::new(size);
         run_part(report, NAME, |p| run(&config, p), write_solvers_report)

@@ -80,6 +80,10 @@ impl Check for Survival {
         ]
     }
 
+    fn preamble(&self) -> Option<&'static str> {
+        Some(include_str!("preamble.md"))
+    }
+
     fn run(&self, size: Size, report: &Report) -> Result<(), ReportError> {
         run_with(&SurvivalConfig::new(size), report)
     }
