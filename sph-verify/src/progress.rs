@@ -63,6 +63,12 @@ impl Progress {
         }
     }
 
+    /// The message after the bar and its position out of its length (`None` without a bar).
+    pub fn state(&self) -> Option<(String, u64, u64)> {
+        let bar = self.0.as_ref()?;
+        Some((bar.message(), bar.position(), bar.length().unwrap_or(0)))
+    }
+
     /// Ends the bar, leaving its last state on screen.
     pub fn finish(&self) {
         if let Some(bar) = &self.0 {

@@ -24,7 +24,7 @@ use sph_core::relaxation::RelaxReport;
 use sph_core::simulation::{
     FrameWriter, Observer, ProbeLog, Run, RunError, RunStatistics, RunVisitor, every_step,
 };
-use sph_core::{Scene, SceneError, SceneEstimate, Simulation, Space, StepError, StepReport};
+use sph_core::{Scene, SceneError, Simulation, Space, StepError, StepReport};
 use std::convert::Infallible;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -214,15 +214,13 @@ impl RunVisitor for Go<'_> {
         } = self;
         let relax_time = run.relaxation().map_or(0.0, |phase| phase.time);
         let mut bar = Bar::new(scene, progress, relax_time);
-        if let Some(phase) = run.relaxation() {
-            progress.set_message(&format!(
-                "relaxing for {:.3e} s (~{:.0} steps)",
-                phase.time, bar.estimate.relax_steps
-            ));
-            let mut relaxing = every_step(|_: &mut Run<V>, step: &StepReport| {
-                progress.set_position(bar.tick(step.time));
+        if run.relaxation().is_some() {
+            bar.phase = Phase::Relaxing;
+            let mut relaxing = every_step(|run: &mut Run<V>, step: &StepReport| {
+                bar.show(run.excluded(), step);
             });
             record.relaxed = run.relax(&mut relaxing).map_err(RunError::into_step)?;
+            bar.phase = Phase::Running;
         }
         let frame_interval = scene.end_time / scene.frames as f64;
         let frames = FrameWriter::new(folder.frame_series()?, frame_interval);
@@ -235,7 +233,6 @@ impl RunVisitor for Go<'_> {
                 frame_interval,
             )),
         };
-        bar.show_excluded(0);
         let last = FinalState(folder);
         let mut observers = (frames, (probes, (last, (&mut record.statistics, bar))));
         let result = run.run_until(scene.end_time, &mut observers);
@@ -261,14 +258,26 @@ impl<V: Space> Observer<V> for FinalState<'_> {
     }
 }
 
+/// Which part of a run the progress bar follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    /// The damped phase before t = 0 (its own clock, from 0 to the relaxation time).
+    Relaxing,
+    /// The run proper, from t = 0 to the end time.
+    Running,
+}
+
 /// The progress bar of a run: over the relaxation's time and then the run's, in
-/// thousandths, with the particles that left the domain.
+/// thousandths; its line shows the simulated time, the last step's dt, the step and the
+/// particles that left the domain, refreshed whenever the bar moves a thousandth (so at most
+/// a thousand times in a run, whatever its step count).
 struct Bar<'a> {
     progress: &'a Progress,
-    estimate: SceneEstimate,
+    particles: f64,
     relax_time: f64,
-    total: f64,
-    excluded: u64,
+    end_time: f64,
+    phase: Phase,
+    shown: Option<(u64, u64)>,
 }
 
 impl<'a> Bar<'a> {
@@ -276,26 +285,43 @@ impl<'a> Bar<'a> {
 
     fn new(scene: &Scene, progress: &'a Progress, relax_time: f64) -> Self {
         progress.set_length(Self::TICKS);
+        progress.set_message(&format!("{:.0} particles", scene.estimate().particles()));
         Self {
             progress,
-            estimate: scene.estimate(),
+            particles: scene.estimate().particles(),
             relax_time,
-            total: relax_time + scene.end_time,
-            excluded: 0,
+            end_time: scene.end_time,
+            phase: Phase::Running,
+            shown: None,
         }
     }
 
-    fn tick(&self, time: f64) -> u64 {
-        (time / self.total * Self::TICKS as f64).min(Self::TICKS as f64) as u64
+    /// The bar's position, in thousandths of the relaxation and the run together.
+    fn tick(&self, step: &StepReport) -> u64 {
+        let done = match self.phase {
+            Phase::Relaxing => step.time,
+            Phase::Running => self.relax_time + step.time,
+        };
+        let total = self.relax_time + self.end_time;
+        (done / total * Self::TICKS as f64).min(Self::TICKS as f64) as u64
     }
 
-    fn show_excluded(&mut self, excluded: u64) {
-        self.excluded = excluded;
+    fn show(&mut self, excluded: u64, step: &StepReport) {
+        let tick = self.tick(step);
+        if self.shown == Some((tick, excluded)) {
+            return;
+        }
+        self.shown = Some((tick, excluded));
+        let (clock, of) = match self.phase {
+            Phase::Relaxing => ("relaxing, t", self.relax_time),
+            Phase::Running => ("t", self.end_time),
+        };
         self.progress.set_message(&format!(
-            "{:.0} particles, ~{:.0} steps, {excluded} left the domain",
-            self.estimate.particles(),
-            self.estimate.steps
+            "{clock} = {:.4} of {of:.4} s, dt {:.2e} s, step {}, {:.0} particles, {excluded} left \
+             the domain",
+            step.time, step.dt, step.step, self.particles
         ));
+        self.progress.set_position(tick);
     }
 }
 
@@ -303,11 +329,7 @@ impl<V: Space> Observer<V> for Bar<'_> {
     type Error = Infallible;
 
     fn observe(&mut self, run: &mut Run<V>, report: &StepReport) -> Result<(), Infallible> {
-        if run.excluded() != self.excluded {
-            self.show_excluded(run.excluded());
-        }
-        self.progress
-            .set_position(self.tick(self.relax_time + report.time));
+        self.show(run.excluded(), report);
         Ok(())
     }
 }

@@ -860,3 +860,27 @@ fn a_relax_table_runs_before_t_zero_and_is_reported() {
         relaxed.steps
     );
 }
+
+/// The progress line of a run shows its simulated time against the end time, the last dt and
+/// the step, and the bar ends full. (The line used to show the estimated size and step count
+/// only, which fails the first assertion.)
+#[test]
+fn the_progress_line_shows_the_simulated_time_dt_and_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Scene::from_toml_str(COLUMN).unwrap();
+    let output = RunOutput {
+        folder: dir.path().join("run"),
+        frames: None,
+        overwrite: false,
+    };
+    let progress = Progress::bar("test");
+    let s = run_scene(&scene, &output, &progress).unwrap();
+    let (line, position, length) = progress.state().unwrap();
+    let end = format!("t = {:.4} of {:.4} s", s.sim_time, scene.end_time);
+    assert!(line.starts_with(&end), "{line:?} should start with {end:?}");
+    assert!(
+        line.contains(" dt ") && line.contains(&format!("step {}", s.steps)),
+        "{line:?}"
+    );
+    assert_eq!(position, length, "the bar ends full");
+}
