@@ -336,3 +336,30 @@ fn the_report_writes_its_files() {
     assert!(summary.contains("the implicit solves hold their tolerance"));
     assert!(files.len() >= 10, "{} files", files.len());
 }
+
+/// The cost plot marks a failed run in its legend: its cost per simulated second is over the
+/// shorter time it reached. The same run, sound, is not marked (the control).
+#[test]
+fn the_cost_plot_marks_a_failed_run() {
+    let mut config = SolversConfig::new(Size::Quick);
+    config.contenders = vec![contender(PressureSolver::Wcsph, SoundSpeed::Scene)];
+    config.dam_breaks = vec![(2, 6)];
+    config.end_time = 0.02;
+    config.columns = Vec::new();
+    let check: SolversCheck = run(&config, &Progress::hidden());
+    let legend = |check: &SolversCheck| {
+        let out = tempfile::tempdir().unwrap();
+        let report = Report::new(out.path(), sections()).unwrap();
+        write_solvers_report(&report, check).unwrap();
+        std::fs::read_to_string(report.plots().join("solvers_cost.svg")).unwrap()
+    };
+    assert!(check.dam_breaks[0].is_sound());
+    assert!(!legend(&check).contains("FAILED"));
+    let mut failed = check.clone();
+    failed.dam_breaks[0].run.failure = Some("blew up".into());
+    let svg = legend(&failed);
+    assert!(
+        svg.contains(": FAILED at t = "),
+        "the failed run is not marked"
+    );
+}

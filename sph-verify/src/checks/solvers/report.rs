@@ -6,7 +6,8 @@
 //! - `solvers_column.csv`: one row per column and contender: pressure errors per region,
 //!   compression, how the run ended;
 //! - `solvers_front.png/svg` (the fronts with Martin & Moyce's points), `solvers_cost.png/svg`
-//!   (compression against wall time per simulated second, log-log),
+//!   (compression against wall time per simulated second, log-log; a failed run is marked in
+//!   the legend),
 //!   `solvers_column.png/svg` (the columns' pressure error against height).
 
 use super::column::ColumnResult;
@@ -263,7 +264,7 @@ fn cost_figure(check: &SolversCheck) -> LogLogFigure {
                     .dam_breaks_in(dim)
                     .enumerate()
                     .map(|(colour, r)| Series {
-                        label: r.contender.label(r.sound_speed),
+                        label: cost_label(r),
                         points: vec![(
                             r.seconds_per_simulated_second(),
                             r.tally.per_step(r.tally.compression),
@@ -280,6 +281,18 @@ fn cost_figure(check: &SolversCheck) -> LogLogFigure {
         title: "Cost against compression: WCSPH's sound speed against the implicit solvers".into(),
         panels,
         columns: 2,
+    }
+}
+
+/// A run's legend entry in the cost plot: a run that failed is marked, with the time it
+/// reached (its cost per simulated second is over that shorter time, its compression not that
+/// of a finished run), and so is one that lost fluid over a wall.
+fn cost_label(r: &SolverRun) -> String {
+    let label = r.contender.label(r.sound_speed);
+    match (&r.run.failure, r.run.left_tank()) {
+        (Some(_), _) => format!("{label}: FAILED at t = {:.3} s", r.time),
+        (None, true) => format!("{label}: fluid left the tank"),
+        (None, false) => label,
     }
 }
 
