@@ -338,7 +338,8 @@ fn the_report_writes_its_files() {
 }
 
 /// The cost plot marks a failed run in its legend: its cost per simulated second is over the
-/// shorter time it reached. The same run, sound, is not marked (the control).
+/// shorter time it reached. The same run, sound, is not marked (the control). Its axis names
+/// the pool's thread count.
 #[test]
 fn the_cost_plot_marks_a_failed_run() {
     let mut config = SolversConfig::new(Size::Quick);
@@ -362,4 +363,10 @@ fn the_cost_plot_marks_a_failed_run() {
         svg.contains(": FAILED at t = "),
         "the failed run is not marked"
     );
+    // The axis names the threads the runs were timed on, not a constant.
+    let threads = format!("{} threads", rayon::current_num_threads());
+    assert!(svg.contains(&threads), "the axis should say {threads:?}");
+    let mut seven = check.clone();
+    seven.threads = 7;
+    assert!(legend(&seven).contains("7 threads"));
 }

@@ -108,6 +108,8 @@ pub struct SolversCheck {
     pub columns: Vec<ColumnResult>,
     /// Martin & Moyce's tables.
     pub experiment: Experiment,
+    /// The threads of the pool the dam breaks were timed on (one run at a time).
+    pub threads: usize,
 }
 
 impl SolversCheck {
@@ -157,6 +159,7 @@ pub fn run(config: &SolversConfig, progress: &Progress) -> SolversCheck {
         .collect();
     SolversCheck {
         config: config.clone(),
+        threads: rayon::current_num_threads(),
         dam_breaks: runs,
         columns,
         experiment: Experiment::martin_moyce(),

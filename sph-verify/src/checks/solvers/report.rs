@@ -258,7 +258,10 @@ fn cost_figure(check: &SolversCheck) -> LogLogFigure {
         .map(|dim| LogLogPanel {
             panel: Panel {
                 title: format!("{dim}D dam break to t = {} s", check.config.end_time),
-                x_label: "wall time per simulated second (s), 2 threads".into(),
+                x_label: format!(
+                    "wall time per simulated second (s), {} threads",
+                    check.threads
+                ),
                 y_label: "mean compression max(0, rho/rho0 - 1)".into(),
                 series: check
                     .dam_breaks_in(dim)
@@ -393,7 +396,7 @@ fn cost_row(check: &SolversCheck, dim: usize) -> SummaryRow {
         .collect();
     SummaryRow::new(
         NAME,
-        format!("{}: wall time per simulated second, 2 threads (times faster than WCSPH at the scene's c)", dam_break_title(check, dim)),
+        format!("{}: wall time per simulated second, {} threads (times faster than WCSPH at the scene's c)", dam_break_title(check, dim), check.threads),
         measured.join("; "),
         "issue 14: SPlisHSPlasH's DFSPH finished this 2D scene 3.6-4x sooner than our WCSPH at c = 40 m/s".into(),
         Verdict::Finding,
