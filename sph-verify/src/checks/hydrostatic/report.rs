@@ -73,7 +73,8 @@ struct RunRow {
     mean_density_ratio: f64,
     reference_density_ratio: f64,
     gradient_ratio: f64,
-    /// The gradient ratio a column settled on the lattice would hold, 1/(f mu).
+    /// The gradient ratio a column settled on the lattice would hold, S/(f mu) (see
+    /// `ColumnCase::lattice_gradient_ratio`).
     lattice_gradient_ratio: f64,
     surface_drift: f64,
     compression_ratio: f64,
