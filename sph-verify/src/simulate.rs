@@ -284,11 +284,12 @@ impl<'a> Bar<'a> {
     const TICKS: u64 = 1000;
 
     fn new(scene: &Scene, progress: &'a Progress, relax_time: f64) -> Self {
+        let particles = scene.estimate().particles();
         progress.set_length(Self::TICKS);
-        progress.set_message(&format!("{:.0} particles", scene.estimate().particles()));
+        progress.set_message(&format!("{particles:.0} particles"));
         Self {
             progress,
-            particles: scene.estimate().particles(),
+            particles,
             relax_time,
             end_time: scene.end_time,
             phase: Phase::Running,

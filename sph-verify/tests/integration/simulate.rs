@@ -346,15 +346,20 @@ fn a_missing_scene_file_exits_non_zero_with_its_path() {
     );
 }
 
+/// A run into `dir/run` with the scene's frames, into a fresh folder.
+fn default_output(dir: &Path) -> RunOutput {
+    RunOutput {
+        folder: dir.join("run"),
+        frames: None,
+        overwrite: false,
+    }
+}
+
 #[test]
 fn run_scene_returns_the_summary_it_writes() {
     let dir = tempfile::tempdir().unwrap();
     let scene = Scene::from_toml_str(COLUMN).unwrap();
-    let output = RunOutput {
-        folder: dir.path().join("run"),
-        frames: None,
-        overwrite: false,
-    };
+    let output = default_output(dir.path());
     let s = run_scene(&scene, &output, &Progress::hidden()).unwrap();
     assert_eq!((s.dim, s.fluid_particles), (2, 100), "{s:?}");
     assert_eq!(s.frames, 6, "the scene's 5 frames + frame 0: {s:?}");
@@ -868,11 +873,7 @@ fn a_relax_table_runs_before_t_zero_and_is_reported() {
 fn the_progress_line_shows_the_simulated_time_dt_and_step() {
     let dir = tempfile::tempdir().unwrap();
     let scene = Scene::from_toml_str(COLUMN).unwrap();
-    let output = RunOutput {
-        folder: dir.path().join("run"),
-        frames: None,
-        overwrite: false,
-    };
+    let output = default_output(dir.path());
     let progress = Progress::bar("test");
     let s = run_scene(&scene, &output, &progress).unwrap();
     let (line, position, length) = progress.state().unwrap();
