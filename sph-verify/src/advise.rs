@@ -1,24 +1,68 @@
-//! `sph-verify advise`: a complete parameter set for a volume of water
+//! `sph-verify advise`: a complete parameter set for a volume or a block of water
 //! ([`sph_core::survival::advice`]) as a readable table, a measured cost per step, and the
 //! scene file that `sph-verify simulate` runs.
 //!
-//! The run time is not modelled but measured: [`time_steps`] builds the scene and times its
-//! first [`TIMING_STEPS`] steps (at most [`TIMING_BUDGET`] seconds of them) on this machine,
-//! and the table multiplies the cost per step by the estimated step counts. Scenes above
-//! [`TIMING_MAX_PARTICLES`] are not built (their estimate says so).
+//! # The run-time estimate
+//!
+//! The cost of a step is measured, not modelled, and the estimate charges every step of the
+//! run at the cost of the state it is taken in ([`run_time`]):
+//!
+//! `t_run = (N_relax + N_run - N_impact) s_rest + N_impact s_spray`
+//!
+//! - the step counts of [`Advice::step_estimate`]: the relaxation's and a column's at the
+//!   bound at rest, a dam break's at the bound at `sqrt(2 g H)` (its dt shrinks in motion),
+//!   and `N_impact` of them after the dam break's surge meets the far wall;
+//! - `s_rest`: the seconds per step of the scene as built, timed over its first
+//!   [`TIMING_STEPS`] steps (at most [`TIMING_BUDGET`] seconds) after the first (which sizes
+//!   the buffers) on this machine ([`time_steps`]);
+//! - `s_spray`: a dam break's seconds per step with spray above its tank, timed the same way
+//!   on the scene with one fluid particle lifted to the top of its domain (the highest a
+//!   particle may rise before it leaves the run). The neighbour grid spans the particles'
+//!   bounding box and takes a hashed layout once that box has more than 8 cells a particle,
+//!   which makes a step dearer; one particle that high is enough for that layout, whatever
+//!   else the spray does.
+//!
+//! Why: the estimate used to time the first steps only and count the steps at rest. For
+//! the example's proportions at 3200 particles in 2D (0.4 x 0.8 m in 1.6 x 1.0 m), timed
+//! state by state (the best of seven 50-step samples from states saved along one run, so
+//! that other work on the machine weighs on every state alike), a step cost 1.0 times the
+//! first steps' until the surge formed, 1.3 times while it ran along the floor, and 2.9
+//! times from t = 0.67 s (`tau = t sqrt(g/a)` = 3.3) to the end, once the run-up's spray had
+//! lifted the particles' box above 2.1 m and the grid went hashed; with 11,409 steps against
+//! the 10,000 counted at rest, the run cost about 2.1 times the old estimate (the 2.4 times
+//! of 4.5 s against 10.8 s). The new estimate charges the steps from the surge's arrival at
+//! the far wall (0.43 s, before the grid's change) at `s_spray` and the others at `s_rest`
+//! (below the moving surge's 1.3): per step, 2.1 times `s_rest` on the example against 1.9
+//! measured, and 1.8 against 1.8 on a 0.33 x 0.5 m block in a 1.0 x 0.7 m tank (a step 1.35
+//! times the first steps' in motion, 2.7 times after t = 0.6 s). It errs high, by at most
+//! about 1.6 times, for a dam break whose spray never leaves the dense grid; a tank of more
+//! than 8 cells a particle is hashed from the start (then `s_spray` is `s_rest`). A column
+//! stays at rest: its relaxation's and its run's steps cost its first steps' (measured
+//! within 7 %). Building the scene and writing the frames and probes are left out: under 2 %
+//! of the example's run. End to end, release build on two cores shared with other work: the
+//! example dam break 43.6 s estimated against 47.6 s run (the old estimate: 20.0 s), the
+//! 1 l column at 2048 particles 7.4 s against 7.8 s; the timing and the run each see the load
+//! of their own time, so a busier machine during the run than during `advise` makes the run
+//! longer than the estimate. Scenes above [`TIMING_MAX_PARTICLES`] are not built (their
+//! estimate says so).
 
 use crate::progress::Progress;
 use sph_core::io::{OutputError, write_atomically, write_new_atomically};
-use sph_core::survival::advice::{Advice, AdviceOption, AdviceRequest, Shape};
+use sph_core::simulation::{Run, RunVisitor};
+use sph_core::survival::advice::{Advice, AdviceOption, AdviceRequest, Shape, Water};
 use sph_core::survival::calibration::{CalibrationOptions, Settled};
-use sph_core::{BoundKind, Scene, SceneError, Simulation, StepBounds, StepError, StepReport};
+use sph_core::{
+    BoundKind, Geometry, Kind, Scene, SceneError, Simulation, Space, StepBounds, StepError,
+    StepReport,
+};
 use std::fmt::{self, Write as _};
 use std::path::Path;
 use std::time::Instant;
 
-/// Steps [`time_steps`] takes at most.
+/// Steps [`time_steps`] takes at most, for each state it times.
 pub const TIMING_STEPS: u64 = 100;
-/// Wall-clock seconds after which [`time_steps`] stops (after at least two steps).
+/// Wall-clock seconds after which [`time_steps`] stops timing a state (after at least two
+/// steps).
 pub const TIMING_BUDGET: f64 = 2.0;
 /// The most particles (fluid and wall) a scene may have for its steps to be timed: about 70
 /// ms a step at the engine's 350 ns per particle and step.
@@ -36,6 +80,8 @@ pub const VOLUME_NOTE: f64 = 0.01;
 pub fn flag(option: AdviceOption) -> &'static str {
     match option {
         AdviceOption::Volume => "--volume",
+        AdviceOption::Fluid => "--fluid",
+        AdviceOption::Tank => "--tank",
         AdviceOption::Particles => "--particles",
         AdviceOption::Dim => "--dim",
         AdviceOption::SoundSpeed => "--sound-speed",
@@ -45,15 +91,25 @@ pub fn flag(option: AdviceOption) -> &'static str {
     }
 }
 
-/// The first steps of a scene, timed.
+/// Steps of one state, timed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepCost {
+    /// Steps timed (after the first, which also sizes the buffers).
+    pub steps: u64,
+    /// Wall-clock seconds per step over them.
+    pub seconds_per_step: f64,
+}
+
+/// The first steps of a scene, timed (see the module documentation).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepTiming {
     /// The first step (its dt and the bounds it was chosen from).
     pub first: StepReport,
-    /// Steps timed (after the first, which also builds the neighbour grid).
-    pub timed_steps: u64,
-    /// Wall-clock seconds per step over them.
-    pub seconds_per_step: f64,
+    /// The scene as built: `s_rest`.
+    pub at_rest: StepCost,
+    /// A dam break's with a particle lifted to the top of its domain: `s_spray` (`None` for
+    /// a column).
+    pub spray: Option<StepCost>,
 }
 
 /// Why the steps could not be timed.
@@ -67,27 +123,83 @@ pub enum TimingError {
     Step(#[from] StepError),
 }
 
-/// Times the first steps of `scene`'s run (the relaxation's, for a scene with one: the same
-/// parameters), or `None` for a scene above [`TIMING_MAX_PARTICLES`].
+/// Times the first steps of `scene`'s run as built (the relaxation's, for a scene with one:
+/// the same parameters) and, for a dam break, with spray above its tank; `None` for a scene
+/// above [`TIMING_MAX_PARTICLES`].
 pub fn time_steps(scene: &Scene) -> Result<Option<StepTiming>, TimingError> {
     if scene.estimate().particles() > TIMING_MAX_PARTICLES {
         return Ok(None);
     }
-    let mut simulation = Simulation::new(scene)?;
-    let first = simulation.step()?;
-    let start = Instant::now();
-    let mut timed_steps = 0;
-    while timed_steps < TIMING_STEPS - 1
-        && (timed_steps == 0 || start.elapsed().as_secs_f64() < TIMING_BUDGET)
-    {
-        simulation.step()?;
-        timed_steps += 1;
-    }
+    let (first, at_rest) = time_first_steps(&mut Simulation::new(scene)?)?;
+    let spray = match (&scene.geometry, scene.domain()) {
+        (Geometry::DamBreak(_), Some(domain)) => {
+            let mut simulation = Simulation::new(scene)?;
+            simulation.visit(LiftHighest {
+                height: domain.max[1] - scene.params.h,
+            });
+            Some(time_first_steps(&mut simulation)?.1)
+        }
+        _ => None,
+    };
     Ok(Some(StepTiming {
         first,
-        timed_steps,
-        seconds_per_step: start.elapsed().as_secs_f64() / timed_steps as f64,
+        at_rest,
+        spray,
     }))
+}
+
+/// The first step of `simulation`, and the cost of the next ones: at most [`TIMING_STEPS`]
+/// in all, stopping after [`TIMING_BUDGET`] seconds.
+fn time_first_steps(simulation: &mut Simulation) -> Result<(StepReport, StepCost), StepError> {
+    let first = simulation.step()?;
+    let start = Instant::now();
+    let mut steps = 0;
+    while steps < TIMING_STEPS - 1 && (steps == 0 || start.elapsed().as_secs_f64() < TIMING_BUDGET)
+    {
+        simulation.step()?;
+        steps += 1;
+    }
+    let cost = StepCost {
+        steps,
+        seconds_per_step: start.elapsed().as_secs_f64() / steps as f64,
+    };
+    Ok((first, cost))
+}
+
+/// Moves the highest fluid particle up to y = `height` (m), at rest: a particle of spray.
+struct LiftHighest {
+    height: f64,
+}
+
+impl RunVisitor for LiftHighest {
+    type Output = ();
+
+    fn visit<V: Space>(self, run: &mut Run<V>) {
+        let particles = run.particles_mut();
+        let y = |i: usize| particles.position[i].component(1);
+        let highest = (0..particles.len())
+            .filter(|&i| particles.kind[i] == Kind::Fluid)
+            .max_by(|&i, &j| y(i).total_cmp(&y(j)));
+        if let Some(i) = highest {
+            let x = particles.position[i];
+            particles.position[i] = V::from_fn(|axis| {
+                if axis == 1 {
+                    self.height
+                } else {
+                    x.component(axis)
+                }
+            });
+        }
+    }
+}
+
+/// The estimated wall time of the run (s): each step at the cost of its state (see the module
+/// documentation).
+pub fn run_time(advice: &Advice, timing: &StepTiming) -> f64 {
+    let steps = advice.step_estimate();
+    let rest = timing.at_rest.seconds_per_step;
+    let spray = timing.spray.map_or(rest, |cost| cost.seconds_per_step);
+    (steps.total() - steps.after_impact) * rest + steps.after_impact * spray
 }
 
 /// A progress bar over a calibration's settling runs (none without a calibration), and the
@@ -190,13 +302,46 @@ fn shape_name(shape: Shape) -> &'static str {
     }
 }
 
+/// Sizes as `0.3 x 0.6 m`.
+fn sizes_text(sizes: &[f64]) -> String {
+    let text: Vec<String> = sizes.iter().map(|&s| Sig(s).to_string()).collect();
+    format!("{} m", text.join(" x "))
+}
+
+/// What the lattice did to sizes asked for: "as asked" or each axis's relative change.
+fn change_text(changes: &[f64]) -> String {
+    // Round-off of the products and quotients between the sizes asked and the lattice's.
+    const ROUND_OFF: f64 = 1e-9;
+    if changes.iter().all(|c| c.abs() <= ROUND_OFF) {
+        return "as asked (whole spacings)".to_owned();
+    }
+    const AXES: [&str; 3] = ["x", "y", "z"];
+    let each: Vec<String> = changes
+        .iter()
+        .zip(AXES)
+        .filter(|(c, _)| c.abs() > ROUND_OFF)
+        .map(|(c, axis)| format!("{axis} {:+.2} %", 100.0 * c))
+        .collect();
+    format!("rounded to whole spacings: {}", each.join(", "))
+}
+
+/// The water asked for, in words: `1 l of water` or `a 0.3 x 0.6 m block of water`.
+fn water_text(water: &Water) -> String {
+    match water {
+        Water::Volume { volume_litres, .. } => format!("{} l of water", Sig(*volume_litres)),
+        Water::Block { fluid, .. } => {
+            format!("a {} block of water", sizes_text(fluid.as_slice()))
+        }
+    }
+}
+
 fn geometry_section(advice: &Advice) -> String {
     let (g, request) = (&advice.geometry, &advice.request);
     let mut out = format!(
-        "{} l of water as a {}D {}, {} fluid particles asked for\n",
-        Sig(request.volume_litres),
+        "{} as a {}D {}, {} fluid particles asked for\n",
+        water_text(&request.water),
         request.dim,
-        shape_name(request.shape),
+        shape_name(g.shape),
         request.particles
     );
     let litres = Sig(1e3 * g.volume());
@@ -214,20 +359,39 @@ fn geometry_section(advice: &Advice) -> String {
             Sig(g.depth)
         ),
     };
-    let (wide, rule) = match request.shape {
-        Shape::Column => ("wide", "H = (4 V)^(1/3)"),
-        Shape::DamBreak => ("wide (a)", "H = 2a, a = (V/2)^(1/3)"),
+    let wide = match g.shape {
+        Shape::Column => "wide",
+        Shape::DamBreak => "wide (a)",
+    };
+    let rule = match (request.water, g.shape) {
+        (Water::Volume { .. }, Shape::Column) => "H = (4 V)^(1/3)".to_owned(),
+        (Water::Volume { .. }, Shape::DamBreak) => "H = 2a, a = (V/2)^(1/3)".to_owned(),
+        (Water::Block { .. }, _) => format!(
+            "asked {}, {}",
+            sizes_text(&g.fluid_asked),
+            change_text(&g.fluid_change())
+        ),
     };
     row(
         &mut out,
         "fluid",
         format!("{}; {rule}", size.replacen("{}", wide, 1)),
     );
-    let tank: Vec<String> = g.tank.iter().map(|&t| Sig(t).to_string()).collect();
+    let tank_rule = match request.water {
+        Water::Volume { .. } => String::new(),
+        Water::Block { .. } => format!(
+            "; asked {}, {}",
+            sizes_text(&g.tank_asked),
+            change_text(&g.tank_change())
+        ),
+    };
     row(
         &mut out,
         "tank",
-        format!("{} m (inner; open at the top)", tank.join(" x ")),
+        format!(
+            "{} (inner; open at the top){tank_rule}",
+            sizes_text(&g.tank)
+        ),
     );
     let counts: Vec<String> = g.counts.iter().map(usize::to_string).collect();
     let estimate = advice.scene().estimate();
@@ -473,7 +637,6 @@ fn step_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
 fn run_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
     let scene = advice.scene();
     let estimate = scene.estimate();
-    let steps = advice.step_estimate();
     let mut out = String::from("run\n");
     let crossing = advice.geometry.height / advice.sound_speed;
     if scene.relax.is_some() {
@@ -487,12 +650,10 @@ fn run_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
             ),
         );
     }
-    let scale = match advice.request.shape {
+    let time_scale = (advice.geometry.width / scene.params.gravity).sqrt();
+    let scale = match advice.geometry.shape {
         Shape::Column => format!("{} H/c", Sig(scene.end_time / crossing)),
-        Shape::DamBreak => format!(
-            "{} sqrt(a/g)",
-            Sig(scene.end_time / (advice.geometry.width / scene.params.gravity).sqrt())
-        ),
+        Shape::DamBreak => format!("{} sqrt(a/g)", Sig(scene.end_time / time_scale)),
     };
     row(
         &mut out,
@@ -503,6 +664,17 @@ fn run_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
             scene.frames
         ),
     );
+    if let Some(impact) = advice.impact_time() {
+        row(
+            &mut out,
+            "impact",
+            format!(
+                "the surge meets the far wall at about {} s = {} sqrt(a/g): (L - a)/sqrt(g H)",
+                Sig(impact),
+                Sig(impact / time_scale)
+            ),
+        );
+    }
     if !scene.probes.is_empty() {
         let names: Vec<&str> = scene.probes.iter().map(|p| p.name.as_str()).collect();
         row(&mut out, "probes", names.join(", "));
@@ -517,30 +689,9 @@ fn run_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
             estimate.wall_particles
         ),
     );
-    let (fewest, most) = (
-        steps.relaxation + steps.run_at_rest,
-        steps.relaxation + steps.run_in_motion,
-    );
-    let relaxing = match steps.relaxation {
-        0.0 => String::new(),
-        relaxing => format!("{relaxing:.0} relaxing, then "),
-    };
-    row(
-        &mut out,
-        "steps",
-        format!(
-            "{fewest:.0} to {most:.0} ({relaxing}{:.0} at rest to {:.0} at sqrt(2 g H))",
-            steps.run_at_rest, steps.run_in_motion
-        ),
-    );
+    row(&mut out, "steps", steps_text(advice));
     let cost = match timing {
-        Some(t) => format!(
-            "{} ms/step measured over {} steps here: about {} to {}",
-            Sig(1e3 * t.seconds_per_step),
-            t.timed_steps,
-            Duration(fewest * t.seconds_per_step),
-            Duration(most * t.seconds_per_step)
-        ),
+        Some(t) => run_time_text(advice, t),
         None => format!(
             "not measured (more than {TIMING_MAX_PARTICLES:.0e} particles): time a few frames \
              with simulate"
@@ -548,6 +699,41 @@ fn run_section(advice: &Advice, timing: Option<&StepTiming>) -> String {
     };
     row(&mut out, "run time", cost);
     out
+}
+
+/// The step estimate in words: how many, at which bound, and a dam break's after the impact.
+fn steps_text(advice: &Advice) -> String {
+    let steps = advice.step_estimate();
+    let relaxing = match steps.relaxation {
+        0.0 => String::new(),
+        relaxing => format!("{relaxing:.0} relaxing, then "),
+    };
+    let run = match advice.geometry.shape {
+        Shape::Column => format!("{:.0} at the bound at rest", steps.run),
+        Shape::DamBreak => format!(
+            "{:.0} at the bound at sqrt(2 g H), {:.0} of them after the impact",
+            steps.run, steps.after_impact
+        ),
+    };
+    format!("about {:.0} ({relaxing}{run})", steps.total())
+}
+
+/// The run-time estimate with the costs it is made of.
+fn run_time_text(advice: &Advice, timing: &StepTiming) -> String {
+    let cost = |c: &StepCost| format!("{} ms/step", Sig(1e3 * c.seconds_per_step));
+    let spray = match &timing.spray {
+        Some(spray) => format!(
+            " before the impact and {} after it (timed with spray above the tank)",
+            cost(spray)
+        ),
+        None => String::new(),
+    };
+    format!(
+        "about {}: {}{spray}, measured over {} steps here",
+        Duration(run_time(advice, timing)),
+        cost(&timing.at_rest),
+        timing.at_rest.steps
+    )
 }
 
 /// The scene file: a comment naming the command and the advice's key figures, then the
@@ -571,12 +757,13 @@ pub fn scene_file(advice: &Advice, command: &str) -> String {
     };
     format!(
         "# Written by `{command}`.\n\
-         # {} l as a {}D {}: {} fluid particles, dx = {} m, h = {} m, c = {} m/s \
+         # {} as a {}D {} ({} l): {} fluid particles, dx = {} m, h = {} m, c = {} m/s \
          (density variation {:.2} %), {mass}.\n\
          {relax}# Run: sph-verify simulate THIS-FILE\n{}",
-        Sig(advice.request.volume_litres),
+        water_text(&advice.request.water),
         advice.request.dim,
-        shape_name(advice.request.shape),
+        shape_name(g.shape),
+        Sig(1e3 * g.volume()),
         g.fluid_particles,
         Sig(advice.spacing),
         Sig(advice.h),
@@ -599,14 +786,19 @@ pub fn write_scene(path: &Path, text: &str, overwrite: bool) -> Result<(), Outpu
 
 /// The request as a command line, for the scene file's header.
 pub fn command_line(request: &AdviceRequest) -> String {
+    let water = match request.water {
+        Water::Volume {
+            volume_litres,
+            shape,
+        } => format!("--volume {volume_litres} --shape {shape}"),
+        Water::Block { fluid, tank } => format!("--fluid {fluid} --tank {tank}"),
+    };
     let mut command = format!(
-        "sph-verify advise --volume {} --particles {} --dim {} --kernel-set {} --shape {} \
-         --h-over-dx {} --density-variation {}",
-        request.volume_litres,
+        "sph-verify advise {water} --particles {} --dim {} --kernel-set {} --h-over-dx {} \
+         --density-variation {}",
         request.particles,
         request.dim,
         request.kernel_set,
-        request.shape,
         request.h_over_dx,
         request.density_variation
     );

@@ -3,7 +3,7 @@
 use anyhow::Context;
 use clap::{Args, FromArgMatches};
 use sph_core::kernels::KernelSetName;
-use sph_core::survival::advice::{self, AdviceError, AdviceRequest, Shape};
+use sph_core::survival::advice::{self, AdviceError, AdviceRequest, Shape, Sizes, Water};
 use sph_core::survival::calibration::CalibrationOptions;
 use sph_core::{Scene, SceneError};
 use sph_verify::advise::{
@@ -57,22 +57,57 @@ struct SimulateArgs {
     overwrite: bool,
 }
 
-/// Prints a complete, validated parameter set for a volume of water (spacing, h, mass with its
-/// calibration, sound speed and the density variation it implies, the time-step bounds, the
-/// run's size and measured cost) and can write it as a scene file that `simulate` runs.
+/// Prints a complete, validated parameter set for a volume or a block of water (spacing, h,
+/// mass with its calibration, sound speed and the density variation it implies, the
+/// time-step bounds, the run's size and its estimated wall time from steps timed here) and
+/// can write it as a scene file that `simulate` runs.
 ///
-/// Both shapes hold a block b wide and 2b high (b deep in 3D), V = 2 b^3: a column fills a
-/// tank of its own width (height H = (4 V)^(1/3)); a dam break is the block (a = b) against
-/// the end wall of a tank 4a long and 2.5a high, with pressure probes on the far wall. A 2D
-/// scene is a slice of the volume b deep. The scene uses form A, the clamped linear equation
-/// of state and artificial viscosity (alpha 0.05); a column relaxes before its run.
+/// The water is either a volume (--volume) in a shape's fixed proportions, or a block's
+/// sizes (--fluid, with --tank). By volume, both shapes hold a block b wide and 2b high (b
+/// deep in 3D), V = 2 b^3: a column fills a tank of its own width (height H = (4 V)^(1/3)); a
+/// dam break is the block (a = b) against the end wall of a tank 4a long and 2.5a high, with
+/// pressure probes on the far wall. By sizes, the block stands against the x = 0 wall of the
+/// tank: a column if it fills the tank's length (and depth), a dam break if it is shorter. A
+/// 2D scene is a slice of the volume as deep as the block is wide. The scene uses form A, the
+/// clamped linear equation of state and artificial viscosity (alpha 0.05); a column relaxes
+/// before its run.
 #[derive(Debug, Args)]
+#[command(group(clap::ArgGroup::new("water").args(["volume", "fluid"]).required(true)))]
 struct AdviseArgs {
-    /// Volume of water (litres, > 0).
-    #[arg(long, value_name = "LITRES", allow_negative_numbers = true)]
-    volume: f64,
-    /// Fluid particles wanted: the block is the whole lattice of m x 2m (x m) particles
-    /// nearest this count; at least enough for a block 3 h wide (72 in 2D and 432 in 3D at
+    /// Volume of water (litres, > 0), in --shape's proportions. Or give --fluid instead.
+    #[arg(
+        long,
+        value_name = "LITRES",
+        allow_negative_numbers = true,
+        conflicts_with = "fluid"
+    )]
+    volume: Option<f64>,
+    /// The block of water's width and height in metres, WxH (WxHxD in 3D, D its depth), e.g.
+    /// 0.3x0.6: it stands against the x = 0 wall of --tank, and its volume follows (in 2D, a
+    /// slice W deep). Without --tank, the block is in --shape's tank for it: by default a
+    /// column in a tank of its own width, 1.25 H high (what --volume gives); with --shape
+    /// dam-break, a tank 4 W long and 1.25 H high. The height is kept and the width (and
+    /// depth) rounded to whole particle spacings; the table says by how much. Instead of
+    /// --volume.
+    #[arg(long, value_name = "WxH[xD]", allow_hyphen_values = true)]
+    fluid: Option<Sizes>,
+    /// The tank's inner length and height in metres, LxH (LxHxD in 3D), e.g. 1.2x0.75, open
+    /// at the top: the block is a column if it fills the tank's length (and depth), a dam
+    /// break with far-wall probes if it is shorter. The block must fit, and a dam break's
+    /// tank must be higher than its block by at least a spacing. Rounded to whole spacings
+    /// like the block.
+    #[arg(
+        long,
+        value_name = "LxH[xD]",
+        allow_hyphen_values = true,
+        requires = "fluid",
+        conflicts_with_all = ["shape", "volume"]
+    )]
+    tank: Option<Sizes>,
+    /// Fluid particles wanted: the spacing makes the block a whole lattice of about this many
+    /// (by volume, the m x 2m (x m) lattice nearest it; by sizes, H/dx spacings high with the
+    /// count nearest this, or a row from it if that rounds the other sizes less); at least
+    /// enough for a block 3 h across its narrowest side (72 in 2D and 432 in 3D by volume at
     /// h = 2 dx).
     #[arg(long, value_name = "N")]
     particles: usize,
@@ -88,7 +123,8 @@ struct AdviseArgs {
     /// refused.
     #[arg(long, value_name = "C", allow_negative_numbers = true)]
     sound_speed: Option<f64>,
-    /// Shape of the water.
+    /// Shape of the water by --volume, or of the tank for --fluid without --tank (a column's
+    /// own width, or 4 W long for a dam break).
     #[arg(long, default_value_t = Shape::Column, value_parser = shape())]
     shape: Shape,
     /// Support radius h over the particle spacing (1.2 to 20).
@@ -113,6 +149,22 @@ struct AdviseArgs {
     /// left alone).
     #[arg(long, requires = "write")]
     overwrite: bool,
+}
+
+impl AdviseArgs {
+    /// The water asked for: the volume in its shape, or the block in its tank (or in the
+    /// shape's tank for it).
+    fn water(&self) -> Water {
+        match (self.volume, self.fluid, self.tank) {
+            (_, Some(fluid), Some(tank)) => Water::Block { fluid, tank },
+            (_, Some(fluid), None) => Water::block_in(fluid, self.shape),
+            // clap requires one of --volume and --fluid.
+            (volume, None, _) => Water::Volume {
+                volume_litres: volume.unwrap_or(f64::NAN),
+                shape: self.shape,
+            },
+        }
+    }
 }
 
 /// `--dim`: 2 or 3.
@@ -262,6 +314,9 @@ fn run_checks(chosen: &str, cli: Cli) -> anyhow::Result<()> {
             .and_then(|()| pages::write_check_page(&report, *check))
             .with_context(|| format!("writing the {} report", check.name()))?;
     }
+    report
+        .write_timings(size.as_str())
+        .context("writing the timings")?;
     let index = pages::write_index(&report).context("writing the index of the pages")?;
     if out == default_out() {
         let readme = out.with_file_name("README.md");
@@ -349,12 +404,11 @@ fn simulate(args: &SimulateArgs, out: Option<PathBuf>) -> anyhow::Result<()> {
 /// Prints the advice for `args` (and writes its scene file with `--write`).
 fn advise(args: &AdviseArgs) -> anyhow::Result<()> {
     let request = AdviceRequest {
-        volume_litres: args.volume,
+        water: args.water(),
         particles: args.particles,
         dim: args.dim,
         kernel_set: args.kernel_set,
         sound_speed: args.sound_speed,
-        shape: args.shape,
         h_over_dx: args.h_over_dx,
         density_variation: args.density_variation,
         calibration: (!args.no_calibrate).then(CalibrationOptions::default),

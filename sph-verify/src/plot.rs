@@ -2,7 +2,7 @@
 //! SVG, with a font bundled in the repository (DejaVu Sans, see
 //! `assets/DejaVuSans-LICENSE.txt`), so no system font library is needed.
 
-use image::codecs::png::PngEncoder;
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
 use image::{ColorType, ImageEncoder};
 use plotters::coord::Shift;
 use plotters::coord::combinators::{LogCoord, WithKeyPoints};
@@ -62,6 +62,11 @@ pub struct PanelGrid<C> {
 
 /// One chart of a [`PanelGrid`], drawn into its own area.
 pub trait Chart {
+    /// Whether the chart is also written as SVG: yes for lines, bars and markers; not for a
+    /// colour map of thousands of dots, whose SVG (a megabyte or more) shows nothing its PNG
+    /// does not.
+    const VECTOR: bool = true;
+
     /// Draws the chart into `area`.
     fn draw<DB: DrawingBackend>(
         &self,
@@ -72,6 +77,10 @@ pub trait Chart {
 impl<C: Chart> Drawing for PanelGrid<C> {
     fn title(&self) -> &str {
         &self.title
+    }
+
+    fn has_vector(&self) -> bool {
+        C::VECTOR
     }
 
     fn grid(&self) -> (usize, usize) {
@@ -115,6 +124,10 @@ pub enum PlotError {
     Output(#[from] OutputError),
 }
 
+/// Points beyond which a series is drawn one pixel wide (about a panel's width in pixels:
+/// denser, neighbouring points share a pixel column).
+const DENSE_POINTS: usize = 500;
+
 /// Size in pixels of one panel.
 const PANEL_SIZE: (u32, u32) = (560, 400);
 const TITLE_HEIGHT: u32 = 44;
@@ -133,23 +146,34 @@ pub trait Drawing {
         area: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
 
-    /// Writes `stem.png` and `stem.svg` atomically and returns their paths.
-    fn save(&self, stem: &Path) -> Result<[PathBuf; 2], PlotError>
+    /// Whether an SVG adds to the PNG (not for thousands of dots: see [`Chart::VECTOR`]).
+    fn has_vector(&self) -> bool {
+        true
+    }
+
+    /// Writes `stem.png` and, if it [`has_vector`](Drawing::has_vector), `stem.svg`,
+    /// atomically, and returns their paths.
+    fn save(&self, stem: &Path) -> Result<Vec<PathBuf>, PlotError>
     where
         Self: Sized,
     {
         register_bundled_font();
         let png = stem.with_extension("png");
-        let svg = stem.with_extension("svg");
         save_png(self, &png)?;
-        save_svg(self, &svg)?;
-        Ok([png, svg])
+        let mut files = vec![png];
+        if self.has_vector() {
+            let svg = stem.with_extension("svg");
+            save_svg(self, &svg)?;
+            files.push(svg);
+        }
+        Ok(files)
     }
 }
 
 impl<C: Chart> PanelGrid<C> {
-    /// Writes `stem.png` and `stem.svg` atomically and returns their paths.
-    pub fn save(&self, stem: &Path) -> Result<[PathBuf; 2], PlotError> {
+    /// Writes `stem.png` (and `stem.svg` for a chart drawn as lines) atomically and returns
+    /// their paths.
+    pub fn save(&self, stem: &Path) -> Result<Vec<PathBuf>, PlotError> {
         Drawing::save(self, stem)
     }
 }
@@ -169,8 +193,9 @@ fn size(drawing: &impl Drawing) -> (u32, u32) {
 /// [`write_atomically`], so that the temporary is named like every other (`NAME.png.tmp`):
 /// plotters' own file target picks the encoder from the extension and so needs a
 /// temporary that ends in `.png`, which readers would take for a plot. The encoder is the
-/// one plotters uses (`image`'s PNG encoder with its default settings), so the files are
-/// the same byte for byte.
+/// one plotters uses (`image`'s), at zlib's default level with adaptive row filters rather
+/// than its fast default: a quarter of the size on these plots (flat colours, sharp edges),
+/// within 5 % of zlib's best level at half its time.
 fn save_png(drawing: &impl Drawing, path: &Path) -> Result<(), PlotError> {
     let (width, height) = size(drawing);
     let mut pixels = vec![0; 3 * width as usize * height as usize];
@@ -183,7 +208,7 @@ fn save_png(drawing: &impl Drawing, path: &Path) -> Result<(), PlotError> {
         message,
     })?;
     Ok(write_atomically(path, |w| {
-        PngEncoder::new(w)
+        PngEncoder::new_with_quality(w, CompressionType::Default, FilterType::Adaptive)
             .write_image(&pixels, width, height, ColorType::Rgb8)
             .map_err(std::io::Error::other)
     })?)
@@ -243,48 +268,152 @@ fn draw_panel<DB: DrawingBackend>(
         .margin(12)
         .x_label_area_size(38)
         .y_label_area_size(62)
-        .build_cartesian_2d(x_range.clone(), y_range)?;
+        .build_cartesian_2d(x_range.clone(), y_range.clone())?;
     chart
         .configure_mesh()
         .x_desc(&panel.x_label)
         .y_desc(&panel.y_label)
         .label_style((FONT_FAMILY, 13))
         .draw()?;
-    draw_curves(&mut chart, panel, &x_range)
+    draw_curves(&mut chart, panel, (&x_range, &y_range), Axis::Linear)
+}
+
+/// How an axis maps values to distances, so that a curve is cut where it is straight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Axis {
+    /// Linear, on both axes.
+    Linear,
+    /// Base-10 logarithmic, on both axes.
+    Log,
+}
+
+impl Axis {
+    fn drawn(self, (x, y): (f64, f64)) -> (f64, f64) {
+        match self {
+            Axis::Linear => (x, y),
+            Axis::Log => (x.log10(), y.log10()),
+        }
+    }
+
+    fn undrawn(self, (x, y): (f64, f64)) -> (f64, f64) {
+        match self {
+            Axis::Linear => (x, y),
+            Axis::Log => (10_f64.powf(x), 10_f64.powf(y)),
+        }
+    }
+}
+
+/// The parts of the polyline `points` inside the rectangle `x` × `y`, each segment cut where
+/// it crosses the rectangle's edge (Liang & Barsky 1984), in the coordinates `axis` draws
+/// straight. Plotters draws a coordinate beyond the axes as it is, over the captions and the
+/// neighbouring panels, so a curve with a spike beyond a panel's fixed range must be cut.
+pub fn clipped(
+    points: &[(f64, f64)],
+    (x, y): (&Range<f64>, &Range<f64>),
+    axis: Axis,
+) -> Vec<Vec<(f64, f64)>> {
+    let corner = |p| axis.drawn(p);
+    let (low, high) = (corner((x.start, y.start)), corner((x.end, y.end)));
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut open = false;
+    for pair in points.windows(2) {
+        let (a, b) = (axis.drawn(pair[0]), axis.drawn(pair[1]));
+        let Some((t0, t1)) = segment_inside(a, b, low, high) else {
+            open = false;
+            continue;
+        };
+        let at = |t: f64| axis.undrawn((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1)));
+        let end = if t1 == 1.0 { pair[1] } else { at(t1) };
+        match runs.last_mut() {
+            Some(run) if open && t0 == 0.0 => run.push(end),
+            _ => {
+                let start = if t0 == 0.0 { pair[0] } else { at(t0) };
+                runs.push(vec![start, end]);
+            }
+        }
+        open = t1 == 1.0;
+    }
+    runs
+}
+
+/// The parameter interval `[t0, t1]` of the segment `a + t (b - a)`, `t` in `[0, 1]`, that
+/// lies in the rectangle from `low` to `high` (Liang-Barsky), if any.
+fn segment_inside(
+    a: (f64, f64),
+    b: (f64, f64),
+    low: (f64, f64),
+    high: (f64, f64),
+) -> Option<(f64, f64)> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0_f64, 1.0_f64);
+    for (p, q) in [
+        (-dx, a.0 - low.0),
+        (dx, high.0 - a.0),
+        (-dy, a.1 - low.1),
+        (dy, high.1 - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else {
+            t1 = t1.min(q / p);
+        }
+    }
+    (t0 <= t1).then_some((t0, t1))
 }
 
 /// The reference line, the curves (and their markers) and the legend of `panel` on a chart
-/// whose axes are drawn, with `x_range` the x range the reference line spans.
+/// whose axes are drawn over `ranges` (x, y): the curves cut at the panel's edges
+/// ([`clipped`]), the markers outside them left out.
 fn draw_curves<'a, DB: DrawingBackend + 'a, X, Y>(
     chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
     panel: &Panel,
-    x_range: &Range<f64>,
+    ranges: (&Range<f64>, &Range<f64>),
+    axis: Axis,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
 where
     X: Ranged<ValueType = f64>,
     Y: Ranged<ValueType = f64>,
 {
+    let (x_range, y_range) = ranges;
     if let Some((value, label)) = &panel.reference {
         let line = [(x_range.start, *value), (x_range.end, *value)];
+        let line = clipped(&line, ranges, axis).concat();
         chart
             .draw_series(LineSeries::new(line, BLACK.stroke_width(1)))?
             .label(label)
             .legend(|(x, y)| PathElement::new([(x, y), (x + 18, y)], BLACK.stroke_width(1)));
     }
+    let within = |v: f64, range: &Range<f64>| range.start <= v && v <= range.end;
+    let inside = |&(x, y): &(f64, f64)| within(x, x_range) && within(y, y_range);
     for series in &panel.series {
-        let style = Palette99::pick(series.colour).stroke_width(2);
-        let points = series
+        let points: Vec<(f64, f64)> = series
             .points
             .iter()
             .copied()
-            .filter(|(x, y)| x.is_finite() && y.is_finite());
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        // A dense series is drawn one pixel wide: the bitmap backend mitres a wider line's
+        // joins without a limit, and at the sharp turns of a noisy signal the miters run far
+        // out of the panel.
+        let width = if points.len() > DENSE_POINTS { 1 } else { 2 };
+        let style = Palette99::pick(series.colour).stroke_width(width);
         if panel.markers {
-            chart.draw_series(points.clone().map(|p| Circle::new(p, 3, style.filled())))?;
+            let dots = points.iter().filter(|p| inside(p));
+            chart.draw_series(dots.map(|&p| Circle::new(p, 3, style.filled())))?;
         }
+        let mut runs = clipped(&points, ranges, axis).into_iter();
+        // The first run carries the legend entry (an empty one if nothing is in range).
         chart
-            .draw_series(LineSeries::new(points, style))?
+            .draw_series(LineSeries::new(runs.next().unwrap_or_default(), style))?
             .label(&series.label)
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 18, y)], style));
+        for run in runs {
+            chart.draw_series(LineSeries::new(run, style))?;
+        }
     }
     chart
         .configure_series_labels()
@@ -333,7 +462,7 @@ impl Chart for LogLogPanel {
             .y_label_formatter(&|y| log_axis_label(*y))
             .label_style((FONT_FAMILY, 13))
             .draw()?;
-        draw_curves(&mut chart, &panel, &x_range)
+        draw_curves(&mut chart, &panel, (&x_range, &y_range), Axis::Log)
     }
 }
 
@@ -465,6 +594,8 @@ pub struct ColourMap {
 pub type MapFigure = PanelGrid<ColourMap>;
 
 impl Chart for ColourMap {
+    const VECTOR: bool = false;
+
     fn draw<DB: DrawingBackend>(
         &self,
         area: &DrawingArea<DB, Shift>,

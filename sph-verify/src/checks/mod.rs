@@ -48,6 +48,17 @@ pub enum Size {
     Full,
 }
 
+impl Size {
+    /// Its name, as `results/timings.csv` writes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Size::Quick => "quick",
+            Size::Default => "default",
+            Size::Full => "full",
+        }
+    }
+}
+
 /// A check of the bench: a subcommand of `sph-verify` that writes its files and its sections
 /// of the summary.
 pub trait Check: Sync {
@@ -94,6 +105,7 @@ pub fn run_part<R>(
     let files = write(report, &result)?;
     report.record(section, &files);
     let seconds = start.elapsed().as_secs_f64();
+    report.time(section, seconds);
     println!("{section}: {} files in {seconds:.1} s", files.len());
     Ok(())
 }

@@ -1,10 +1,12 @@
 //! `sph-verify advise`: the compiled binary prints the parameter table, writes a scene that
 //! loads back equal to the API's and that `simulate` runs unchanged, whose first step keeps
 //! within the advised bounds (with a control scene that does not); one calibrated case; bad
-//! arguments exit non-zero naming the option.
+//! arguments exit non-zero naming the option; `--fluid` and `--tank` give the block and tank
+//! asked for, whose written scene `simulate` runs in about the steps estimated (and not in
+//! the steps at rest).
 
 use sph_core::glam::DVec2;
-use sph_core::survival::advice::{Advice, AdviceRequest, Shape, advise};
+use sph_core::survival::advice::{Advice, AdviceRequest, Shape, Water, advise};
 use sph_core::{Mass, MassRule, Scene, Solver, StepReport};
 use std::path::Path;
 use std::process::{Command, Output};
@@ -49,11 +51,41 @@ fn advise_and_write(args: &[&str], path: &Path) -> String {
 /// The API's advice for the same request, uncalibrated.
 fn api_advice(particles: usize, shape: Shape) -> Advice {
     let request = AdviceRequest {
-        shape,
+        water: Water::Volume {
+            volume_litres: 1.0,
+            shape,
+        },
         calibration: None,
         ..AdviceRequest::new(1.0, particles)
     };
     advise(&request, |_| {}).unwrap()
+}
+
+/// The API's advice for a block `fluid` in a tank `tank` (2D), uncalibrated.
+fn api_block_advice(fluid: &str, tank: &str, particles: usize) -> Advice {
+    let request = AdviceRequest {
+        water: Water::Block {
+            fluid: fluid.parse().unwrap(),
+            tank: tank.parse().unwrap(),
+        },
+        calibration: None,
+        ..AdviceRequest::new(1.0, particles)
+    };
+    advise(&request, |_| {}).unwrap()
+}
+
+/// The value of column `name` in the single data row of the summary.csv `path`.
+fn summary_value(path: &Path, name: &str) -> String {
+    let mut reader =
+        csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let column = reader
+        .headers()
+        .unwrap()
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("{}: no column {name}", path.display()));
+    let row = reader.records().next().unwrap().unwrap();
+    row[column].to_owned()
 }
 
 /// The first step of `scene`'s run.
@@ -116,7 +148,7 @@ fn advise_writes_a_scene_that_loads_back_runs_and_keeps_its_first_step_within_th
             );
         }
         assert!(stdout.contains("not run (--no-calibrate)"), "{stdout}");
-        let scene = Scene::from_file(&path).unwrap();
+        let scene = Scene::from_file(Path::new(&path)).unwrap();
         let advice = api_advice(200, shape);
         assert_eq!(
             &scene,
@@ -181,7 +213,7 @@ fn a_calibrated_advice_writes_the_apis_calibrated_scene() {
     for row in ["calibration", "calibrated", "rho/rho0", "escaped"] {
         assert!(stdout.contains(row), "the table has {row:?}:\n{stdout}");
     }
-    let scene = Scene::from_file(&path).unwrap();
+    let scene = Scene::from_file(Path::new(&path)).unwrap();
     let request = AdviceRequest::new(1.0, 200);
     let api = advise(&request, |_| {}).unwrap();
     // The calibration is deterministic (bit-identical for any thread count): the file holds
@@ -356,4 +388,231 @@ fn the_shape_kernel_set_and_dimension_options_reach_the_scene() {
         "--overwrite",
     ]);
     assert_eq!(usage.status.code(), Some(2), "{}", text(&usage.stderr));
+}
+
+/// `--fluid WxH --tank LxH` writes the API's scene for that block and tank (the sizes asked
+/// for, on the lattice), `--fluid` alone a column in a tank of its own width and with
+/// `--shape dam-break` one in a tank 4 W long; the table says what the lattice did to the
+/// sizes. The control: a scene for another tank is not the same.
+#[test]
+fn fluid_and_tank_give_the_block_and_the_tank_asked_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let written = |name: &str, args: &[&str]| {
+        let path = dir.path().join(name);
+        let mut all = vec!["--no-calibrate"];
+        all.extend_from_slice(args);
+        if !args.contains(&"--particles") {
+            all.extend_from_slice(&["--particles", "200"]);
+        }
+        let stdout = advise_and_write(&all, &path);
+        (Scene::from_file(&path).unwrap(), stdout)
+    };
+    let (scene, stdout) = written("sizes.toml", &["--fluid", "0.3x0.6", "--tank", "1.2x0.75"]);
+    let api = api_block_advice("0.3x0.6", "1.2x0.75", 200);
+    assert_eq!(&scene, api.scene());
+    let sph_core::Geometry::DamBreak(d) = &scene.geometry else {
+        panic!(
+            "a block shorter than its tank is a dam break: {:?}",
+            scene.geometry
+        )
+    };
+    // 10 x 20 at dx = 3 cm: every size a whole number of spacings.
+    assert_eq!(
+        (d.fluid.as_slice(), d.tank.as_slice()),
+        (&[0.3, 0.6][..], &[1.2, 0.75][..])
+    );
+    assert_eq!(scene.probes.len(), 4);
+    assert!(
+        stdout.contains("asked 0.3 x 0.6 m, as asked (whole spacings)")
+            && stdout.contains("a 0.3 x 0.6 m block of water as a 2D dam break"),
+        "{stdout}"
+    );
+    let (other, _) = written("other.toml", &["--fluid", "0.3x0.6", "--tank", "1.5x0.75"]);
+    assert_ne!(other, scene, "the control: another tank");
+
+    // Sizes off the lattice are rounded, and the table says by how much.
+    let (_, stdout) = written("rounded.toml", &["--fluid", "0.33x0.5", "--tank", "1x0.7"]);
+    let rounded = api_block_advice("0.33x0.5", "1x0.7", 200);
+    let change = 100.0 * rounded.geometry.fluid_change()[0];
+    assert!(change.abs() > 0.01, "{change}");
+    assert!(
+        stdout.contains(&format!("x {change:+.2} %")),
+        "{change}: {stdout}"
+    );
+
+    // Without a tank: the shape's tank for the block.
+    let (column, _) = written("column.toml", &["--fluid", "0.3x0.6"]);
+    let sph_core::Geometry::Column(c) = &column.geometry else {
+        panic!("{:?}", column.geometry)
+    };
+    assert_eq!((c.width.as_slice(), c.height), (&[0.3][..], 0.6));
+    assert!(close(c.tank_height.unwrap(), 0.75));
+    let (dam, _) = written("dam.toml", &["--fluid", "0.3x0.6", "--shape", "dam-break"]);
+    assert_eq!(dam.geometry.tank(), Some(vec![1.2, 0.75]));
+    // And in 3D: W x H x D in L x H x D.
+    let (three, _) = written(
+        "three.toml",
+        &[
+            "--fluid",
+            "0.2x0.4x0.2",
+            "--tank",
+            "0.8x0.5x0.2",
+            "--dim",
+            "3",
+            "--particles",
+            "2000",
+        ],
+    );
+    assert_eq!(three.dim, 3);
+    assert_eq!(three.geometry.fluid_size(3), [0.2, 0.4, 0.2]);
+}
+
+/// Relative round-off of the sizes written (a product of a count and a spacing).
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-12 * b.abs()
+}
+
+/// The largest relative miss of the step estimate against a run's steps (the API's test
+/// gives the measurements behind it).
+const STEP_BOUND: f64 = 0.08;
+
+/// The scene written for sizes runs with `simulate`, in the steps estimated to within
+/// [`STEP_BOUND`]; the steps counted at rest, as the estimate used to, miss by more (the
+/// control). The run time is not asserted (timing never is).
+#[test]
+fn the_scene_written_for_sizes_runs_in_the_steps_estimated() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sizes.toml");
+    let stdout = advise_and_write(
+        &[
+            "--fluid",
+            "0.3x0.6",
+            "--tank",
+            "1.2x0.75",
+            "--particles",
+            "800",
+            "--no-calibrate",
+        ],
+        &path,
+    );
+    let advice = api_block_advice("0.3x0.6", "1.2x0.75", 800);
+    let estimate = advice.step_estimate();
+    assert!(
+        stdout.contains(&format!("about {:.0} (", estimate.total())),
+        "the table prints the API's estimate {estimate:?}:\n{stdout}"
+    );
+    assert!(
+        stdout.contains("timed with spray above the tank"),
+        "{stdout}"
+    );
+    // 5,645 steps (measured), 20 x 40 particles: about 5 s.
+    let out = dir.path().join("run");
+    let output = run(&[
+        "simulate",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_success(&output);
+    let steps: f64 = summary_value(&out.join("summary.csv"), "steps")
+        .parse()
+        .unwrap();
+    assert_eq!(
+        summary_value(&out.join("summary.csv"), "outcome"),
+        "completed"
+    );
+    assert!(out.join("probes.csv").is_file());
+    let miss = |estimate: f64| (estimate / steps - 1.0).abs();
+    assert!(
+        miss(estimate.total()) <= STEP_BOUND,
+        "{estimate:?} against {steps}"
+    );
+    let (at_rest, _) = advice.steps.at_rest.smallest();
+    let counted_at_rest = (advice.scene().end_time / at_rest).ceil();
+    assert!(
+        miss(counted_at_rest) > STEP_BOUND,
+        "{counted_at_rest} against {steps}"
+    );
+}
+
+/// Bad sizes, a wrong count of them, a block that does not fit, a dam break without room
+/// above, and the options that exclude or need each other: each exits non-zero naming the
+/// option (the control: the same sizes, valid, succeed).
+#[test]
+fn bad_sizes_exit_non_zero_naming_the_option() {
+    let sizes = |fluid: &'static str, tank: &'static str| {
+        vec!["--particles", "200", "--fluid", fluid, "--tank", tank]
+    };
+    let mut cases: Vec<(Vec<&str>, &[&str])> = vec![
+        (
+            sizes("0.3x0.6x0.2", "1.2x0.75"),
+            &["--fluid", "3 sizes for a 2D scene"],
+        ),
+        (
+            sizes("0.3x-0.6", "1.2x0.75"),
+            &["--fluid", "-0.6 is not a size"],
+        ),
+        (
+            sizes("0.3xNaN", "1.2x0.75"),
+            &["--fluid", "NaN is not a size"],
+        ),
+        (sizes("0.3", "1.2x0.75"), &["--fluid", "1 sizes"]),
+        (sizes("0.3xwide", "1.2x0.75"), &["--fluid", "not a number"]),
+        (
+            sizes("0.3x0.6", "0.2x0.75"),
+            &["--tank", "at least 0.3 m long"],
+        ),
+        (sizes("0.3x0.6", "1.2x0.6"), &["--tank", "room above"]),
+        (
+            sizes("0.3x0.6", "1.2x0.75x0.3"),
+            &["--tank", "3 sizes for a 2D scene"],
+        ),
+        (sizes("0.3x0.6", "0x0.75"), &["--tank", "0 is not a size"]),
+        (
+            sizes("0.02x0.6", "1.2x0.75"),
+            &["--particles", "narrowest side"],
+        ),
+        (
+            vec!["--particles", "200", "--volume", "1", "--fluid", "0.3x0.6"],
+            &["--volume", "--fluid"],
+        ),
+        (vec!["--particles", "200"], &["--volume", "--fluid"]),
+        (
+            vec!["--particles", "200", "--volume", "1", "--tank", "1.2x0.75"],
+            &["--tank", "--volume"],
+        ),
+        (
+            vec!["--particles", "200", "--tank", "1.2x0.75"],
+            &["--fluid"],
+        ),
+    ];
+    let mut three = sizes("0.3x0.6", "1.2x0.75");
+    three.extend_from_slice(&["--dim", "3"]);
+    cases.push((three, &["--fluid", "2 sizes for a 3D scene"]));
+    let mut shaped = sizes("0.3x0.6", "1.2x0.75");
+    shaped.extend_from_slice(&["--shape", "column"]);
+    cases.push((shaped, &["--shape", "--tank"]));
+    for (args, says) in cases {
+        let mut all = vec!["advise", "--no-calibrate"];
+        all.extend_from_slice(&args);
+        let output = run(&all);
+        let stderr = text(&output.stderr);
+        assert!(!output.status.success(), "{args:?} must fail");
+        for said in says {
+            assert!(
+                stderr.contains(said),
+                "{args:?}: stderr says {said:?}: {stderr}"
+            );
+        }
+    }
+    assert_success(&run(&[
+        "advise",
+        "--no-calibrate",
+        "--particles",
+        "200",
+        "--fluid",
+        "0.3x0.6",
+        "--tank",
+        "1.2x0.75",
+    ]));
 }

@@ -18,6 +18,7 @@ use sph_verify::checks::divergence::{self, DivergenceCheckConfig, Operator};
 use sph_verify::checks::kernels::lattice_figures;
 use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
+use sph_verify::report::{Criterion, SummaryRow, Verdict};
 
 use super::table::{Table, assert_printed, assert_same};
 
@@ -395,16 +396,16 @@ fn the_report_writes_its_tables_plots_and_verdicts() {
     let check = divergence::run(&config, &Progress::hidden());
     let files = divergence::write_divergence_report(&report, &check).unwrap();
     for name in [
-        "divergence.csv",
+        "divergence.csv.gz",
         "projection.csv",
-        "divergence_orders.csv",
+        "divergence_orders.csv.gz",
         "divergence.md",
         "summary.md",
     ] {
         assert!(files.iter().any(|f| f.ends_with(name)), "{name} missing");
     }
-    let header = std::fs::read_to_string(dir.path().join("results/divergence.csv")).unwrap();
-    let header = header.lines().next().unwrap();
+    let operators = Table::read(&dir.path().join("results/divergence.csv.gz"));
+    let header = operators.header.join(",");
     for column in [
         "dim",
         "layout",
@@ -444,7 +445,6 @@ fn the_report_writes_its_tables_plots_and_verdicts() {
         );
     }
     // The tables hold the check's numbers, row by row, to their four printed digits.
-    let operators = Table::read(&dir.path().join("results/divergence.csv"));
     assert_eq!(operators.len(), check.operators.len());
     let of = |f: fn(&Errors) -> f64| -> Vec<f64> {
         check.operators.iter().map(|r| f(&r.errors)).collect()
@@ -477,8 +477,78 @@ fn the_report_writes_its_tables_plots_and_verdicts() {
     assert_printed("div_before", &projections.numbers("div_before"), &before);
     assert_printed("div_after", &projections.numbers("div_after"), &after);
     assert_printed("u_error", &projections.numbers("u_error"), &u);
-    let summary = std::fs::read_to_string(dir.path().join("results/summary.md")).unwrap();
-    assert!(summary.contains("notes' claim near a free surface"));
-    assert!(!summary.contains("**FAIL**"), "{summary}");
+    // The summary rows, typed: the claim rows give the share of the comparisons in which the
+    // candidate is below form A, recounted here for pressure-sum from the check's numbers.
+    let rows: Vec<SummaryRow> = report
+        .summary_rows()
+        .unwrap()
+        .into_iter()
+        .filter(|r| r.check == "divergence")
+        .collect();
+    let claims: Vec<&SummaryRow> = rows
+        .iter()
+        .filter(|r| r.item.starts_with("notes' claim near a free surface"))
+        .collect();
+    assert_eq!(claims.len(), 3);
+    for row in &claims {
+        assert_eq!((row.verdict, row.unit.as_str()), (Verdict::Finding, "%"));
+        assert!((0.0..=100.0).contains(&row.value), "{row:?}");
+    }
+    let compared: Vec<(f64, f64)> = check
+        .operators
+        .iter()
+        .filter(|a| {
+            a.case.is_valid()
+                && a.case.density == Density::Summation
+                && a.case.layout.boundary == Boundary::FreeSurface
+                && a.region == Region::BoundaryLayer
+                && a.operator == Operator::Gradient(Gradient::FormA)
+        })
+        .filter_map(|a| {
+            let b = check.operators.iter().find(|b| {
+                b.operator == Operator::Gradient(Gradient::PressureSum)
+                    && b.case == a.case
+                    && b.field == a.field
+                    && b.region == a.region
+            })?;
+            Some((b.errors.l2, a.errors.l2))
+        })
+        .collect();
+    assert!(!compared.is_empty());
+    let below = compared.iter().filter(|(b, a)| b < a).count();
+    let pressure_sum = claims
+        .iter()
+        .find(|r| r.item.contains("pressure-sum"))
+        .expect("the pressure-sum claim row");
+    assert_eq!(
+        pressure_sum.value,
+        100.0 * below as f64 / compared.len() as f64
+    );
+    // The round-off rows: judged below 1e-10, and passing.
+    let judged: Vec<&SummaryRow> = rows.iter().filter(|r| r.criterion().is_some()).collect();
+    assert_eq!(judged.len(), 3);
+    for row in &judged {
+        assert_eq!(row.criterion(), Some(Criterion::below(1e-10)), "{row:?}");
+        assert!(row.value < 1e-10, "{row:?}");
+        assert_eq!(row.verdict, Verdict::Pass, "{row:?}");
+    }
+    assert!(rows.iter().all(|r| r.verdict != Verdict::Fail), "{rows:?}");
+    assert!(
+        rows.iter().all(|r| r.text.chars().count() <= 160),
+        "{rows:?}"
+    );
+    // The page's findings table shows the same rows as the summary.
+    let page = std::fs::read_to_string(dir.path().join("results/divergence.md")).unwrap();
+    for row in &rows {
+        let line = format!(
+            "| {} | {} | {} | {} | {} |",
+            row.item,
+            row.value_markdown(),
+            row.criterion_markdown(),
+            row.verdict.as_markdown(),
+            row.text
+        );
+        assert!(page.contains(&line), "{line} not on the page");
+    }
     assert!(dir.path().join("plots/divergence_error_maps.png").exists());
 }

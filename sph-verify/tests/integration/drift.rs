@@ -25,7 +25,7 @@ use sph_verify::checks::momentum::drift::{
 };
 use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, SummaryRow, Verdict};
+use sph_verify::report::{Criterion, Report, SummaryRow, Verdict};
 use std::sync::OnceLock;
 
 const STEPS: u64 = 1000;
@@ -482,30 +482,121 @@ fn the_drift_report_writes_readable_tables_plots_and_a_summary() {
     );
 
     let summary = std::fs::read_to_string(dir.path().join("results/summary.md")).unwrap();
-    assert!(
-        summary.contains("| momentum-drift | linear momentum: max rel. drift"),
-        "{summary}"
-    );
-    assert!(summary.contains("(the control must fail)"), "{summary}");
-    assert!(
-        summary.contains("| momentum-drift | linear momentum, continuity density: max rel. drift"),
-        "{summary}"
-    );
-    // The pairing verdict, from the refinement runs of both formulations.
-    assert!(
-        summary.contains(
-            "| momentum-drift | pairing, pressure-sum: the density formulation with which its \
-             energy error shrinks with dt (2D wendland-c2, ratio max abs(E - E0) at dt over at \
-             dt/2) | continuity only: "
-        ),
-        "{summary}"
-    );
-    assert!(
-        summary.contains("| momentum-drift | pairing, mean-pressure: the density formulation")
-            && summary.contains(") | neither: "),
-        "{summary}"
-    );
     assert!(!summary.contains("FAIL"), "{summary}");
+    let rows: Vec<SummaryRow> = csv::Reader::from_path(dir.path().join("results/summary.csv"))
+        .unwrap()
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    for tag in ["", ", continuity density"] {
+        let conservative = row(
+            &rows,
+            &format!("linear momentum{tag}: max rel. drift over every step"),
+        );
+        assert_eq!(conservative.unit, "steps x 100 eps", "{conservative:?}");
+        assert_eq!(
+            conservative.criterion(),
+            Some(Criterion::below(1.0)),
+            "{conservative:?}"
+        );
+        assert_eq!(conservative.verdict, Verdict::Pass, "{conservative:?}");
+        let control = row(
+            &rows,
+            &format!("linear momentum{tag}: min rel. drift, non-conservative"),
+        );
+        assert_eq!(
+            control.criterion(),
+            Some(Criterion::above(CONTROL_THRESHOLD)),
+            "{control:?}"
+        );
+        assert_eq!(control.verdict, Verdict::Pass, "{control:?}");
+    }
+    // The summation row's figure: each symmetric run's drift over its own tolerance.
+    let worst = check
+        .of_density(SUMMATION)
+        .chain(
+            check
+                .runs
+                .iter()
+                .filter(|r| r.refinement > 1 && r.density == SUMMATION),
+        )
+        .filter(|r| r.form.conserves_momentum())
+        .map(|r| r.max_momentum_drift() / round_off_tolerance(r.steps))
+        .fold(0.0, f64::max);
+    assert_eq!(
+        row(&rows, "linear momentum: max rel. drift over every step").value,
+        worst
+    );
+    // The pairing findings, from the refinement runs of both formulations: pressure-sum's
+    // error shrinks with continuity density only, mean-pressure's with neither.
+    let pairing = |form: &str, density: &str| {
+        row(
+            &rows,
+            &format!("pairing, {form}, {density} density: min ratio"),
+        )
+    };
+    for (form, summation, continuity, answer) in [
+        ("pressure-sum", false, true, "continuity only"),
+        ("mean-pressure", false, false, "neither"),
+    ] {
+        for (density, shrinks) in [("summation", summation), ("continuity", continuity)] {
+            let r = pairing(form, density);
+            assert_eq!(r.verdict, Verdict::Finding, "{r:?}");
+            assert_eq!(r.value >= 1.5, shrinks, "{r:?}");
+            assert!(
+                r.text
+                    .contains(&format!("its error shrinks with: {answer};")),
+                "{r:?}"
+            );
+        }
+    }
+    let long: Vec<&SummaryRow> = rows
+        .iter()
+        .filter(|r| r.text.chars().count() > 160 || r.item.contains('|') || r.text.contains('|'))
+        .collect();
+    assert!(
+        long.is_empty(),
+        "notes over 160 characters, or a '|': {long:#?}"
+    );
+}
+
+fn row<'a>(rows: &'a [SummaryRow], item: &str) -> &'a SummaryRow {
+    rows.iter()
+        .find(|r| r.item.starts_with(item))
+        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
+}
+
+/// Each symmetric run is held to its own tolerance, its steps x 100 eps: a drift of 1.5
+/// times the base runs' tolerance passes in a refinement run (2000 steps: 0.75 of its own),
+/// and fails in a base run (1000 steps). The control of the row: a drift above its run's
+/// tolerance fails it.
+#[test]
+fn each_symmetric_run_is_held_to_its_own_steps_tolerance() {
+    let item = "linear momentum: max rel. drift over every step";
+    let drift = 1.5 * round_off_tolerance(STEPS);
+    let mut refined = check().clone();
+    let fine = refined
+        .runs
+        .iter_mut()
+        .find(|r| r.refinement == 2 && r.density == SUMMATION && r.form.conserves_momentum())
+        .unwrap();
+    fine.maxima.momentum = drift;
+    let rows = summary_of(&refined);
+    let r = row(&rows, item);
+    assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+    assert!((r.value - 0.75).abs() < 1e-12, "{r:?}");
+
+    let mut base = check().clone();
+    let run = base
+        .runs
+        .iter_mut()
+        .find(|r| r.refinement == 1 && r.density == SUMMATION && r.form.conserves_momentum())
+        .unwrap();
+    run.maxima.momentum = drift;
+    let rows = summary_of(&base);
+    let r = row(&rows, item);
+    assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
+    assert!((r.value - 1.5).abs() < 1e-12, "{r:?}");
 }
 
 /// The drift summary rows written for `check` (through the report, as a user reads them).
@@ -558,7 +649,7 @@ fn a_nan_control_drift_does_not_pass_the_control_row() {
     let rows = summary_of(&check);
     let row = control_row(&rows);
     assert_eq!(row.verdict, Verdict::Fail, "{row:?}");
-    assert_eq!(row.measured, "NaN", "{row:?}");
+    assert!(row.value.is_nan(), "{row:?}");
 }
 
 /// Regression: a control run that stopped at its first step was filtered out of the control
@@ -585,8 +676,9 @@ fn a_control_that_stops_at_its_first_step_is_counted_as_failing() {
         row.item.contains(&format!("(control, {total} runs)")),
         "{row:?}"
     );
+    assert!(row.text.contains("1 stopped at the first step"), "{row:?}");
     assert!(
-        row.measured.contains("1 stopped at the first step"),
+        row.value > CONTROL_THRESHOLD && row.value.is_finite(),
         "{row:?}"
     );
 
@@ -594,10 +686,12 @@ fn a_control_that_stops_at_its_first_step_is_counted_as_failing() {
     let rows = summary_of(&all_stopped);
     let row = control_row(&rows);
     assert_eq!(row.verdict, Verdict::Pass, "{row:?}");
+    // Every control run blew up at once: each counts as an infinite drift.
+    assert_eq!(row.value, f64::INFINITY, "{row:?}");
     assert!(
-        row.measured.starts_with("no run took a step")
+        row.text.contains("no run took a step")
             && row
-                .measured
+                .text
                 .contains(&format!("{total} stopped at the first step")),
         "{row:?}"
     );
@@ -616,5 +710,6 @@ fn a_control_that_does_not_start_fails_the_control_row() {
     let rows = summary_of(&check);
     let row = control_row(&rows);
     assert_eq!(row.verdict, Verdict::Fail, "{row:?}");
-    assert!(row.measured.contains("did not start"), "{row:?}");
+    assert!(row.value.is_nan(), "{row:?}");
+    assert!(row.text.contains("did not start"), "{row:?}");
 }

@@ -390,14 +390,54 @@ fn the_report_writes_its_files_and_states_the_verdict_by_its_rule() {
         .deserialize()
         .collect::<Result<_, _>>()
         .unwrap();
-    let control = rows.iter().find(|r| r.item.starts_with("control")).unwrap();
-    assert_eq!(control.verdict, Verdict::Pass, "{}", control.measured);
-    // Poly6-only clusters in tension (linear) and in the three compressions; muller avoids
-    // it in the compressions only: by the rule, mixed.
-    let claim = rows.iter().find(|r| r.item.starts_with("notes")).unwrap();
-    assert!(
-        claim.measured.starts_with("**mixed**: of the 4 cases"),
-        "{}",
-        claim.measured
+    // One row per case and set, its value the set's worst-form fraction, to the bit.
+    let cases = ran.scene_eoses();
+    assert_eq!(
+        rows.len(),
+        cases.len() * ran.config.kernel_sets.len() + 2 + 2,
+        "a row per case and set, two control rows, two claim rows"
     );
+    for (row, (scene, eos, set)) in rows.iter().zip(cases.iter().flat_map(|&(scene, eos)| {
+        ran.config
+            .kernel_sets
+            .iter()
+            .map(move |&set| (scene, eos, set))
+    })) {
+        assert_eq!(row.verdict, Verdict::Finding, "{}", row.item);
+        assert_same(
+            &row.item,
+            &[row.value],
+            &[ran.worst_close_fraction(scene, eos, set)],
+        );
+    }
+    // The control: the clamped tension block clusters at most at the threshold, and no run
+    // blew up.
+    let control: Vec<_> = rows
+        .iter()
+        .filter(|r| r.item.starts_with("control"))
+        .collect();
+    assert_eq!(control.len(), 2);
+    for row in &control {
+        assert_eq!(row.verdict, Verdict::Pass, "{}: {}", row.item, row.value);
+    }
+    assert!(control[0].value <= CLUSTERED_FRACTION);
+    assert_eq!(control[0].bound, Some(CLUSTERED_FRACTION));
+    assert_eq!((control[1].value, control[1].bound), (0.0, Some(0.0)));
+    // Poly6-only clusters in tension (linear) and in the three compressions; muller avoids
+    // it in the compressions only: by the rule, mixed (3 of 4, neither all nor none).
+    let claim: Vec<_> = rows
+        .iter()
+        .filter(|r| r.item.starts_with("notes' claim"))
+        .collect();
+    assert_eq!(claim.len(), 2);
+    assert!(
+        claim[0]
+            .item
+            .ends_with("of the 4 where poly6-only clusters"),
+        "{}",
+        claim[0].item
+    );
+    assert_eq!(claim[0].value, 3.0, "{}", claim[0].text);
+    assert_eq!(claim[0].verdict, Verdict::Finding);
+    assert!(claim[0].criterion().is_none());
 }

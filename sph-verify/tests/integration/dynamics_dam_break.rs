@@ -15,7 +15,7 @@ use sph_verify::checks::dynamics::dam_break::{
     run_scene, write_dam_break_report,
 };
 use sph_verify::checks::sections;
-use sph_verify::report::Report;
+use sph_verify::report::{Report, SummaryRow, Verdict};
 
 /// The example configuration in 2D at `a_over_dx`, to T = 3.2.
 fn example(a_over_dx: usize) -> Case {
@@ -349,7 +349,23 @@ fn the_probe_table_has_a_row_per_probe_and_sample() {
     }
     let total: usize = run.probes.iter().map(|t| t.readings.len()).sum();
     assert_eq!(rows.len(), total, "no rows but the probed run's");
-    let summary = std::fs::read_to_string(report.results().join("summary.md")).unwrap();
-    let probe_rows = summary.matches("dam break probe ").count();
-    assert_eq!(probe_rows, run.probes.len(), "one summary row per probe");
+    // One summary row per probe, its value the peak over `rho0 g 2a` (NaN if never wet),
+    // to the bit, in that unit, a finding.
+    let summary: Vec<SummaryRow> = report
+        .summary_rows()
+        .unwrap()
+        .into_iter()
+        .filter(|r| r.item.starts_with("dam break probe "))
+        .collect();
+    assert_eq!(summary.len(), run.probes.len(), "one summary row per probe");
+    for (row, trace) in summary.iter().zip(&run.probes) {
+        let peak = trace
+            .first_wet()
+            .and(trace.peak())
+            .map_or(f64::NAN, |p| p.pressure / scale);
+        assert!(row.item.contains(&trace.name), "{}", row.item);
+        assert_eq!(row.value.to_bits(), peak.to_bits(), "{}", row.item);
+        assert_eq!(row.unit, "rho0 g 2a");
+        assert_eq!(row.verdict, Verdict::Finding);
+    }
 }

@@ -7,13 +7,15 @@ use sph_core::{Integrator, Params};
 use sph_verify::checks::dynamics::bisection::largest_stable;
 use sph_verify::checks::dynamics::configuration::Configuration;
 use sph_verify::checks::dynamics::stability::blow_up::{
-    Health, Limits, run_unlimited, speed_scale,
+    BlowUpStudy, Crossing, Health, LimitRun, Limits, run_unlimited, speed_scale,
 };
 use sph_verify::checks::dynamics::stability::{
-    DENSITY_ERROR_BOUND, Failure, FluidState, SPEED_BOUND, StabilityScene, TOLERANCE, Tank,
-    WALL_TOLERANCE, criterion_failure, run_trial, run_watched, search,
+    DENSITY_ERROR_BOUND, Failure, FluidState, Run, SPEED_BOUND, StabilityCheck, StabilityScene,
+    TOLERANCE, Tank, WALL_TOLERANCE, criterion_failure, default_limit_rows, run_trial, run_watched,
+    search,
 };
 use sph_verify::checks::dynamics::{configuration, stability};
+use sph_verify::report::Verdict;
 
 /// The most trials a geometric bisection from `low` to `high` to `tolerance` can take: the
 /// two ends, then one per halving of `ln(high/low)` until it is below `ln(1 + tolerance)`.
@@ -310,5 +312,84 @@ fn every_study_scene_builds_for_every_configuration() {
     assert!(
         !column.probes.is_empty() && column.build::<sph_core::glam::DVec2>().is_err(),
         "the far-wall probes must lie outside the column's tank"
+    );
+}
+
+/// An example run with the default limits at 6 v_s, stopped by them at `stopped_at`.
+fn example(health: Health, max_speed_ratio: f64, stopped_at: Option<f64>) -> LimitRun {
+    LimitRun {
+        label: format!("example dam break a/dx = 10, {}", health.as_str()),
+        health,
+        previous_limits: Limits {
+            speed_ratio: 10.0,
+            density_error: 0.5,
+        },
+        default_limits: Limits {
+            speed_ratio: 6.0,
+            density_error: 0.5,
+        },
+        run: Run {
+            failure: None,
+            steps: 10,
+            reached_time: 1.0,
+            max_speed_ratio,
+            max_density_error: 0.1,
+            min_cfl_bound: 1e-3,
+        },
+        previous: Crossing::default(),
+        default: Crossing {
+            speed: stopped_at,
+            density_error: None,
+        },
+        samples: Vec::new(),
+    }
+}
+
+fn verdicts(examples: Vec<LimitRun>) -> Vec<(f64, Verdict)> {
+    let check = StabilityCheck {
+        searches: Vec::new(),
+        wall_searches: Vec::new(),
+        blow_up: BlowUpStudy {
+            examples,
+            unstable_ends: Vec::new(),
+        },
+    };
+    default_limit_rows(&check)
+        .iter()
+        .map(|r| (r.value, r.verdict))
+        .collect()
+}
+
+/// The default passes when it spares the healthy run and stops the runaway; stopping the
+/// healthy run fails the first row, missing the runaway the second, and no example at all
+/// fails both (NaN), so that nothing unmeasured passes.
+#[test]
+fn the_default_limit_rows_judge_each_condition_apart() {
+    let healthy = || example(Health::Healthy, 2.0, None);
+    let runaway = || example(Health::Runaway, 10.0, Some(0.05));
+    assert_eq!(
+        verdicts(vec![healthy(), runaway()]),
+        [(0.0, Verdict::Pass), (1.0, Verdict::Pass)]
+    );
+    let stopped = example(Health::Healthy, 7.0, Some(0.5));
+    assert_eq!(
+        verdicts(vec![stopped, runaway()]),
+        [(1.0, Verdict::Fail), (1.0, Verdict::Pass)]
+    );
+    let missed = example(Health::Runaway, 5.0, None);
+    assert_eq!(
+        verdicts(vec![healthy(), missed]),
+        [(0.0, Verdict::Pass), (0.0, Verdict::Fail)]
+    );
+    let (spares, catches) = (verdicts(vec![healthy()]), verdicts(Vec::new()));
+    assert!(
+        spares[1].0.is_nan() && spares[1].1 == Verdict::Fail,
+        "{spares:?}"
+    );
+    assert!(
+        catches
+            .iter()
+            .all(|&(v, verdict)| v.is_nan() && verdict == Verdict::Fail),
+        "{catches:?}"
     );
 }

@@ -14,7 +14,7 @@ use sph_verify::checks::kernels::lattice_figures;
 use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
 use sph_verify::quadrature::{gauss_legendre, integrate};
-use sph_verify::report::Report;
+use sph_verify::report::{Report, SummaryRow, Verdict};
 use std::process::Command;
 
 use super::table::{Table, assert_same};
@@ -452,12 +452,56 @@ fn the_hydrostatic_report_writes_tables_plots_and_summary_rows() {
             .all(|e| e.is_finite() && *e > 0.0),
         "every run reached its window"
     );
-    let summary =
-        std::fs::read_to_string(dir.path().join("results/summary.md")).expect("summary readable");
-    assert!(summary.contains("| hydrostatic | mean-pressure (with the 1/2)"));
-    assert!(summary.contains(
-        "| hydrostatic | continuity density: does continuity density remove the free-surface"
-    ));
+    // The summary rows, typed: every one a finding, each figure recomputed here from the runs.
+    let rows: Vec<SummaryRow> = report
+        .summary_rows()
+        .expect("summary readable")
+        .into_iter()
+        .filter(|r| r.check == "hydrostatic")
+        .collect();
+    assert!(
+        rows.iter().all(|r| r.verdict == Verdict::Finding),
+        "{rows:?}"
+    );
+    assert!(
+        rows.iter().all(|r| r.text.chars().count() <= 160),
+        "{rows:?}"
+    );
+    let value = |item: &str| -> f64 {
+        let found: Vec<&SummaryRow> = rows.iter().filter(|r| r.item.starts_with(item)).collect();
+        assert_eq!(found.len(), 1, "one row {item}: {rows:?}");
+        found[0].value
+    };
+    let [a, b, c] = [0, 1, 2].map(|i| &check.runs[i]);
+    let settled = [a, b]
+        .iter()
+        .filter(|r| r.outcome == Outcome::Settled)
+        .count();
+    assert_eq!(value("configurations settled"), settled as f64);
+    // One kernel set: the medians over kernel sets are the cubic runs' own figures.
+    let (ma, mb) = (a.metrics.expect("window"), b.metrics.expect("window"));
+    assert_same(
+        "mean-pressure gradient",
+        &[value(
+            "mean-pressure (with the 1/2): interior pressure gradient",
+        )],
+        &[mb.gradient_ratio],
+    );
+    assert_same(
+        "mean-pressure compression",
+        &[value("mean-pressure / density-weighted compression")],
+        &[(mb.mean_density_ratio - 1.0) / (ma.mean_density_ratio - 1.0)],
+    );
+    // Rule (b): the continuity run's surface error over the summation run's, if both settled.
+    let surface = |r: &ColumnRun| {
+        r.metrics
+            .filter(|_| r.outcome == Outcome::Settled)
+            .map_or(f64::NAN, |m| m.l2_surface)
+    };
+    let rule_b = value("continuity density: free-surface rule (b)");
+    assert_same("rule (b)", &[rule_b], &[surface(c) / surface(a)]);
+    let met = value("continuity density: does continuity density remove the free-surface");
+    assert!([0.0, 1.0, 2.0].contains(&met), "{met}");
     for (file, column) in [
         ("hydrostatic_profile.csv", "density_formulation"),
         ("hydrostatic_order.csv", "density"),

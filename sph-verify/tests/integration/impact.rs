@@ -1,8 +1,9 @@
 //! The impact check's verdicts on synthetic runs: a run whose sensors read the experiment's
 //! own curves passes the impact and peak goals and scores zero against the experiment's
 //! 50 ms mean, and sits exactly on the metric's floor against the raw curve; the control, the
-//! same run with every pressure doubled, fails the peak and history goals. No simulation:
-//! the report's arithmetic only (the runs themselves are the check's, measured by `all`).
+//! same run with every pressure doubled, fails the peak and history goals, and ranks behind
+//! the shipped run as a variant of one factor. No simulation: the report's arithmetic only
+//! (the runs themselves are the check's, measured by `all`).
 
 use sph_core::probes::ProbeReading;
 use sph_verify::checks::impact::reference::{self, GRAVITY, HEIGHT};
@@ -11,6 +12,8 @@ use sph_verify::checks::impact::{
 };
 use sph_verify::checks::sections;
 use sph_verify::report::{Report, SummaryRow, Verdict};
+
+use super::table::Table;
 
 /// A run at dx = 5 mm whose every probe reads `factor` times the experiment's curve,
 /// sampled every 0.1 ms to T = 7.
@@ -56,58 +59,137 @@ fn synthetic(factor: f64) -> ImpactCheck {
     }
 }
 
-fn summary_of(check: &ImpactCheck) -> Vec<SummaryRow> {
+/// The summary rows the report writes for `check`, and its `impact_runs.csv`.
+fn summary_of(check: &ImpactCheck) -> (Vec<SummaryRow>, Table) {
     let dir = tempfile::tempdir().unwrap();
     let report = Report::new(dir.path(), sections()).unwrap();
     write_impact_report(&report, check).unwrap();
-    csv::Reader::from_path(dir.path().join("results/summary.csv"))
+    let rows = csv::Reader::from_path(dir.path().join("results/summary.csv"))
         .unwrap()
         .deserialize()
         .collect::<Result<_, _>>()
-        .unwrap()
+        .unwrap();
+    (
+        rows,
+        Table::read(&dir.path().join("results/impact_runs.csv")),
+    )
 }
 
-fn verdict(rows: &[SummaryRow], item: &str) -> Verdict {
-    rows.iter()
-        .find(|r| r.item.contains(item))
-        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
-        .verdict
+/// The one row whose item contains every one of `words`.
+fn row<'a>(rows: &'a [SummaryRow], words: &[&str]) -> &'a SummaryRow {
+    let found: Vec<&SummaryRow> = rows
+        .iter()
+        .filter(|r| words.iter().all(|w| r.item.contains(w)))
+        .collect();
+    assert_eq!(found.len(), 1, "rows {words:?} in {rows:#?}");
+    found[0]
+}
+
+fn verdict(rows: &[SummaryRow], words: &[&str]) -> Verdict {
+    row(rows, words).verdict
 }
 
 #[test]
 fn the_experiment_itself_passes_impact_and_peak_and_doubled_it_fails() {
-    let exact = summary_of(&synthetic(1.0));
-    assert_eq!(verdict(&exact, "impact time at P1"), Verdict::Pass);
-    assert_eq!(verdict(&exact, "P1 peak"), Verdict::Pass);
-    assert_eq!(verdict(&exact, "reading p <= 0"), Verdict::Pass);
-    // Against its own 50 ms mean the curve scores 0 at every sensor (round-off), and against
-    // the raw curve exactly the floor row's figures: the same numbers in both rows.
-    let history = exact
-        .iter()
-        .find(|r| r.item.contains("50 ms mean history"))
-        .unwrap();
-    assert!(
-        history
-            .measured
-            .contains("50 ms mean: P1 0.000, P3 0.000, P4 0.000"),
-        "{}",
-        history.measured
-    );
-    let floor = exact.iter().find(|r| r.item.contains("floor")).unwrap();
-    let raw = history.measured.split(" rho0 g H").next().unwrap();
-    assert!(
-        floor.measured.starts_with(raw),
-        "{raw} / {}",
-        floor.measured
-    );
-    // The control.
-    let doubled = summary_of(&synthetic(2.0));
-    assert_eq!(verdict(&doubled, "P1 peak"), Verdict::Fail);
-    assert_eq!(verdict(&doubled, "50 ms mean history"), Verdict::Fail);
+    let (exact, runs) = summary_of(&synthetic(1.0));
+    for row in &exact {
+        assert!(
+            row.text.len() <= 160,
+            "{} characters: {row:?}",
+            row.text.len()
+        );
+        assert!(
+            !row.item.contains('|') && !row.text.contains('|'),
+            "a | breaks the table: {row:?}"
+        );
+    }
+    assert_eq!(verdict(&exact, &["impact time at P1"]), Verdict::Pass);
+    let lower = row(&exact, &["P1 peak", "lower end"]);
+    let upper = row(&exact, &["P1 peak", "upper end"]);
     assert_eq!(
-        verdict(&doubled, "impact time at P1"),
+        (lower.verdict, upper.verdict),
+        (Verdict::Pass, Verdict::Pass)
+    );
+    assert_eq!((lower.bound, upper.bound), (Some(0.7), Some(1.6)));
+    // The 1 ms mean flattens the spike a little: below the raw peak, within the band.
+    assert!(
+        lower.value <= 1.0 && lower.value == upper.value,
+        "{lower:?}"
+    );
+    for &(sensor, _) in &SENSORS {
+        let negative = row(&exact, &["reading p <= 0", &format!("at {sensor}")]);
+        assert_eq!(negative.verdict, Verdict::Pass, "{negative:?}");
+        assert_eq!((negative.unit.as_str(), negative.bound), ("%", Some(5.0)));
+    }
+    // Against its own 50 ms mean the curve scores 0 at every sensor (round-off), and against
+    // the raw curve exactly the floor rows' figures: the same numbers in both rows.
+    let (readings, smoothed) = (runs.texts("reading"), runs.numbers("history_rms_smoothed"));
+    let wall: Vec<f64> = readings
+        .iter()
+        .zip(&smoothed)
+        .filter(|(reading, _)| reading.as_str() == "wall-force")
+        .map(|(_, &rms)| rms)
+        .collect();
+    assert_eq!(wall.len(), SENSORS.len());
+    assert!(wall.iter().all(|&rms| rms < 1e-9), "{wall:?}");
+    for &(sensor, _) in &SENSORS {
+        let history = row(&exact, &["50 ms mean history", &format!("RMS at {sensor}")]);
+        let floor = row(&exact, &["floor at", sensor]);
+        assert_eq!(history.unit, "rho0 g H");
+        assert!(
+            history.value > 0.0 && (history.value - floor.value).abs() < 1e-6,
+            "{sensor}: history {} / floor {}",
+            history.value,
+            floor.value
+        );
+    }
+    // The control.
+    let (doubled, _) = summary_of(&synthetic(2.0));
+    assert_eq!(verdict(&doubled, &["P1 peak", "lower end"]), Verdict::Pass);
+    let upper = row(&doubled, &["P1 peak", "upper end"]);
+    assert_eq!(upper.verdict, Verdict::Fail, "{upper:?}");
+    assert!(
+        (upper.value - 2.0 * lower.value).abs() < 1e-9,
+        "{upper:?}: twice the exact run's {}",
+        lower.value
+    );
+    assert_eq!(
+        verdict(&doubled, &["50 ms mean history", "RMS at P1"]),
+        Verdict::Fail
+    );
+    assert_eq!(
+        verdict(&doubled, &["impact time at P1"]),
         Verdict::Pass,
         "the rise is as early"
+    );
+}
+
+/// A variant of one factor is ranked against the shipped scene at its spacing, one row
+/// each, by the mean history RMS: the shipped run that reads the experiment's curves is the
+/// closest, and the control, a kernel-set variant reading twice the curves, is not (with no
+/// ensemble the tie spread is 0, so nothing ties).
+#[test]
+fn a_variant_is_ranked_against_the_shipped_scene() {
+    let mut check = synthetic(1.0);
+    let mut variant = synthetic(2.0).runs.remove(0);
+    variant.variant.change = Change::KernelSet(sph_kernels::KernelSetName::Cubic);
+    check.runs.push(variant);
+    let (rows, _) = summary_of(&check);
+    let shipped = row(&rows, &["kernel set (dx = 5 mm", "[shipped]"]);
+    let cubic = row(&rows, &["kernel set (dx = 5 mm", ": cubic,"]);
+    assert_eq!(
+        (shipped.verdict, cubic.verdict),
+        (Verdict::Finding, Verdict::Finding)
+    );
+    assert_eq!(shipped.unit, "rho0 g H");
+    assert!(shipped.value < cubic.value, "{shipped:?} / {cubic:?}");
+    assert!(shipped.text.starts_with("the closest"), "{shipped:?}");
+    assert!(
+        cubic.text.starts_with(&format!(
+            "{:.3} above the closest",
+            cubic.value - shipped.value
+        )),
+        "{cubic:?}"
     );
 }
 

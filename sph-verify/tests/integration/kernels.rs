@@ -7,7 +7,9 @@ use sph_verify::checks::kernels::{
     self, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheckConfig, continuous_figures,
     integral, lattice_figures,
 };
+use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
+use sph_verify::report::{Criterion, Report, SummaryRow, Verdict};
 
 /// A kernel whose normalisation constant is off by `FACTOR` (a typo in a constant).
 #[derive(Debug, Clone, Copy)]
@@ -310,4 +312,115 @@ fn positive_pressure_pushes_two_particles_apart_for_every_kernel_set() {
     let flipped = FlippedGradient(Spiky::<DVec3>::new(0.1));
     let x_i = DVec3::new(0.05, 0.0, 0.0);
     assert!((-flipped.grad_i(x_i, DVec3::ZERO)).dot(x_i) < 0.0);
+}
+
+/// The kernel summary rows written for `check` (through the report, as a user reads them).
+fn summary_of(check: &kernels::KernelCheck) -> Vec<SummaryRow> {
+    let dir = tempfile::tempdir().unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
+    kernels::write_kernel_report(&report, check).unwrap();
+    csv::Reader::from_path(dir.path().join("results/summary.csv"))
+        .unwrap()
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap()
+}
+
+fn row<'a>(rows: &'a [SummaryRow], item: &str) -> &'a SummaryRow {
+    rows.iter()
+        .find(|r| r.item.starts_with(item))
+        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
+}
+
+const INTEGRAL_ROW: &str = "integral of W over its support, I: max abs(I - 1)";
+const DW_DR_ROW: &str = "max scaled error of dW/dr";
+const LAPLACIAN_ROW: &str = "max scaled error of the Laplacian";
+
+/// The rows as numbers: (a) and (b) judged against their tolerances (`<`), each the worst of
+/// its figures; the declared substitute and the lattice figures findings, with the check's
+/// own values.
+#[test]
+fn summary_rows_judge_the_worst_figures_against_the_tolerances() {
+    let check = full_check();
+    let rows = summary_of(&check);
+    // 3 judged rows, 1 substitute, 5 kernels x 2 lattice figures.
+    assert_eq!(rows.len(), 3 + 1 + 10, "{rows:#?}");
+    let worst_integral = check
+        .continuous
+        .iter()
+        .map(|c| (c.integral - 1.0).abs())
+        .fold(0.0, f64::max);
+    for (item, value, tolerance) in [
+        (INTEGRAL_ROW, Some(worst_integral), INTEGRAL_TOLERANCE),
+        (DW_DR_ROW, None, DERIVATIVE_TOLERANCE),
+        (LAPLACIAN_ROW, None, DERIVATIVE_TOLERANCE),
+    ] {
+        let r = row(&rows, item);
+        assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+        assert_eq!(r.criterion(), Some(Criterion::below(tolerance)), "{r:?}");
+        assert_eq!(r.unit, "", "{r:?}");
+        if let Some(value) = value {
+            assert_eq!(r.value, value, "{r:?}");
+        }
+    }
+    let substitute = row(&rows, "scaled mismatch of the viscosity 2D Laplacian");
+    assert_eq!(substitute.verdict, Verdict::Finding, "{substitute:?}");
+    assert!(substitute.value > 0.1, "{substitute:?}");
+    let spiky = row(&rows, "spiky: gradient moment");
+    assert_eq!(spiky.verdict, Verdict::Finding, "{spiky:?}");
+    assert_eq!(
+        spiky.value,
+        check
+            .lattice_at(KernelName::Spiky, 2, 2.0)
+            .unwrap()
+            .gradient_moment
+    );
+    assert!(spiky.text.contains("3D: 0.9563"), "{spiky:?}");
+    assert!(
+        rows.iter()
+            .all(|r| !r.item.contains('|') && !r.text.contains('|'))
+    );
+}
+
+/// The control: a kernel whose constant is off by 1 % fails the integral row, a flipped
+/// gradient the dW/dr row, a foreign Laplacian the Laplacian row; and a NaN figure fails its
+/// row (regression: the maxima folded from 0 with `f64::max`, which drops NaN, so a NaN
+/// error passed as 0).
+#[test]
+fn control_wrong_kernels_and_nan_figures_fail_the_summary_rows() {
+    let mut check = full_check();
+    let scaled = integral::<DVec3, _>(&Scaled(Poly6::<DVec3>::new(1.0)));
+    check.continuous[0].integral = scaled;
+    check.continuous[1].dw_dr_error = continuous_figures::<DVec3, _>(
+        &FlippedGradient(Spiky::<DVec3>::new(1.0)),
+        KernelName::Spiky,
+    )
+    .dw_dr_error;
+    let exact = check
+        .continuous
+        .iter()
+        .position(|c| c.laplacian_declared_exact)
+        .unwrap();
+    check.continuous[exact].laplacian_error = continuous_figures::<DVec2, _>(
+        &WrongLaplacian(Poly6::<DVec2>::new(1.0), Spiky::<DVec2>::new(1.0)),
+        KernelName::Poly6,
+    )
+    .laplacian_error;
+    let rows = summary_of(&check);
+    for item in [INTEGRAL_ROW, DW_DR_ROW, LAPLACIAN_ROW] {
+        let r = row(&rows, item);
+        assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
+    }
+    assert!((row(&rows, INTEGRAL_ROW).value - (FACTOR - 1.0)).abs() < 1e-12);
+
+    let mut check = full_check();
+    check.continuous[2].integral = f64::NAN;
+    check.continuous[2].dw_dr_error = f64::NAN;
+    check.continuous[exact].laplacian_error = f64::NAN;
+    let rows = summary_of(&check);
+    for item in [INTEGRAL_ROW, DW_DR_ROW, LAPLACIAN_ROW] {
+        let r = row(&rows, item);
+        assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
+        assert!(r.value.is_nan(), "{r:?}");
+    }
 }

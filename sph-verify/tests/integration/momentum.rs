@@ -14,7 +14,7 @@ use sph_verify::checks::momentum::{
 };
 use sph_verify::checks::sections;
 use sph_verify::progress::Progress;
-use sph_verify::report::{Report, SummaryRow, Verdict};
+use sph_verify::report::{Criterion, Report, SummaryRow, Verdict};
 
 fn check() -> MomentumCheck {
     momentum::run(&MomentumCheckConfig::default(), &Progress::hidden())
@@ -126,6 +126,82 @@ fn row<'a>(rows: &'a [SummaryRow], item: &str) -> &'a SummaryRow {
         .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
 }
 
+/// The item of Müller's torque row.
+const MULLER_TORQUE: &str = "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller";
+
+/// The rows' figures and criteria, as numbers: every conservative force's force and torque
+/// sums judged against [`CONSERVATION_TOLERANCE`] (`<`), Müller's torque a finding, and the
+/// control's smallest force sum judged against [`CONTROL_THRESHOLD`] (`>`), each row's value
+/// the extreme of its figures.
+#[test]
+fn summary_rows_judge_the_figures_against_the_tolerances() {
+    let check = check();
+    let rows = summary_of(&check);
+    assert_eq!(rows.len(), 11, "{rows:#?}");
+    let form_a = Some(PressureForm::DensityWeighted);
+    let max_force = check
+        .of(ForceKind::Pressure, form_a)
+        .map(|f| f.rel_force_sum)
+        .fold(0.0, f64::max);
+    let r = row(
+        &rows,
+        "max rel. force sum abs(sum m a) / sum abs(m a), pressure, density-weighted",
+    );
+    assert_eq!(r.value, max_force, "{r:?}");
+    assert_eq!(
+        r.criterion(),
+        Some(Criterion::below(CONSERVATION_TOLERANCE))
+    );
+    assert_eq!((r.unit.as_str(), r.verdict), ("", Verdict::Pass), "{r:?}");
+    for r in rows.iter().filter(|r| !r.item.starts_with(MULLER_TORQUE)) {
+        if r.item.contains("(control") {
+            assert_eq!(
+                r.criterion(),
+                Some(Criterion::above(CONTROL_THRESHOLD)),
+                "{r:?}"
+            );
+            let min = check
+                .of(ForceKind::Pressure, Some(PressureForm::NonConservative))
+                .map(|f| f.rel_force_sum)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(r.value, min, "{r:?}");
+        } else {
+            assert_eq!(r.bound, Some(CONSERVATION_TOLERANCE), "{r:?}");
+        }
+        assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
+    }
+    let muller = row(
+        &rows,
+        "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller",
+    );
+    assert_eq!(muller.verdict, Verdict::Finding, "{muller:?}");
+    assert_eq!(muller.criterion(), None, "{muller:?}");
+    assert!(muller.value > CONTROL_THRESHOLD, "{muller:?}");
+    assert!(
+        rows.iter()
+            .all(|r| !r.item.contains('|') && !r.text.contains('|'))
+    );
+}
+
+/// Müller's torque is a finding only when it is above round-off: at round-off it is judged
+/// (and passes) like every other torque sum.
+#[test]
+fn a_muller_torque_at_round_off_is_judged() {
+    let mut check = check();
+    for f in &mut check.figures {
+        if f.force == ForceKind::MullerViscosity {
+            f.rel_torque_sum = 1e-16;
+        }
+    }
+    let rows = summary_of(&check);
+    let muller = row(
+        &rows,
+        "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller",
+    );
+    assert_eq!(muller.verdict, Verdict::Pass, "{muller:?}");
+    assert_eq!(muller.bound, Some(CONSERVATION_TOLERANCE), "{muller:?}");
+}
+
 /// Regression: the control's minimum and the conservative forces' maxima dropped NaN
 /// (`fold(INFINITY, f64::min)`, `fold(0.0, f64::max)`), so an all-NaN control showed `inf`
 /// and passed "the control must fail", and a NaN force sum passed as 0.
@@ -143,17 +219,21 @@ fn nan_figures_do_not_pass_the_summary_rows() {
     }
     let rows = summary_of(&check);
     for item in [
-        "pressure, non-conservative (control): min rel. force sum",
-        "pressure, density-weighted: max rel. force sum",
-        "pressure, density-weighted: max rel. torque sum",
-        "Müller viscosity: max rel. force sum",
+        "min rel. force sum abs(sum m a) / sum abs(m a), pressure, non-conservative (control",
+        "max rel. force sum abs(sum m a) / sum abs(m a), pressure, density-weighted",
+        "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), pressure, density-weighted",
+        "max rel. force sum abs(sum m a) / sum abs(m a), Müller viscosity",
         // Müller's torque is a finding when measured, but a NaN measures nothing.
-        "Müller viscosity: max rel. torque sum",
+        "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller viscosity",
     ] {
         let r = row(&rows, item);
         assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
-        assert_eq!(r.measured, "NaN", "{r:?}");
+        assert!(r.value.is_nan(), "{r:?}");
+        assert!(r.criterion().is_some(), "{r:?}");
     }
-    let untouched = row(&rows, "pressure, mean-pressure: max rel. force sum");
+    let untouched = row(
+        &rows,
+        "max rel. force sum abs(sum m a) / sum abs(m a), pressure, mean-pressure",
+    );
     assert_eq!(untouched.verdict, Verdict::Pass, "{untouched:?}");
 }

@@ -4,10 +4,10 @@
 
 use sph_verify::checks::{CHECKS, sections};
 use sph_verify::pages::{
-    VERDICTS, block, block_end, block_start, rewrite_block, verdict_table, write_check_page,
+    CLAIMS, VERDICTS, block, block_end, block_start, claim_table, rewrite_block, write_check_page,
     write_index,
 };
-use sph_verify::report::{Report, SummaryRow, Verdict};
+use sph_verify::report::{Criterion, Report, SummaryRow, Verdict};
 
 fn workspace_file(name: &str) -> String {
     std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../").to_owned() + name).unwrap()
@@ -54,12 +54,12 @@ fn the_readmes_verdicts_are_what_the_report_writes_from_the_committed_summary() 
     let readme = workspace_file("README.md");
     let rows = committed_rows();
     let written = block(&readme, VERDICTS).expect("the README has the verdict block");
-    assert_eq!(written, verdict_table(&rows, "data/results/"));
+    assert_eq!(written, claim_table(&rows, "data/results/"));
     // Control: one verdict changed in the summary changes the block.
     let mut changed = rows.clone();
     let row = changed.iter_mut().find(|r| r.verdict == Verdict::Pass);
     row.unwrap().verdict = Verdict::Fail;
-    assert_ne!(written, verdict_table(&changed, "data/results/"));
+    assert_ne!(written, claim_table(&changed, "data/results/"));
 }
 
 #[test]
@@ -94,20 +94,8 @@ fn a_check_page_holds_its_preamble_rows_files_and_the_index_links_it() {
     let report = Report::new(dir.path(), sections()).unwrap();
     let check = CHECKS.iter().find(|c| c.name() == "kernels").unwrap();
     let rows = [
-        SummaryRow::new(
-            "kernels",
-            "a".into(),
-            "1".into(),
-            "< 2".into(),
-            Verdict::Pass,
-        ),
-        SummaryRow::new(
-            "kernels",
-            "b".into(),
-            "3".into(),
-            "< 2".into(),
-            Verdict::Fail,
-        ),
+        SummaryRow::judged("kernels", "a", 1.0, "", Criterion::below(2.0), "fine"),
+        SummaryRow::judged("kernels", "b", 3.0, "m", Criterion::below(2.0), "too large"),
     ];
     report.update_summary("kernels", &rows).unwrap();
     let table = report.write_csv("kernels.csv", [("x", 1.0)]).unwrap();
@@ -119,8 +107,11 @@ fn a_check_page_holds_its_preamble_rows_files_and_the_index_links_it() {
     let page = write_check_page(&report, *check).unwrap().unwrap();
     let page = std::fs::read_to_string(page).unwrap();
     assert!(page.starts_with(check.preamble().unwrap().trim_end()));
-    assert!(page.contains("| a | 1 | < 2 | pass |"), "{page}");
-    assert!(page.contains("| b | 3 | < 2 | **FAIL** |"), "{page}");
+    assert!(page.contains("| a | 1 | < 2 | pass | fine |"), "{page}");
+    assert!(
+        page.contains("| b | 3 m | < 2 m | **FAIL** | too large |"),
+        "{page}"
+    );
     assert!(page.contains("[`kernels.csv`](kernels.csv)"), "{page}");
     assert!(
         page.contains(
@@ -133,8 +124,89 @@ fn a_check_page_holds_its_preamble_rows_files_and_the_index_links_it() {
         index.contains("| kernels | kernels | 1 pass, 1 FAIL | [kernels.md](kernels.md) |"),
         "{index}"
     );
-    // A section that did not run is not listed.
+    // A section that did not run is not listed by section; its claim's line says so.
     assert!(!index.contains("| momentum |"), "{index}");
+    assert!(
+        index.contains("| 1 pass, 1 FAIL | [kernels](kernels.md), [dynamics](dynamics.md) |"),
+        "{index}"
+    );
+    assert!(
+        index.contains("| not run | [solvers](solvers.md) |"),
+        "{index}"
+    );
+}
+
+/// Every section of the report answers exactly one claim of the index.
+#[test]
+fn a_section_answers_one_claim() {
+    for section in sections() {
+        let claims = CLAIMS
+            .iter()
+            .filter(|c| c.sections.contains(&section))
+            .count();
+        assert_eq!(claims, 1, "section {section} answers {claims} claims");
+    }
+    // Control: every claim's sections are sections of the report.
+    for claim in CLAIMS {
+        for section in claim.sections {
+            assert!(sections().contains(section), "{}: {section}", claim.title);
+        }
+    }
+}
+
+/// Typed rows render their value, unit and criterion, and a summary of rows read back is the
+/// same rows.
+#[test]
+fn typed_rows_render_and_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
+    let rows = [
+        SummaryRow::judged("kernels", "error", 1.1e-16, "", Criterion::below(1e-10), ""),
+        SummaryRow::judged(
+            "kernels",
+            "drift",
+            f64::NAN,
+            "%",
+            Criterion::at_most(1.0),
+            "",
+        ),
+        SummaryRow::finding("kernels", "front", 2.25, "m", "at t = 1 s"),
+    ];
+    assert_eq!(rows[0].verdict, Verdict::Pass);
+    assert_eq!(rows[1].verdict, Verdict::Fail, "a NaN figure fails");
+    assert_eq!(rows[2].verdict, Verdict::Finding);
+    assert_eq!(rows[0].criterion_markdown(), "< 1.00e-10");
+    assert_eq!(rows[1].value_markdown(), "NaN%");
+    assert_eq!(rows[2].value_markdown(), "2.250 m");
+    assert_eq!(rows[2].criterion_markdown(), "");
+    report.update_summary("kernels", &rows).unwrap();
+    let back = report.summary_rows().unwrap();
+    assert_eq!(back[0], rows[0]);
+    // A pipe in an item or a note is escaped, so that it does not end its cell.
+    let piped = SummaryRow::finding("momentum", "max |F|", 1.0, "N", "");
+    report.update_summary("momentum", &[piped]).unwrap();
+    let summary = std::fs::read_to_string(report.results().join("summary.md")).unwrap();
+    assert!(
+        summary.contains("| momentum | max \\|F\\| | 1 N |"),
+        "{summary}"
+    );
+    assert!(back[1].value.is_nan() && back[1].verdict == Verdict::Fail);
+    assert_eq!(back[2], rows[2]);
+}
+
+/// A summary.csv written by an older version (other columns) is replaced, not an error.
+#[test]
+fn an_old_summary_is_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = Report::new(dir.path(), sections()).unwrap();
+    let old = "check,item,measured,criterion,verdict\nkernels,a,1,< 2,pass\n";
+    std::fs::write(report.results().join("summary.csv"), old).unwrap();
+    assert!(report.summary_rows().unwrap().is_empty());
+    let row = SummaryRow::finding("momentum", "a", 1.0, "", "");
+    report
+        .update_summary("momentum", std::slice::from_ref(&row))
+        .unwrap();
+    assert_eq!(report.summary_rows().unwrap(), [row]);
 }
 
 /// Every check's preamble names the command that regenerates it and cites no file a clone of

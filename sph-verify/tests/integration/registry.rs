@@ -3,7 +3,7 @@
 //! does not import it.
 
 use sph_verify::checks::{CHECKS, sections};
-use sph_verify::report::{Report, SummaryRow, Verdict};
+use sph_verify::report::{Criterion, Report, SummaryRow};
 use std::collections::HashSet;
 use std::process::Command;
 
@@ -36,15 +36,8 @@ fn every_check_has_its_own_subcommand_and_summary_sections() {
 fn the_summary_is_in_registry_order_whatever_order_the_checks_ran_in() {
     let dir = tempfile::tempdir().unwrap();
     let report = Report::new(dir.path(), sections()).unwrap();
-    let row = |section: &str| {
-        SummaryRow::new(
-            section,
-            "item".into(),
-            "1".into(),
-            "-".into(),
-            Verdict::Pass,
-        )
-    };
+    let row =
+        |section: &str| SummaryRow::judged(section, "item", 1.0, "", Criterion::below(2.0), "");
     // Backwards, with a section no check writes in the middle: it goes last.
     let mut ran: Vec<&str> = sections().into_iter().rev().collect();
     ran.insert(1, "unregistered");

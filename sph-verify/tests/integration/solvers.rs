@@ -13,7 +13,7 @@ use sph_verify::checks::solvers::contender::{Contender, SoundSpeed};
 use sph_verify::checks::solvers::dam_break::{self, Tally};
 use sph_verify::checks::solvers::{SolversCheck, SolversConfig, run, write_solvers_report};
 use sph_verify::progress::Progress;
-use sph_verify::report::Report;
+use sph_verify::report::{Criterion, Report, SummaryRow, Verdict};
 
 use super::table::{Table, assert_same};
 
@@ -335,6 +335,70 @@ fn the_report_writes_its_files() {
     let summary = std::fs::read_to_string(report.results().join("summary.md")).unwrap();
     assert!(summary.contains("the implicit solves hold their tolerance"));
     assert!(files.len() >= 10, "{} files", files.len());
+    // The summary rows hold the check's numbers: a timing row per run (in s, the threads in
+    // its item), and the tolerance's three judged rows over the one implicit run, DFSPH.
+    let rows: Vec<SummaryRow> = csv::Reader::from_path(report.results().join("summary.csv"))
+        .unwrap()
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    for row in &rows {
+        assert!(
+            row.text.len() <= 160,
+            "{} characters: {row:?}",
+            row.text.len()
+        );
+        assert!(
+            !row.item.contains('|') && !row.text.contains('|'),
+            "a | breaks the table: {row:?}"
+        );
+    }
+    let threads = format!("{} threads", check.threads);
+    let timing: Vec<&SummaryRow> = rows
+        .iter()
+        .filter(|r| r.item.contains("wall time per simulated second"))
+        .collect();
+    assert_eq!(timing.len(), check.dam_breaks.len(), "{rows:#?}");
+    for (row, run) in timing.iter().zip(&check.dam_breaks) {
+        assert_eq!((row.unit.as_str(), row.verdict), ("s", Verdict::Finding));
+        assert!(row.item.contains(&threads), "{}", row.item);
+        assert_same(
+            "timing row",
+            &[row.value],
+            &[run.seconds_per_simulated_second()],
+        );
+    }
+    let tolerance = |words: &str| {
+        rows.iter()
+            .find(|r| r.item.contains("hold their tolerance") && r.item.contains(words))
+            .unwrap_or_else(|| panic!("no tolerance row {words:?}"))
+    };
+    let dfsph = &check.dam_breaks[1];
+    let stopped = tolerance("stopped or lost fluid");
+    assert_eq!(stopped.value, f64::from(u8::from(!dfsph.is_sound())));
+    assert_eq!(stopped.criterion(), Some(Criterion::at_most(0.0)));
+    let left = tolerance("predicted compression");
+    assert_same(
+        "compression the solves left",
+        &[left.value],
+        &[dfsph.tally.per_step(dfsph.tally.solve_error)],
+    );
+    assert_eq!(
+        left.criterion(),
+        Some(Criterion::at_most(
+            sph_core::PressureSolve::default().density_tolerance
+        ))
+    );
+    let missed = tolerance("missed the tolerance");
+    assert_eq!(
+        missed.value,
+        100.0 * dfsph.tally.unconverged as f64 / dfsph.tally.steps as f64
+    );
+    assert_eq!((missed.unit.as_str(), missed.bound), ("%", Some(1.0)));
+    for row in [stopped, left, missed] {
+        let passes = row.criterion().unwrap().holds(row.value);
+        assert_eq!(row.verdict, Verdict::from_pass(passes), "{row:?}");
+    }
 }
 
 /// The cost plot marks a failed run in its legend: its cost per simulated second is over the

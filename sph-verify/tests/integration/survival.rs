@@ -18,7 +18,7 @@ use sph_verify::checks::survival::{
     LITRE, LitreColumn, SettlingCase, SoundSpeed, SurvivalConfig, run_with,
 };
 use sph_verify::progress::Progress;
-use sph_verify::report::Report;
+use sph_verify::report::{Criterion, Report, Verdict};
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -131,6 +131,52 @@ fn every_study_writes_a_row_per_configuration_and_its_summary_rows() {
         "survival-rescaling",
     ] {
         assert!(summary.contains(&format!("| {section} |")), "{section}");
+    }
+    // The judged rows hold their figures: each density kernel's crossing is the closed form
+    // to 1e-12, the lattice mass keeps m W(0) below rho0, count-kept rescaling is judged
+    // against the round-off bound; and every verdict is its criterion's on its value.
+    let rows = report.summary_rows().unwrap();
+    let of = |section: &'static str| rows.iter().filter(move |r| r.check == section);
+    let crossings: Vec<_> = of("survival-self-contribution")
+        .filter(|r| r.item.contains("closed form"))
+        .collect();
+    assert_eq!(
+        crossings.len(),
+        3,
+        "poly6 (poly6-only, muller), cubic, wendland-c2"
+    );
+    for row in crossings {
+        assert_eq!(row.criterion(), Some(Criterion::at_most(1e-12)), "{row:?}");
+        assert!(
+            row.value <= 1e-12 && row.verdict == Verdict::Pass,
+            "{row:?}"
+        );
+    }
+    let margin = of("survival-self-contribution")
+        .find(|r| r.item.starts_with("1 - largest m W(0)/rho0"))
+        .unwrap();
+    assert!(
+        margin.value > 0.0 && margin.verdict == Verdict::Pass,
+        "{margin:?}"
+    );
+    let kept = of("survival-rescaling")
+        .find(|r| r.item.contains("count kept: largest"))
+        .unwrap();
+    assert_eq!(kept.criterion(), Some(Criterion::at_most(ROUND_OFF)));
+    for row in rows.iter().filter(|r| r.check.starts_with("survival")) {
+        let expected = row
+            .criterion()
+            .map_or(Verdict::Finding, |c| Verdict::from_pass(c.holds(row.value)));
+        assert_eq!(row.verdict, expected, "{row:?}");
+        assert!(
+            row.text.len() <= 160,
+            "{} characters: {row:?}",
+            row.text.len()
+        );
+        assert!(
+            !row.item.contains('|') && !row.text.contains('|'),
+            "a | breaks the table: {row:?}"
+        );
     }
     for plot in [
         "survival_too_dense",

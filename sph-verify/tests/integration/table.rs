@@ -6,15 +6,16 @@ use std::path::Path;
 
 /// A CSV table: its header and rows.
 pub struct Table {
-    header: Vec<String>,
+    /// The column names.
+    pub header: Vec<String>,
     rows: Vec<csv::StringRecord>,
 }
 
 impl Table {
-    /// Reads the table at `path`.
+    /// Reads the table at `path`, plain or gzipped (`NAME.csv.gz`).
     pub fn read(path: &Path) -> Self {
-        let mut reader =
-            csv::Reader::from_path(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut reader = sph_verify::report::table_reader(path)
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let header = reader
             .headers()
             .expect("a header")

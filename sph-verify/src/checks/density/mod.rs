@@ -17,7 +17,7 @@
 
 mod report;
 
-pub use report::write_density_report;
+pub use report::{SPEED_MARGIN, summary_rows, write_density_report};
 
 use super::{Check, Size, run_part};
 use crate::progress::Progress;

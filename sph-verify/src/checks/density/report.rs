@@ -2,14 +2,14 @@
 
 use super::{DensityCheck, Run};
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Report, ReportError, SummaryRow};
 use serde::Serialize;
 use std::path::PathBuf;
 
 const CHECK: &str = "density";
 /// The speed bound of the verdict, over Ritter's dry-bed front speed `2 sqrt(g H)`, the
 /// largest speed of the ideal (shallow-water) dam-break flow: 20 % above it.
-const SPEED_MARGIN: f64 = 1.2;
+pub const SPEED_MARGIN: f64 = 1.2;
 
 /// One row of `dam_break_density.csv`.
 #[derive(Debug, Serialize)]
@@ -92,7 +92,7 @@ fn run_row(check: &DensityCheck, run: &Run) -> RunRow {
         eos: run.variant.eos_name(),
         completed: run.failure.is_none(),
         steps: run.steps,
-        reached_time: run.samples.last().map_or(0.0, |s| s.time),
+        reached_time: reached_time(run),
         max_speed: run.max_speed,
         max_speed_before_impact: run.max_speed_before_impact,
         ritter_speed: ritter_speed(check),
@@ -146,7 +146,9 @@ fn figure(check: &DensityCheck) -> Figure {
     }
 }
 
-fn summary_rows(check: &DensityCheck) -> Vec<SummaryRow> {
+/// One row per run, its largest speed before the front reached the far wall (the figure the
+/// rule judges), then the rule's outcome.
+pub fn summary_rows(check: &DensityCheck) -> Vec<SummaryRow> {
     let ritter = ritter_speed(check);
     let mut rows: Vec<SummaryRow> = check
         .runs
@@ -154,25 +156,29 @@ fn summary_rows(check: &DensityCheck) -> Vec<SummaryRow> {
         .map(|run| {
             let outcome = match &run.failure {
                 None => format!("completed to {:.2} s in {} steps", check.end_time, run.steps),
-                Some(e) => format!("stopped: {e}"),
+                Some(e) => format!("stopped: {}", short(e)),
             };
             let front = run
                 .samples
                 .iter()
                 .find(|s| s.time >= 0.2 - 1e-9)
-                .map_or("not reached".to_owned(), |s| format!("{:.2}", s.front / check.width));
-            SummaryRow::new(
+                .map_or("not reached".to_owned(), |s| {
+                    format!("{:.2}", s.front / check.width)
+                });
+            SummaryRow::finding(
                 CHECK,
-                format!("dam break, {}", label(run)),
                 format!(
-                    "{outcome}; largest speed {:.2} m/s ({:.2} of Ritter's 2 sqrt(g H) = {ritter:.2} m/s), {:.2} before the front reached the far wall{}; front Z = x/a at t = 0.2 s: {front}",
-                    run.max_speed,
-                    run.max_speed / ritter,
-                    run.max_speed_before_impact,
-                    run.impact_time.map_or(String::new(), |t| format!(" (at {t:.3} s)")),
+                    "dam break, {}: largest speed before the front reached the far wall",
+                    label(run)
                 ),
-                "measured (the dam break against experiment is issue 11)".into(),
-                Verdict::Finding,
+                run.max_speed_before_impact,
+                "m/s",
+                format!(
+                    "{outcome}; {:.2} x Ritter's 2 sqrt(g H); over the run {:.2} m/s; front Z = x/a at \
+                     0.2 s: {front}",
+                    run.max_speed_before_impact / ritter,
+                    run.max_speed,
+                ),
             )
         })
         .collect();
@@ -180,7 +186,24 @@ fn summary_rows(check: &DensityCheck) -> Vec<SummaryRow> {
     rows
 }
 
-/// Whether continuity density removes the free-surface tension finding (see [`SPEED_MARGIN`]).
+/// The time of a run's last sample (s).
+fn reached_time(run: &Run) -> f64 {
+    run.samples.last().map_or(0.0, |s| s.time)
+}
+
+/// A failure message up to its first colon (the blow-up's step and time, without the
+/// particle and the advice), at most 60 characters.
+fn short(failure: &str) -> String {
+    let head = failure.split(':').next().unwrap_or(failure);
+    match head.char_indices().nth(60) {
+        Some((end, _)) => format!("{}...", &head[..end]),
+        None => head.to_owned(),
+    }
+}
+
+/// Whether continuity density removes the free-surface tension finding (see [`SPEED_MARGIN`]):
+/// a finding whose value is the unclamped continuity run's largest speed before the impact,
+/// the outcome of the rule in its note.
 fn tension_verdict(check: &DensityCheck, ritter: f64) -> SummaryRow {
     use sph_core::{DensityFormulation, Eos};
     let find = |density, eos| {
@@ -199,7 +222,7 @@ fn tension_verdict(check: &DensityCheck, ritter: f64) -> SummaryRow {
         r.map_or("not run".to_owned(), |r| match &r.failure {
             Some(_) => format!(
                 "stopped at t = {:.3} s, {:.1} m/s",
-                r.samples.last().map_or(0.0, |s| s.time),
+                reached_time(r),
                 r.max_speed
             ),
             None => format!(
@@ -213,17 +236,16 @@ fn tension_verdict(check: &DensityCheck, ritter: f64) -> SummaryRow {
         (true, true) => "no finding to remove at this size",
         (false, _) => "not removed",
     };
-    SummaryRow::new(
+    SummaryRow::finding(
         CHECK,
-        "continuity density removes the free-surface tension of the unclamped linear EOS".into(),
+        "continuity density removes the free-surface tension of the unclamped linear EOS: \
+         unclamped continuity's largest speed before the impact",
+        continuity.map_or(f64::NAN, |r| r.max_speed_before_impact),
+        "m/s",
         format!(
-            "**{verdict}**: unclamped continuity {}; unclamped summation {}",
-            describe(continuity),
+            "**{verdict}** (if it completes at most {SPEED_MARGIN} x 2 sqrt(g H) = {bound:.2} m/s \
+             and unclamped summation does not): summation {}",
             describe(summation)
         ),
-        format!(
-            "removed if the unclamped continuity run completes with its largest speed before the front reaches the far wall at most {SPEED_MARGIN} x Ritter's 2 sqrt(g H) = {bound:.2} m/s, and the unclamped summation run does not"
-        ),
-        Verdict::Finding,
     )
 }

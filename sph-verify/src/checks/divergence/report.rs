@@ -9,7 +9,7 @@ use super::{
 };
 use crate::checks::divergence::operators::Gradient;
 use crate::plot::{ColourMap, Figure, MapFigure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Criterion, Report, ReportError, SummaryRow};
 use serde::Serialize;
 use sph_core::WallTreatment;
 use sph_core::io::write_atomically;
@@ -36,14 +36,14 @@ pub fn write_divergence_report(
 ) -> Result<Vec<PathBuf>, ReportError> {
     let mut files = vec![
         report.write_csv(
-            "divergence.csv",
+            "divergence.csv.gz",
             check.operators.iter().map(OperatorRow::from),
         )?,
         report.write_csv(
             "divergence_density.csv",
             check.densities.iter().map(DensityRow::from),
         )?,
-        report.write_csv("divergence_orders.csv", orders(check))?,
+        report.write_csv("divergence_orders.csv.gz", orders(check))?,
         report.write_csv(
             "projection.csv",
             check.projections.iter().flat_map(projection_rows),
@@ -62,12 +62,12 @@ pub fn write_divergence_report(
     }
     files.extend(report.save_figure("divergence_error_maps", &maps_figure(&check.maps))?);
     files.extend(report.save_figure("projection", &projection_figure(check))?);
-    let verdicts = Verdicts::of(check);
+    let rows = summary_rows(check, &Verdicts::of(check));
     let path = report.results().join("divergence.md");
-    let text = written_report(check, &verdicts);
+    let text = written_report(check, &rows);
     write_atomically(&path, |w| w.write_all(text.as_bytes()))?;
     files.push(path);
-    files.push(report.update_summary(CHECK, &summary_rows(check, &verdicts))?);
+    files.push(report.update_summary(CHECK, &rows)?);
     Ok(files)
 }
 
@@ -116,7 +116,7 @@ macro_rules! with_case {
 }
 
 case_row! {
-/// One row of `divergence.csv`.
+/// One row of `divergence.csv.gz`.
 struct OperatorRow {
     density: Density,
     kind: &'static str,
@@ -264,7 +264,7 @@ impl Along {
 }
 
 case_row! {
-/// One row of `divergence_orders.csv`: `order = -ln(e_to / e_from) / ln(to / from)`, so
+/// One row of `divergence_orders.csv.gz`: `order = -ln(e_to / e_from) / ln(to / from)`, so
 /// positive when the error falls as the parameter grows (an order p means e ~ N^-p).
 struct OrderRow {
     kind: &'static str,
@@ -572,13 +572,14 @@ struct ClaimOutcome {
     per_field: Vec<(&'static str, usize, usize)>,
 }
 
-/// The verdicts, computed once for the summary and the written report.
+/// The outcomes of the notes' claim, one per candidate, for the summary rows (which the page
+/// shows too).
 #[derive(Debug, Clone)]
 struct Verdicts {
     claims: Vec<ClaimOutcome>,
 }
 
-/// The rule, stated before the numbers in the written report and as the summary's criterion.
+/// The rule, stated on the page before its findings (the claim rows' notes refer to it).
 const RULE: &str = "free surface, summation density, boundary-layer relative L2 of the gradient (for the rescaled comparison, of both forms after each one's best-fit scale is removed), every valid configuration (2D and 3D, every N, h/dx, perturbation and kernel set) and field: supported if the candidate is below form A in all, refuted if in none, field-dependent if the outcome is the same for every configuration of a field but differs between fields, mixed otherwise";
 
 impl Verdicts {
@@ -709,90 +710,78 @@ fn quoted_at<'a>(
     })
 }
 
+/// The summary rows: the notes' claim per candidate, the most accurate gradients, the wall
+/// treatments, the projections, then the pass/fail rows of what must hold to round-off.
 fn summary_rows(check: &DivergenceCheck, verdicts: &Verdicts) -> Vec<SummaryRow> {
-    let row = |item: String, measured: String, criterion: String, verdict| {
-        SummaryRow::new(CHECK, item, measured, criterion, verdict)
-    };
-    let mut rows = Vec::new();
-    for claim in &verdicts.claims {
-        let counts: Vec<String> = claim
-            .per_field
-            .iter()
-            .map(|(field, below, of)| format!("{field} {below}/{of}"))
-            .collect();
-        let quote = |field| {
-            let form = |g| {
-                quoted(
-                    check,
-                    Boundary::FreeSurface,
-                    0.0,
-                    PLOT_KERNEL_SET,
-                    Operator::Gradient(g),
-                    field,
-                    Region::BoundaryLayer,
-                )
-            };
-            let (a, b, c) = (
-                form(Gradient::FormA),
-                form(Gradient::MeanPressure),
-                form(Gradient::PressureSum),
-            );
-            match (a, b, c) {
-                (Some(a), Some(b), Some(c)) => format!(
-                    "{field}: A {:.3}, B {:.3}, B' {:.3}; rescaled A {:.3}, B {:.3}",
-                    a.errors.l2,
-                    b.errors.l2,
-                    c.errors.l2,
-                    a.errors.l2_rescaled,
-                    b.errors.l2_rescaled
-                ),
-                _ => String::new(),
-            }
-        };
-        rows.push(row(
-            format!("notes' claim near a free surface: {} against form A", claim.label),
-            format!(
-                "**{}**: lower boundary-layer error in {}; at N = {}, h/dx = 2, {PLOT_KERNEL_SET}, regular: {}; {}",
-                claim.verdict,
-                counts.join(", "),
-                quoted_n(check),
-                quote("linear"),
-                quote("phi")
-            ),
-            RULE.into(),
-            Verdict::Finding,
-        ));
-    }
+    let mut rows: Vec<SummaryRow> = verdicts.claims.iter().map(claim_row).collect();
     rows.extend(best_operator_rows(check));
-    rows.push(wall_treatment_row(check));
+    rows.extend(wall_treatment_rows(check));
     rows.extend(projection_summary(check));
     rows.extend(exactness_rows(check));
     rows
 }
 
+/// The notes' claim for one candidate: the share of the compared (configuration, field)
+/// pairs in which the candidate's boundary-layer error is below form A's, the rule's outcome
+/// and the per-field counts in the note.
+fn claim_row(claim: &ClaimOutcome) -> SummaryRow {
+    let (below, of) = claim
+        .per_field
+        .iter()
+        .fold((0, 0), |(b, o), &(_, below, of)| (b + below, o + of));
+    let counts: Vec<String> = claim
+        .per_field
+        .iter()
+        .map(|(field, below, of)| format!("{field} {below}/{of}"))
+        .collect();
+    SummaryRow::finding(
+        CHECK,
+        format!(
+            "notes' claim near a free surface: {} against form A, comparisons with a lower \
+             boundary-layer error",
+            claim.label
+        ),
+        100.0 * below as f64 / of as f64,
+        "%",
+        format!(
+            "**{}** by the rule of divergence.md: lower in {}",
+            claim.verdict,
+            counts.join(", ")
+        ),
+    )
+}
+
 /// The most accurate gradient (operator and kernel set) in the boundary layer of the free
-/// surface and of the walls, at N = 64, h/dx = 2, 2D, by the mean of the L2 errors over the
-/// scalar fields.
+/// surface and of the walls, at the quoted N, h/dx = 2, 2D, on the regular and the most
+/// perturbed lattice, by the mean of the L2 errors over the scalar fields: one row each.
 fn best_operator_rows(check: &DivergenceCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for boundary in [Boundary::FreeSurface, Boundary::Walls(WallTreatment::Adami)] {
-        let mut parts = Vec::new();
+        let near = match boundary {
+            Boundary::Walls(_) => "walls",
+            _ => "a free surface",
+        };
         for perturbation in [0.0, max_perturbation(check)] {
             let best = best_gradient(check, (QUOTED_H_OVER_DX, boundary, perturbation));
-            if let Some((mean, op, set)) = best {
-                parts.push(format!(
-                    "perturbation {perturbation}: {} / {set} ({mean:.2e})",
-                    op.as_str()
-                ));
-            }
+            rows.push(SummaryRow::finding(
+                CHECK,
+                format!(
+                    "most accurate gradient near {near}, perturbation {perturbation}: its mean \
+                     boundary-layer relative L2"
+                ),
+                best.map_or(f64::NAN, |(mean, _, _)| mean),
+                "",
+                match best {
+                    Some((_, op, set)) => format!(
+                        "{} / {set}; mean over the linear, phi and wave fields, 2D, N = {}, \
+                         h/dx = 2, valid configurations",
+                        op.as_str(),
+                        quoted_n(check)
+                    ),
+                    None => "no valid configuration".into(),
+                },
+            ));
         }
-        rows.push(SummaryRow::new(
-            CHECK,
-            format!("most accurate gradient near {}", match boundary { Boundary::Walls(_) => "walls", _ => "a free surface" }),
-            parts.join("; "),
-            format!("lowest boundary-layer relative L2, mean over the linear, phi and wave fields, 2D, N = {}, h/dx = 2, valid configurations", quoted_n(check)),
-            Verdict::Finding,
-        ));
     }
     rows
 }
@@ -828,9 +817,9 @@ fn best_gradient(
     best
 }
 
-/// The most accurate gradient near walls with each wall treatment ([`best_gradient`]), at
-/// every h/dx and perturbation of the check.
-fn wall_treatment_row(check: &DivergenceCheck) -> SummaryRow {
+/// Per h/dx of the check: the most accurate gradient near walls with adami-mls over that with
+/// adami ([`best_gradient`]), the largest ratio over the perturbations.
+fn wall_treatment_rows(check: &DivergenceCheck) -> Vec<SummaryRow> {
     let mut settings: Vec<(f64, f64)> = check
         .operators
         .iter()
@@ -838,36 +827,50 @@ fn wall_treatment_row(check: &DivergenceCheck) -> SummaryRow {
         .collect();
     settings.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     settings.dedup();
-    let parts: Vec<String> = settings
+    let mut spacings: Vec<f64> = settings.iter().map(|s| s.0).collect();
+    spacings.dedup();
+    let best = |walls, (h_over_dx, perturbation)| {
+        best_gradient(check, (h_over_dx, Boundary::Walls(walls), perturbation))
+    };
+    spacings
         .into_iter()
-        .map(|(h_over_dx, perturbation)| {
-            let each: Vec<String> = WallTreatment::ALL
+        .map(|h_over_dx| {
+            let ratios: Vec<f64> = settings
                 .iter()
-                .map(|&walls| {
-                    let best =
-                        best_gradient(check, (h_over_dx, Boundary::Walls(walls), perturbation));
-                    best.map_or(format!("{walls} -"), |(mean, op, set)| {
-                        format!("{walls} {mean:.3} ({} / {set})", op.as_str())
-                    })
+                .filter(|s| s.0 == h_over_dx)
+                .map(|&s| {
+                    match (
+                        best(WallTreatment::AdamiMls, s),
+                        best(WallTreatment::Adami, s),
+                    ) {
+                        (Some(mls), Some(adami)) => mls.0 / adami.0,
+                        _ => f64::NAN,
+                    }
                 })
                 .collect();
-            format!(
-                "h/dx {h_over_dx} perturbation {perturbation}: {}",
-                each.join(" against ")
+            let regular = |walls| {
+                best(walls, (h_over_dx, 0.0)).map_or("-".to_owned(), |(mean, op, set)| {
+                    format!("{walls} {mean:.3} ({} / {set})", op.as_str())
+                })
+            };
+            SummaryRow::finding(
+                CHECK,
+                format!(
+                    "wall treatment, h/dx = {h_over_dx}: best boundary-layer gradient error near \
+                     walls, adami-mls over adami, largest over the perturbations"
+                ),
+                crate::report::max_nan(ratios.iter().copied()),
+                "",
+                format!(
+                    "smallest {:.2}; regular lattice: {}, {}; 2D, N = {}, mean over 3 fields",
+                    crate::report::min_nan(ratios.iter().copied()),
+                    regular(WallTreatment::Adami),
+                    regular(WallTreatment::AdamiMls),
+                    quoted_n(check)
+                ),
             )
         })
-        .collect();
-    SummaryRow::new(
-        CHECK,
-        "wall treatment: the most accurate gradient near walls, adami against adami-mls".into(),
-        parts.join("; "),
-        format!(
-            "lowest boundary-layer relative L2 (best operator and kernel set), mean over the \
-             linear, phi and wave fields, 2D, N = {}, summation density, valid configurations",
-            quoted_n(check)
-        ),
-        Verdict::Finding,
-    )
+        .collect()
 }
 
 fn max_perturbation(check: &DivergenceCheck) -> f64 {
@@ -878,8 +881,8 @@ fn max_perturbation(check: &DivergenceCheck) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Per boundary, at N = 64, h/dx = 2, 2D, regular, [`PLOT_KERNEL_SET`]: the divergence left
-/// and the u error of each projection, best first.
+/// Per boundary, at the largest 2D N, h/dx = 2, regular, [`PLOT_KERNEL_SET`]: the smallest
+/// interior u error of the projections, with its pairing and the divergence it leaves.
 fn projection_summary(check: &DivergenceCheck) -> Vec<SummaryRow> {
     let n = check
         .projections
@@ -890,34 +893,50 @@ fn projection_summary(check: &DivergenceCheck) -> Vec<SummaryRow> {
     PROJECTED
         .iter()
         .map(|&boundary| {
-            let mut chosen: Vec<&ProjectionResult> = check
+            let best = check
                 .projections
                 .iter()
                 .filter(|p| {
                     let l = &p.case.layout;
-                    p.case.dim == 2 && Some(l.n) == n && l.perturbation == 0.0 && l.boundary == boundary && p.case.kernel_set == PLOT_KERNEL_SET
+                    p.case.dim == 2
+                        && Some(l.n) == n
+                        && l.perturbation == 0.0
+                        && l.boundary == boundary
+                        && p.case.kernel_set == PLOT_KERNEL_SET
                 })
-                .collect();
-            chosen.sort_by(|a, b| a.projection.regions[0].u_error.total_cmp(&b.projection.regions[0].u_error));
-            let parts: Vec<String> = chosen
-                .iter()
-                .take(3)
-                .map(|p| {
+                .min_by(|a, b| {
+                    a.projection.regions[0]
+                        .u_error
+                        .total_cmp(&b.projection.regions[0].u_error)
+                });
+            let item = format!(
+                "projection, {}, 2D N = {}, h/dx = 2, regular, {PLOT_KERNEL_SET}: smallest \
+                 interior u error abs(u - u_df) / abs(u_df)",
+                boundary.as_str(),
+                n.unwrap_or(0)
+            );
+            match best {
+                Some(p) => {
                     let (i, b) = (&p.projection.regions[0], &p.projection.regions[1]);
-                    format!(
-                        "D {} / G {} / {}: div x{:.1e} interior, x{:.1e} boundary layer, u error {:.2e} / {:.2e}",
-                        p.divergence.as_str(), p.gradient.as_str(), p.laplacian.as_str(),
-                        i.div_after / i.div_before, b.div_after / b.div_before, i.u_error, b.u_error
+                    SummaryRow::finding(
+                        CHECK,
+                        item,
+                        i.u_error,
+                        "",
+                        format!(
+                            "D {} / G {} / {}; boundary layer {:.2e}; divergence left x{:.1e} \
+                             interior, x{:.1e} boundary layer (1 = no better than u*)",
+                            p.divergence.as_str(),
+                            p.gradient.as_str(),
+                            p.laplacian.as_str(),
+                            b.u_error,
+                            i.div_after / i.div_before,
+                            b.div_after / b.div_before
+                        ),
                     )
-                })
-                .collect();
-            SummaryRow::new(
-                CHECK,
-                format!("projection, {}: the three smallest u errors", boundary.as_str()),
-                parts.join("; "),
-                format!("2D, N = {}, h/dx = 2, regular, {PLOT_KERNEL_SET}; u error = |u - u_df|/|u_df| interior / boundary layer (1 = no better than u*)", n.unwrap_or(0)),
-                Verdict::Finding,
-            )
+                }
+                None => SummaryRow::finding(CHECK, item, f64::NAN, "", "no projection"),
+            }
         })
         .collect()
 }
@@ -936,7 +955,7 @@ fn partner<'a>(
     })
 }
 
-/// The pass/fail rows: what must hold to round-off.
+/// The pass/fail rows: what must hold to round-off, each below [`ROUND_OFF`].
 fn exactness_rows(check: &DivergenceCheck) -> Vec<SummaryRow> {
     let corrected_linear = crate::report::max_nan(
         check
@@ -980,50 +999,61 @@ fn exactness_rows(check: &DivergenceCheck) -> Vec<SummaryRow> {
                 })
             }),
     );
+    let round_off = Criterion::below(ROUND_OFF);
     vec![
-        SummaryRow::new(
+        SummaryRow::judged(
             CHECK,
-            "corrected gradient of the linear field, interior, every set".into(),
-            format!("largest relative L2 {corrected_linear:.1e}"),
-            format!("< {ROUND_OFF:.0e} (exact for linear fields: round-off)"),
-            Verdict::from_pass(corrected_linear < ROUND_OFF),
+            "corrected gradient of the linear field, interior, every set: largest relative L2",
+            corrected_linear,
+            "",
+            round_off,
+            "exact for linear fields: round-off",
         ),
-        SummaryRow::new(
+        SummaryRow::judged(
             CHECK,
-            "mean-pressure scale over form A's, regular periodic lattice".into(),
-            format!("largest |s_B / s_A - 1/2| {half:.1e}"),
-            format!("< {ROUND_OFF:.0e} (equal densities: B = A / 2 exactly)"),
-            Verdict::from_pass(half < ROUND_OFF),
+            "mean-pressure scale over form A's, regular periodic lattice: largest abs(s_B / s_A - 1/2)",
+            half,
+            "",
+            round_off,
+            "equal densities: B = A / 2 exactly",
         ),
-        SummaryRow::new(
+        SummaryRow::judged(
             CHECK,
-            "form A and pressure-sum with every density rho0 (control)".into(),
-            format!("largest relative difference of their L2 errors {rest_agreement:.1e}"),
-            format!("< {ROUND_OFF:.0e} (one operator at equal densities)"),
-            Verdict::from_pass(rest_agreement < ROUND_OFF),
+            "form A and pressure-sum with every density rho0 (control): largest relative \
+             difference of their L2 errors",
+            rest_agreement,
+            "",
+            round_off,
+            "one operator at equal densities",
         ),
     ]
 }
 
-/// `results/divergence.md`: sources, what could not be established, the rule, then the
-/// numbers the closing note quotes.
-fn written_report(check: &DivergenceCheck, verdicts: &Verdicts) -> String {
-    let mut md = String::from(include_str!("preamble.md"));
-    let _ = writeln!(md, "\n## The rule\n\n{RULE}.\n\n## Verdicts\n");
-    for claim in &verdicts.claims {
-        let counts: Vec<String> = claim
-            .per_field
-            .iter()
-            .map(|(f, below, of)| format!("{f} {below}/{of}"))
-            .collect();
+/// The summary rows as the page's table, rendered as the other checks' pages render theirs:
+/// item, value, criterion, verdict, note.
+fn findings_table(rows: &[SummaryRow]) -> String {
+    let mut md =
+        String::from("| item | value | criterion | verdict | note |\n|---|---|---|---|---|\n");
+    for row in rows {
         let _ = writeln!(
             md,
-            "- {}: **{}** (candidate lower in {})",
-            claim.label,
-            claim.verdict,
-            counts.join(", ")
+            "| {} | {} | {} | {} | {} |",
+            row.item,
+            row.value_markdown(),
+            row.criterion_markdown(),
+            row.verdict.as_markdown(),
+            row.text
         );
     }
+    md
+}
+
+/// `results/divergence.md`: sources, what could not be established, the rule, the findings
+/// (the summary rows), then the numbers the closing note quotes.
+fn written_report(check: &DivergenceCheck, rows: &[SummaryRow]) -> String {
+    let mut md = String::from(include_str!("preamble.md"));
+    let _ = writeln!(md, "\n## The rule\n\n{RULE}.\n\n## Findings\n");
+    md.push_str(&findings_table(rows));
     for &set in &KernelSetName::ALL {
         let _ = writeln!(
             md,

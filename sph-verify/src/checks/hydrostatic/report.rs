@@ -5,11 +5,12 @@ use super::{
     HydrostaticCheck, NAME, Outcome, SETTLED_TOLERANCE, convergence_order, density_name,
 };
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, form_colour};
+use crate::report::{
+    Report, ReportError, SummaryRow, form_colour, listed, max_nan, median, min_nan,
+};
 use serde::Serialize;
 use sph_core::{DensityFormulation, PressureForm};
 use sph_kernels::KernelSetName;
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// The pressure axis of the profile plots, in units of rho0 g H: room for MeanPressure's
@@ -261,15 +262,6 @@ fn reached_window(run: &ColumnRun) -> Option<ColumnMetrics> {
         .filter(|_| matches!(run.outcome, Outcome::Settled | Outcome::Moving { .. }))
 }
 
-/// " (moving / settled)" if any of `runs` did not settle, else "".
-fn outcomes_unless_settled(runs: &[&ColumnRun]) -> String {
-    if runs.iter().all(|r| r.outcome == Outcome::Settled) {
-        return String::new();
-    }
-    let names: Vec<&str> = runs.iter().map(|r| r.outcome.as_str()).collect();
-    format!(" ({})", names.join(" / "))
-}
-
 fn profile_rows(check: &HydrostaticCheck) -> impl Iterator<Item = ProfileRow> + '_ {
     let column = check.column;
     check.runs.iter().flat_map(move |run| {
@@ -483,19 +475,14 @@ fn density_figure(check: &HydrostaticCheck) -> Figure {
     }
 }
 
+/// The summation-density rows: outcomes, the forms compared, the
+/// mean-pressure column, the lattice prediction and the fitted orders.
 fn summary_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
-    let mut rows = vec![row(
-        format!(
-            "outcomes of all configurations (settled: half-window profiles within \
-             {SETTLED_TOLERANCE} rho0 g H; unstable: a speed above sqrt(2 g H))"
-        ),
-        outcome_counts(check),
-        "reported".into(),
-    )];
+    let mut rows = Vec::from(outcome_rows(check, ""));
     rows.extend(Region::ALL.map(|region| form_ratio_row(check, region)));
     if let Some(resolution) = finest(check, 2) {
         rows.extend(Region::ALL.map(|region| region_row(check, resolution, region)));
-        rows.push(mean_pressure_row(check, resolution));
+        rows.extend(mean_pressure_rows(check, resolution));
         rows.push(lattice_prediction_row(check, resolution));
     }
     rows.extend(
@@ -520,54 +507,72 @@ fn wall_pairs(check: &HydrostaticCheck) -> Vec<(&ColumnRun, &ColumnRun)> {
         .collect()
 }
 
-/// The wall-region error of each other wall treatment against Adami's, 2D, form A, per
-/// kernel set and resolution, with `density`; which is lower is counted over the pairs in
-/// which both settled (the runs are deterministic: any difference is the treatment's).
+/// The wall-region error of each other wall treatment over Adami's, 2D, form A, with
+/// `density`: the median over the pairs (kernel set, resolution) in which both settled (the
+/// runs are deterministic: any difference is the treatment's).
 fn wall_row(check: &HydrostaticCheck, density: DensityFormulation) -> Option<SummaryRow> {
     let pairs: Vec<_> = wall_pairs(check)
         .into_iter()
         .filter(|(a, _)| a.case.density == density)
         .collect();
     let treatment = pairs.first()?.1.case.walls;
-    let mut parts = Vec::new();
-    let mut ratios = Vec::new();
-    for (adami, other) in &pairs {
-        let case = &adami.case;
-        let error = |r: &ColumnRun| settled(r).map(|m| Region::Wall.error(&m));
-        let text = |e: Option<f64>| e.map_or("not settled".to_string(), |e| format!("{e:.3}"));
-        let (a, o) = (error(adami), error(other));
-        parts.push(format!(
-            "H/dx {} {}: {} -> {}",
-            case.resolution,
-            case.kernel_set,
-            text(a),
-            text(o)
-        ));
-        if let (Some(a), Some(o)) = (a, o) {
-            ratios.push(o / a);
-        }
-    }
-    Some(row(
+    let error = |r: &ColumnRun| settled(r).map(|m| Region::Wall.error(&m));
+    let ratios: Vec<f64> = pairs
+        .iter()
+        .filter_map(|(adami, other)| Some(error(other)? / error(adami)?))
+        .collect();
+    Some(finding(
         format!(
-            "wall treatment, {} density: the pressure error {} (relative L2), adami -> \
-             {treatment}, 2D, form A",
+            "wall treatment, {} density: {treatment} / adami rel. L2 pressure error {}, 2D, \
+             form A, median where both settled",
             density_name(density),
             Region::Wall.description()
         ),
+        median(ratios.iter().copied()),
         format!(
-            "{}; {treatment} over adami, where both settled: {}",
-            parts.join(", "),
-            ratio_summary(&mut ratios)
+            "{} ({} run: kernel set x H/dx); lower is better at rest; deterministic runs",
+            ratio_spread(&ratios, treatment.as_str(), "pairs where both settled"),
+            pairs.len()
         ),
-        "the lower error is the better wall treatment at rest; deterministic runs, so \
-         any difference is the treatment's"
-            .into(),
     ))
 }
 
-/// A finding of this check.
-fn row(item: String, measured: String, criterion: String) -> SummaryRow {
-    SummaryRow::new(NAME, item, measured, criterion, Verdict::Finding)
+/// A finding of this check: a pure number.
+fn finding(item: String, value: f64, text: String) -> SummaryRow {
+    SummaryRow::finding(NAME, item, value, "", text)
+}
+
+/// "range 0.87 to 1.81; pressure-sum lower in 3 of 8 `compared`" of the ratios (lower: below
+/// 1), or "no `compared`".
+fn ratio_spread(ratios: &[f64], candidate: &str, compared: &str) -> String {
+    if ratios.is_empty() {
+        return format!("no {compared}");
+    }
+    format!(
+        "range {:.2} to {:.2}; {candidate} lower in {} of {} {compared}",
+        min_nan(ratios.iter().copied()),
+        max_nan(ratios.iter().copied()),
+        ratios.iter().filter(|&&x| x < 1.0).count(),
+        ratios.len()
+    )
+}
+
+/// "0.12 to 0.45" of `values`, or "none".
+fn range(values: &[f64]) -> String {
+    if values.is_empty() {
+        return "none".into();
+    }
+    format!(
+        "{:.3} to {:.3}",
+        min_nan(values.iter().copied()),
+        max_nan(values.iter().copied())
+    )
+}
+
+/// "2D/20/muller/density-weighted": a run's dimension, H/dx, kernel set and form.
+fn run_name(run: &ColumnRun) -> String {
+    let c = &run.case;
+    format!("{}D/{}/{}/{}", c.dim, c.resolution, c.kernel_set, c.form)
 }
 
 /// The 2D run of `form` and `kernel_set` at `resolution`.
@@ -589,165 +594,182 @@ const COMPARED: [PressureForm; 3] = [
     PressureForm::PressureSum,
 ];
 
-/// The error in `region` of each compared form at the finest 2D resolution, per kernel set,
-/// and which form is lowest, counted over the kernel sets in which all three settled.
+/// The lowest error in `region` of the compared forms' settled runs at the finest 2D
+/// resolution, and per form the kernel sets in which it is the lowest of the three (counted
+/// over the kernel sets in which all three settled).
 fn region_row(check: &HydrostaticCheck, resolution: usize, region: Region) -> SummaryRow {
-    let mut measured = String::new();
     let mut wins = [0usize; 3];
+    let mut ranked = 0;
+    let mut lowest: Option<(f64, KernelSetName, PressureForm)> = None;
     for kernel_set in KernelSetName::ALL {
-        let runs: Vec<Option<&ColumnRun>> = COMPARED
+        let errors: Vec<Option<f64>> = COMPARED
             .iter()
-            .map(|&f| run_at(check, f, kernel_set, resolution))
+            .map(|&f| settled(run_at(check, f, kernel_set, resolution)?).map(|m| region.error(&m)))
             .collect();
-        let texts: Vec<String> = runs
-            .iter()
-            .map(|r| match r {
-                Some(run) => settled(run).map_or_else(
-                    || run.outcome.as_str().to_owned(),
-                    |m| format!("{:.3}", region.error(&m)),
-                ),
-                None => "-".into(),
-            })
-            .collect();
-        let _ = write!(measured, "{kernel_set}: {}; ", texts.join(" / "));
-        let errors: Option<Vec<f64>> = runs
-            .iter()
-            .map(|r| settled((*r)?).map(|m| region.error(&m)))
-            .collect();
-        if let Some(best) = errors.and_then(|e| {
+        for (&form, error) in COMPARED.iter().zip(&errors) {
+            if let Some(e) = error.filter(|e| e.is_finite())
+                && lowest.is_none_or(|(l, _, _)| e < l)
+            {
+                lowest = Some((e, kernel_set, form));
+            }
+        }
+        let all: Option<Vec<f64>> = errors.into_iter().collect();
+        if let Some(best) = all.and_then(|e| {
             (0..3)
                 .filter(|&i| e[i].is_finite())
                 .min_by(|&a, &b| e[a].total_cmp(&e[b]))
         }) {
             wins[best] += 1;
+            ranked += 1;
         }
     }
-    let ranked = COMPARED
+    let counts: Vec<String> = COMPARED
         .iter()
         .zip(wins)
-        .filter(|(_, w)| *w > 0)
-        .map(|(f, w)| format!("{f} lowest in {w}"))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let _ = write!(
-        measured,
-        "{} (kernel sets where all three settled)",
-        if ranked.is_empty() {
-            "none ranked"
-        } else {
-            &ranked
-        }
-    );
-    row(
+        .map(|(f, w)| format!("{f} {w}"))
+        .collect();
+    finding(
         format!(
-            "rel. L2 pressure error {}, 2D H/dx = {resolution} \
-             (density-weighted / mean-pressure / pressure-sum)",
+            "lowest rel. L2 pressure error {}, 2D H/dx = {resolution}, settled runs of \
+             density-weighted, mean-pressure and pressure-sum",
             region.description()
         ),
-        measured,
-        "exact linear-EOS column; lower is better".into(),
+        lowest.map_or(f64::NAN, |(e, _, _)| e),
+        format!(
+            "{}; {}",
+            lowest.map_or("no settled run".to_owned(), |(_, k, f)| format!("{k} {f}")),
+            if ranked == 0 {
+                "no kernel set where all three settled, none ranked".to_owned()
+            } else {
+                format!(
+                    "lowest form in the {ranked} kernel sets where all three settled: {}",
+                    counts.join(", ")
+                )
+            }
+        ),
     )
 }
 
-/// What MeanPressure's 1/2 does to the settled column, against DensityWeighted.
-fn mean_pressure_row(check: &HydrostaticCheck, resolution: usize) -> SummaryRow {
-    let mut parts = Vec::new();
+/// What MeanPressure's 1/2 does to the column at the finest 2D resolution, against
+/// DensityWeighted, over the kernel sets in which both reached the window: the interior
+/// gradient, and the compression.
+fn mean_pressure_rows(check: &HydrostaticCheck, resolution: usize) -> [SummaryRow; 2] {
+    let mut pairs = Vec::new();
+    let mut moving = 0;
     for kernel_set in KernelSetName::ALL {
-        let pair = (
-            run_at(check, PressureForm::MeanPressure, kernel_set, resolution),
-            run_at(check, PressureForm::DensityWeighted, kernel_set, resolution),
-        );
-        let (Some(b), Some(a)) = pair else { continue };
-        parts.push(match (reached_window(b), reached_window(a)) {
-            (Some(mb), Some(ma)) => format!(
-                "{kernel_set}{}: gradient {:.2} vs {:.2}, mean rho/rho0 - 1 {:.4} vs {:.4} \
-                 (x{:.2}), centre-of-mass drop x{:.2} vs x{:.2}",
-                outcomes_unless_settled(&[b, a]),
-                mb.gradient_ratio,
-                ma.gradient_ratio,
-                mb.mean_density_ratio - 1.0,
-                ma.mean_density_ratio - 1.0,
-                (mb.mean_density_ratio - 1.0) / (ma.mean_density_ratio - 1.0),
-                mb.compression_ratio,
-                ma.compression_ratio,
-            ),
-            _ => format!(
-                "{kernel_set}: not compared ({} / {})",
-                b.outcome.as_str(),
-                a.outcome.as_str()
-            ),
-        });
+        let b = run_at(check, PressureForm::MeanPressure, kernel_set, resolution);
+        let a = run_at(check, PressureForm::DensityWeighted, kernel_set, resolution);
+        let (Some(b), Some(a)) = (b, a) else { continue };
+        if let (Some(mb), Some(ma)) = (reached_window(b), reached_window(a)) {
+            pairs.push((mb, ma));
+            moving += usize::from(b.outcome != Outcome::Settled || a.outcome != Outcome::Settled);
+        }
     }
-    row(
-        format!(
-            "mean-pressure (with the 1/2) against density-weighted, 2D H/dx = {resolution}: \
-             interior pressure gradient / exact, compression, centre-of-mass drop / exact"
+    let of = |f: fn(&(ColumnMetrics, ColumnMetrics)) -> f64| -> Vec<f64> {
+        pairs.iter().map(f).collect()
+    };
+    let compared = format!(
+        "over {} kernel sets ({moving} with a run still moving)",
+        pairs.len()
+    );
+    let gradient = of(|(b, _)| b.gradient_ratio);
+    let excess = of(|(b, a)| (b.mean_density_ratio - 1.0) / (a.mean_density_ratio - 1.0));
+    [
+        finding(
+            format!(
+                "mean-pressure (with the 1/2): interior pressure gradient / exact, 2D H/dx = \
+                 {resolution}, median over kernel sets"
+            ),
+            median(gradient.iter().copied()),
+            format!(
+                "range {}, density-weighted {}, {compared}; exact 1",
+                range(&gradient),
+                range(&of(|(_, a)| a.gradient_ratio))
+            ),
         ),
-        parts.join("; "),
-        format!(
-            "exact: gradient 1, mean rho/rho0 - 1 = {:.4}, drop 1",
-            check.column.mean_density_ratio() - 1.0
+        finding(
+            format!(
+                "mean-pressure / density-weighted compression (mean rho/rho0 - 1), 2D H/dx = \
+                 {resolution}, median over kernel sets"
+            ),
+            median(excess.iter().copied()),
+            format!(
+                "range {}; centre-of-mass drop / exact {} against {}; exact rho/rho0 - 1 = {:.4}",
+                range(&excess),
+                range(&of(|(b, _)| b.compression_ratio)),
+                range(&of(|(_, a)| a.compression_ratio)),
+                check.column.mean_density_ratio() - 1.0
+            ),
         ),
-    )
+    ]
 }
 
-/// The settled runs' interior gradient against the lattice prediction S/(f mu).
+/// The settled runs' interior gradient against the lattice prediction S/(f mu): the largest
+/// relative departure.
 fn lattice_prediction_row(check: &HydrostaticCheck, resolution: usize) -> SummaryRow {
-    let predictions: Vec<String> = check
+    let compared: Vec<(&ColumnRun, f64)> = check
         .runs
         .iter()
         .filter(|r| r.case.form != PressureForm::PressureSum)
         .filter(|r| r.case.dim == 3 || r.case.resolution == resolution)
         .filter_map(|r| {
             let m = settled(r)?;
-            Some(format!(
-                "{}D {} {}: {:.3} vs {:.3}",
-                r.case.dim,
-                r.case.kernel_set,
-                r.case.form,
-                m.gradient_ratio,
-                r.case.lattice_gradient_ratio()
-            ))
+            Some((r, m.gradient_ratio / r.case.lattice_gradient_ratio() - 1.0))
         })
         .collect();
-    row(
+    let worst = compared
+        .iter()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    SummaryRow::finding(
+        NAME,
         format!(
-            "interior pressure gradient / exact against the lattice prediction S/(f mu) \
-             (settled runs, 2D H/dx = {resolution} and 3D; pressure-sum as density-weighted)"
+            "interior pressure gradient / exact against the lattice prediction S/(f mu): \
+             largest abs(measured / predicted - 1), settled runs, 2D H/dx = {resolution} and 3D"
         ),
-        predictions.join("; "),
-        "S: the density kernel's lattice sum, mu: the pressure kernel's lattice gradient \
-         moment, at h = 2 dx (Check 1); f = 1/2 for mean-pressure"
-            .into(),
+        worst.map_or(f64::NAN, |w| 100.0 * w.1.abs()),
+        "%",
+        format!(
+            "{} of {} runs; S: lattice sum, mu: gradient moment at h = 2 dx (Check 1), f = 1/2 \
+             for mean-pressure",
+            worst.map_or("none settled".to_owned(), |(r, _)| format!(
+                "worst {}D {} {}",
+                r.case.dim, r.case.kernel_set, r.case.form
+            )),
+            compared.len()
+        ),
     )
 }
 
-/// The fitted order of the interior error of `form`, per kernel set.
+/// The fitted order of the interior error of `form`: the highest over the kernel sets.
 fn order_row(check: &HydrostaticCheck, form: PressureForm) -> SummaryRow {
-    let orders: Vec<String> = KernelSetName::ALL
+    let fits: Vec<(KernelSetName, f64, usize)> = KernelSetName::ALL
         .iter()
         .map(|&k| {
             let points = error_points(check, form, k, Region::Interior);
-            format!(
-                "{k} {:.2} ({} resolutions)",
-                convergence_order(&points),
-                points.len()
-            )
+            (k, convergence_order(&points), points.len())
         })
         .collect();
-    row(
+    let finite: Vec<f64> = fits.iter().map(|f| f.1).filter(|o| o.is_finite()).collect();
+    let each: Vec<String> = fits
+        .iter()
+        .map(|(k, order, n)| format!("{k} {order:.2} ({n})"))
+        .collect();
+    finding(
         format!(
-            "{form}: fitted order of the interior pressure error over the settled 2D runs, \
-             H/dx = {:?}, h = {H_OVER_DX} dx",
+            "{form}: highest fitted order of the interior pressure error over the settled 2D \
+             runs, H/dx = {:?}, h = {H_OVER_DX} dx",
             resolutions_2d(check)
         ),
-        orders.join(", "),
-        "h/dx fixed: no convergence expected from the kernel's lattice error".into(),
+        max_nan(finite),
+        format!(
+            "per kernel set (resolutions settled): {}; h/dx fixed: no convergence expected",
+            each.join(", ")
+        ),
     )
 }
 
 /// The pressure-sum error over the density-weighted one in `region`, over every
-/// configuration (dimension, resolution, kernel set) in which both settled: median and range.
+/// configuration (dimension, resolution, kernel set) in which both settled: the median.
 fn form_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
     let settled_error = |form, case: &ColumnCase| {
         check
@@ -757,7 +779,7 @@ fn form_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
             .and_then(settled)
             .map(|m| region.error(&m))
     };
-    let mut ratios: Vec<f64> = check
+    let ratios: Vec<f64> = check
         .runs
         .iter()
         .filter(|r| r.case.form == PressureForm::DensityWeighted)
@@ -767,34 +789,24 @@ fn form_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
             Some(b / a).filter(|x| x.is_finite())
         })
         .collect();
-    let measured = ratio_summary(&mut ratios);
-    row(
+    finding(
         format!(
-            "pressure-sum / density-weighted rel. L2 pressure error {}, every configuration \
-             where both settled",
+            "pressure-sum / density-weighted rel. L2 pressure error {}, median over the \
+             configurations where both settled",
             region.description()
         ),
-        measured,
-        "below 1: pressure-sum (form B without the 1/2) more accurate".into(),
+        median(ratios.iter().copied()),
+        format!(
+            "{}; below 1: pressure-sum (form B without the 1/2) more accurate",
+            ratio_spread(&ratios, "pressure-sum", "configurations where both settled")
+        ),
     )
 }
 
-/// "median 1.00, range 0.87 to 1.81; lower in 3 of 8" of the ratios (sorted in place).
-fn ratio_summary(ratios: &mut [f64]) -> String {
-    ratios.sort_by(f64::total_cmp);
-    match (ratios.first(), ratios.last()) {
-        (Some(lo), Some(hi)) => format!(
-            "median {:.2}, range {lo:.2} to {hi:.2}; lower in {} of {}",
-            (ratios[(ratios.len() - 1) / 2] + ratios[ratios.len() / 2]) / 2.0,
-            ratios.iter().filter(|&&x| x < 1.0).count(),
-            ratios.len()
-        ),
-        _ => "no configuration where both settled".into(),
-    }
-}
-
-/// "settled 40, moving 12, unstable 10, failed 2 of 64: unstable ...".
-fn outcome_counts(check: &HydrostaticCheck) -> String {
+/// The outcome rows of `check` (one density formulation), items prefixed with `prefix`: how
+/// many configurations settled, and which of the conservative forms' runs were unstable or
+/// failed.
+fn outcome_rows(check: &HydrostaticCheck, prefix: &str) -> [SummaryRow; 2] {
     let count = |name: &str| {
         check
             .runs
@@ -802,37 +814,50 @@ fn outcome_counts(check: &HydrostaticCheck) -> String {
             .filter(|r| r.outcome.as_str() == name)
             .count()
     };
-    let mut text = format!(
-        "settled {}, moving {}, unstable {}, failed {} of {}",
-        count("settled"),
-        count("moving"),
-        count("unstable"),
-        count("failed"),
-        check.runs.len()
-    );
-    let unsettled: Vec<String> = check
+    let conservative: Vec<&ColumnRun> = check
         .runs
         .iter()
-        .filter(|r| r.outcome != Outcome::Settled && r.case.form.conserves_momentum())
-        .map(|r| {
-            format!(
-                "{}D/{}/{}/{}: {}",
-                r.case.dim,
-                r.case.resolution,
-                r.case.kernel_set,
-                r.case.form,
-                r.outcome.as_str()
-            )
-        })
+        .filter(|r| r.case.form.conserves_momentum())
         .collect();
-    if !unsettled.is_empty() {
-        let _ = write!(
-            text,
-            "; not settled (conservative forms): {}",
-            unsettled.join(", ")
-        );
-    }
-    text
+    let broken: Vec<String> = conservative
+        .iter()
+        .filter(|r| !matches!(r.outcome, Outcome::Settled | Outcome::Moving { .. }))
+        .map(|r| format!("{} {}", run_name(r), r.outcome.as_str()))
+        .collect();
+    let moving = conservative
+        .iter()
+        .filter(|r| matches!(r.outcome, Outcome::Moving { .. }))
+        .count();
+    [
+        finding(
+            format!("{prefix}configurations settled"),
+            count("settled") as f64,
+            format!(
+                "of {}: moving {}, unstable {}, failed {}; settled: half-window profiles within \
+                 {SETTLED_TOLERANCE} rho0 g H, unstable: a speed above sqrt(2 g H)",
+                check.runs.len(),
+                count("moving"),
+                count("unstable"),
+                count("failed"),
+            ),
+        ),
+        finding(
+            format!(
+                "{prefix}conservative-form configurations unstable or failed (all forms but the \
+                 non-conservative control)"
+            ),
+            broken.len() as f64,
+            format!(
+                "of {} ({moving} moving){}",
+                conservative.len(),
+                if broken.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", listed(&broken, 120))
+                }
+            ),
+        ),
+    ]
 }
 
 /// The forms of the free-surface finding, forms A and pressure-sum: mean-pressure's surface
@@ -840,10 +865,8 @@ fn outcome_counts(check: &HydrostaticCheck) -> String {
 /// instability.
 const SURFACE_FORMS: [PressureForm; 2] = [PressureForm::DensityWeighted, PressureForm::PressureSum];
 
-/// A continuity-density finding.
-fn continuity_row(item: String, measured: String, criterion: String) -> SummaryRow {
-    row(format!("continuity density: {item}"), measured, criterion)
-}
+/// The prefix of the continuity-density rows' items.
+const CONTINUITY: &str = "continuity density: ";
 
 /// The surface stayed intact over the whole run: no fluid particle rose h above H.
 fn intact(run: &ColumnRun) -> bool {
@@ -869,80 +892,79 @@ fn continuity_rows(check: &HydrostaticCheck) -> Vec<SummaryRow> {
         return Vec::new();
     }
     let summation = check.with_density(DensityFormulation::Summation);
-    let mut rows = vec![
-        continuity_row(
-            format!(
-                "outcomes of all configurations (Fourtakas diffusion delta = {}, hydrostatic \
-                 initial density, pressure against the exact column with its surface at H; \
-                 settled and unstable as for summation density; surface intact: no fluid \
-                 particle rose h above H over the whole run)",
-                CONTINUITY_DIFFUSION.delta()
-            ),
-            format!(
-                "{}; surface intact in {} of {} (summation density: {} of {})",
-                outcome_counts(&continuity),
-                continuity.runs.iter().filter(|r| intact(r)).count(),
-                continuity.runs.len(),
-                summation.runs.iter().filter(|r| intact(r)).count(),
-                summation.runs.len(),
-            ),
-            "reported".into(),
+    let prefix = format!(
+        "continuity density (Fourtakas diffusion delta = {}, hydrostatic initial density): ",
+        CONTINUITY_DIFFUSION.delta()
+    );
+    let mut rows = Vec::from(outcome_rows(&continuity, &prefix));
+    let intact_of = |c: &HydrostaticCheck| c.runs.iter().filter(|r| intact(r)).count();
+    rows.push(finding(
+        format!(
+            "{CONTINUITY}configurations with the surface intact (no fluid particle rose h above H \
+             over the whole run)"
         ),
-        settle_row(&summation, &continuity),
-    ];
+        intact_of(&continuity) as f64,
+        format!(
+            "of {}; summation density: {} of {}",
+            continuity.runs.len(),
+            intact_of(&summation),
+            summation.runs.len()
+        ),
+    ));
+    rows.extend(KernelSetName::ALL.map(|k| settle_row(&summation, &continuity, k)));
     rows.extend(Region::ALL.map(|region| density_ratio_row(check, region)));
     if let Some(resolution) = finest(&continuity, 2) {
         rows.extend(
             Region::ALL.map(|region| finest_region_row(check, &continuity, resolution, region)),
         );
-        rows.push(column_shape_row(check, &continuity, resolution));
+        rows.extend(column_shape_rows(check, &continuity, resolution));
     }
-    rows.push(tension_row(&summation, &continuity));
+    rows.extend(tension_rows(&summation, &continuity));
     rows
 }
 
-/// Per kernel set and form: how many configurations settled with continuity density, and with
-/// summation density.
-fn settle_row(summation: &HydrostaticCheck, continuity: &HydrostaticCheck) -> SummaryRow {
-    let count = |check: &HydrostaticCheck, form, kernel_set| {
+/// For `kernel_set`: how many configurations settled with continuity density (the value),
+/// and per form with continuity and with summation density.
+fn settle_row(
+    summation: &HydrostaticCheck,
+    continuity: &HydrostaticCheck,
+    kernel_set: KernelSetName,
+) -> SummaryRow {
+    let count = |check: &HydrostaticCheck, form: Option<PressureForm>| {
         let runs: Vec<&ColumnRun> = check
             .runs
             .iter()
-            .filter(|r| r.case.form == form && r.case.kernel_set == kernel_set)
+            .filter(|r| r.case.kernel_set == kernel_set && form.is_none_or(|f| r.case.form == f))
             .collect();
         let settled = runs
             .iter()
             .filter(|r| r.outcome == Outcome::Settled)
             .count();
-        format!("{settled}/{}", runs.len())
+        (settled, runs.len())
     };
-    let parts: Vec<String> = KernelSetName::ALL
+    let forms: Vec<String> = PressureForm::ALL
         .iter()
-        .map(|&kernel_set| {
-            let forms: Vec<String> = PressureForm::ALL
-                .iter()
-                .map(|&form| {
-                    format!(
-                        "{form} {} ({})",
-                        count(continuity, form, kernel_set),
-                        count(summation, form, kernel_set)
-                    )
-                })
-                .collect();
-            format!("{kernel_set}: {}", forms.join(", "))
+        .map(|&form| {
+            let (c, s) = (count(continuity, Some(form)), count(summation, Some(form)));
+            format!("{form} {}/{} ({}/{})", c.0, c.1, s.0, s.1)
         })
         .collect();
-    continuity_row(
-        "configurations settled per kernel set and form, continuity (summation) density".into(),
-        parts.join("; "),
-        format!("settled: half-window profiles within {SETTLED_TOLERANCE} rho0 g H"),
+    let (all, of) = count(continuity, None);
+    let (summation_all, summation_of) = count(summation, None);
+    finding(
+        format!("{CONTINUITY}configurations settled, {kernel_set}"),
+        all as f64,
+        format!(
+            "of {of}, summation density {summation_all} of {summation_of}; {}",
+            forms.join(", ")
+        ),
     )
 }
 
 /// The continuity error over the summation error in `region`, over every configuration in
-/// which both settled: median and range.
+/// which both settled: the median.
 fn density_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
-    let mut ratios: Vec<f64> = check
+    let ratios: Vec<f64> = check
         .runs
         .iter()
         .filter(|r| r.case.density == DensityFormulation::Continuity)
@@ -956,108 +978,137 @@ fn density_ratio_row(check: &HydrostaticCheck, region: Region) -> SummaryRow {
             Some(c / s).filter(|x| x.is_finite())
         })
         .collect();
-    continuity_row(
+    finding(
         format!(
-            "continuity / summation rel. L2 pressure error {}, every configuration (form, \
-             kernel set, dimension, resolution) where both settled",
+            "{CONTINUITY}continuity / summation rel. L2 pressure error {}, median over the \
+             configurations (form, kernel set, dimension, resolution) where both settled",
             region.description()
         ),
-        ratio_summary(&mut ratios),
-        "below 1: continuity density more accurate".into(),
+        median(ratios.iter().copied()),
+        format!(
+            "{}; below 1: continuity density more accurate",
+            ratio_spread(&ratios, "continuity", "configurations where both settled")
+        ),
     )
 }
 
-/// "0.123" for a settled run, "0.123 (moving)" for one still moving, else its outcome.
-fn error_text(run: Option<&ColumnRun>, region: Region) -> String {
-    let Some(run) = run else { return "-".into() };
-    match (reached_window(run), &run.outcome) {
-        (Some(m), Outcome::Settled) => format!("{:.3}", region.error(&m)),
-        (Some(m), outcome) => format!("{:.3} ({})", region.error(&m), outcome.as_str()),
-        (None, outcome) => outcome.as_str().to_owned(),
-    }
-}
-
-/// The error in `region` of each compared form at the finest 2D resolution, continuity
-/// density against summation density, per kernel set.
+/// The continuity error over the summation error in `region` at the finest 2D resolution,
+/// over the compared forms and kernel sets in which both reached the window (a run still
+/// moving included): the median.
 fn finest_region_row(
     check: &HydrostaticCheck,
     continuity: &HydrostaticCheck,
     resolution: usize,
     region: Region,
 ) -> SummaryRow {
-    let parts: Vec<String> = KernelSetName::ALL
-        .iter()
-        .map(|&kernel_set| {
-            let forms: Vec<String> = COMPARED
-                .iter()
-                .map(|&form| {
-                    let c = run_at(continuity, form, kernel_set, resolution);
-                    let s =
-                        c.and_then(|c| counterpart(check, &c.case, DensityFormulation::Summation));
-                    format!("{} vs {}", error_text(c, region), error_text(s, region))
-                })
-                .collect();
-            format!("{kernel_set}: {}", forms.join(" / "))
-        })
-        .collect();
-    continuity_row(
-        format!(
-            "rel. L2 pressure error {}, 2D H/dx = {resolution}, continuity vs summation \
-             (density-weighted / mean-pressure / pressure-sum)",
-            region.description()
-        ),
-        parts.join("; "),
-        "exact linear-EOS column; lower is better; a run still moving is marked".into(),
-    )
-}
-
-/// Mean density, surface drift and centre-of-mass drop over the exact column's at the finest
-/// 2D resolution, continuity against summation, for forms A and pressure-sum.
-fn column_shape_row(
-    check: &HydrostaticCheck,
-    continuity: &HydrostaticCheck,
-    resolution: usize,
-) -> SummaryRow {
-    let mut parts = Vec::new();
+    let mut ratios = Vec::new();
+    let mut moving = 0;
     for kernel_set in KernelSetName::ALL {
-        for form in SURFACE_FORMS {
+        for form in COMPARED {
             let Some(c) = run_at(continuity, form, kernel_set, resolution) else {
                 continue;
             };
-            let s = counterpart(check, &c.case, DensityFormulation::Summation);
-            let text = |run: Option<&ColumnRun>| match run.and_then(reached_window) {
-                Some(m) => format!(
-                    "rho/rho0 {:.4}, drift {:+.1e} H, drop x{:.2}",
-                    m.mean_density_ratio, m.surface_drift, m.compression_ratio
-                ),
-                None => run.map_or("-", |r| r.outcome.as_str()).to_owned(),
+            let Some(s) = counterpart(check, &c.case, DensityFormulation::Summation) else {
+                continue;
             };
-            parts.push(format!(
-                "{kernel_set} {form}{}: {} vs {}",
-                outcomes_unless_settled(&[Some(c), s].into_iter().flatten().collect::<Vec<_>>()),
-                text(Some(c)),
-                text(s)
-            ));
+            if let (Some(mc), Some(ms)) = (reached_window(c), reached_window(s)) {
+                ratios.push(region.error(&mc) / region.error(&ms));
+                moving +=
+                    usize::from(c.outcome != Outcome::Settled || s.outcome != Outcome::Settled);
+            }
         }
     }
-    continuity_row(
+    finding(
         format!(
-            "mean density, surface drift over the window and centre-of-mass drop / exact, 2D \
-             H/dx = {resolution}, continuity vs summation"
+            "{CONTINUITY}continuity / summation rel. L2 pressure error {}, 2D H/dx = \
+             {resolution}, median over the runs of the three forms that reached the window",
+            region.description()
         ),
-        parts.join("; "),
+        median(ratios.iter().copied()),
         format!(
-            "exact: mean rho/rho0 {:.4}, drift 0, drop 1 (a continuity column starts at the \
-             hydrostatic density, so it need not move to hold its pressure: drop 0 is its \
-             equilibrium)",
-            check.column.mean_density_ratio()
+            "{} ({moving} with a run still moving); lower is better",
+            ratio_spread(&ratios, "continuity", "pairs that reached the window")
         ),
     )
 }
 
-/// The verdict on "continuity density removes the free-surface tension", by the rule in the
-/// row's item.
-fn tension_row(summation: &HydrostaticCheck, continuity: &HydrostaticCheck) -> SummaryRow {
+/// Centre-of-mass drop, mean density and surface drift at the finest 2D resolution,
+/// continuity against summation, for forms A and pressure-sum, over the runs that reached the
+/// window: one row each, the continuity runs' figure in the value.
+fn column_shape_rows(
+    check: &HydrostaticCheck,
+    continuity: &HydrostaticCheck,
+    resolution: usize,
+) -> [SummaryRow; 3] {
+    let (mut c, mut s) = (Vec::new(), Vec::new());
+    for kernel_set in KernelSetName::ALL {
+        for form in SURFACE_FORMS {
+            let Some(run) = run_at(continuity, form, kernel_set, resolution) else {
+                continue;
+            };
+            c.extend(reached_window(run));
+            s.extend(
+                counterpart(check, &run.case, DensityFormulation::Summation)
+                    .and_then(reached_window),
+            );
+        }
+    }
+    let exact = check.column.mean_density_ratio();
+    let of = |runs: &[ColumnMetrics], f: &dyn Fn(&ColumnMetrics) -> f64| -> Vec<f64> {
+        runs.iter().map(f).collect()
+    };
+    let drop = |m: &ColumnMetrics| m.compression_ratio;
+    let density = |m: &ColumnMetrics| 100.0 * (m.mean_density_ratio / exact - 1.0).abs();
+    let drift = |m: &ColumnMetrics| m.surface_drift.abs();
+    let at = format!("2D H/dx = {resolution}, forms A and pressure-sum");
+    let runs = format!("{} continuity, {} summation runs", c.len(), s.len());
+    [
+        finding(
+            format!("{CONTINUITY}centre-of-mass drop / exact, {at}, median"),
+            median(of(&c, &drop)),
+            format!(
+                "range {}, summation {}; {runs}; 0 is a continuity column's equilibrium (it needs \
+                 no motion), 1 summation's",
+                range(&of(&c, &drop)),
+                range(&of(&s, &drop))
+            ),
+        ),
+        SummaryRow::finding(
+            NAME,
+            format!("{CONTINUITY}largest abs(mean rho/rho0 / exact - 1), {at}"),
+            max_nan(of(&c, &density)),
+            "%",
+            format!(
+                "summation {:.3} %; exact mean rho/rho0 {exact:.4}; {runs}",
+                max_nan(of(&s, &density))
+            ),
+        ),
+        SummaryRow::finding(
+            NAME,
+            format!("{CONTINUITY}largest abs(surface drift) over the window, {at}"),
+            max_nan(of(&c, &drift)),
+            "H",
+            format!(
+                "summation {:.1e} H; exact 0; {runs}",
+                max_nan(of(&s, &drift))
+            ),
+        ),
+    ]
+}
+
+/// "Does continuity density remove the free-surface tension finding?" Rule, stated before the
+/// numbers: removed if (a) every run of a conservative form (all but the non-conservative
+/// control; every kernel set, muller included, dimension and resolution) keeps its surface
+/// intact and is neither unstable nor failed, and (b) the largest surface error of the
+/// settled form-A and pressure-sum runs with continuity density is below the smallest with
+/// summation density; partly removed if one of (a), (b) holds. One row for each condition,
+/// then one for the outcome (the number of conditions met).
+fn tension_rows(summation: &HydrostaticCheck, continuity: &HydrostaticCheck) -> [SummaryRow; 3] {
+    let conservative = continuity
+        .runs
+        .iter()
+        .filter(|r| r.case.form.conserves_momentum())
+        .count();
     let broken: Vec<String> = continuity
         .runs
         .iter()
@@ -1065,65 +1116,74 @@ fn tension_row(summation: &HydrostaticCheck, continuity: &HydrostaticCheck) -> S
         .filter(|r| !intact(r) || !matches!(r.outcome, Outcome::Settled | Outcome::Moving { .. }))
         .map(|r| {
             format!(
-                "{}D/{}/{}/{}: {}{}",
-                r.case.dim,
-                r.case.resolution,
-                r.case.kernel_set,
-                r.case.form,
+                "{} {}{}",
+                run_name(r),
                 r.outcome.as_str(),
                 if intact(r) { "" } else { ", surface broken" }
             )
         })
         .collect();
     let surface_errors = |check: &HydrostaticCheck| -> Vec<f64> {
-        let mut errors: Vec<f64> = check
+        check
             .runs
             .iter()
             .filter(|r| SURFACE_FORMS.contains(&r.case.form))
             .filter_map(|r| Some(settled(r)?.l2_surface))
-            .collect();
-        errors.sort_by(f64::total_cmp);
-        errors
+            .collect()
     };
     let (c, s) = (surface_errors(continuity), surface_errors(summation));
-    let range = |e: &[f64]| match (e.first(), e.last()) {
-        (Some(lo), Some(hi)) => format!("{lo:.3} to {hi:.3} ({} runs)", e.len()),
-        _ => "no settled run".into(),
+    // NaN (condition b unmet) if either formulation has no settled run.
+    let largest_over_smallest = if c.is_empty() || s.is_empty() {
+        f64::NAN
+    } else {
+        max_nan(c.iter().copied()) / min_nan(s.iter().copied())
     };
-    let intact_all = broken.is_empty();
-    let below = match (c.last(), s.first()) {
-        (Some(worst), Some(best)) => worst < best,
-        _ => false,
-    };
-    let verdict = match (intact_all, below) {
+    let (a, b) = (broken.is_empty(), largest_over_smallest < 1.0);
+    let outcome = match (a, b) {
         (true, true) => "removed",
         (false, false) => "not removed",
         _ => "partly removed",
     };
-    let measured = format!(
-        "(a) {}{}; (b) {}: surface error with continuity {} against summation {}; {verdict}",
-        if intact_all { "yes" } else { "no" },
-        if intact_all {
-            String::new()
-        } else {
-            format!(" ({})", broken.join(", "))
-        },
-        if below { "yes" } else { "no" },
-        range(&c),
-        range(&s),
-    );
-    continuity_row(
-        "does continuity density remove the free-surface tension finding? Rule, stated before \
-         the numbers: removed if (a) every run of a conservative form (all but the \
-         non-conservative control; every kernel set, muller included, dimension and \
-         resolution) keeps its surface intact and is neither unstable nor failed, and (b) \
-         the largest surface error of the settled form-A and pressure-sum runs with \
-         continuity density is below the smallest with summation density; partly removed if \
-         one of (a), (b) holds"
-            .into(),
-        measured,
-        "the summation-density finding: the muller set thrown apart, forms A and pressure-sum \
-         off by 11 % to 45 % near the surface"
-            .into(),
-    )
+    [
+        finding(
+            format!(
+                "{CONTINUITY}free-surface rule (a): conservative-form runs (every kernel set, \
+                 muller included) with the surface broken, unstable or failed"
+            ),
+            broken.len() as f64,
+            format!(
+                "of {conservative}; (a) holds at 0{}",
+                if broken.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", listed(&broken, 120))
+                }
+            ),
+        ),
+        finding(
+            format!(
+                "{CONTINUITY}free-surface rule (b): largest continuity over smallest summation \
+                 surface error, settled form-A and pressure-sum runs"
+            ),
+            largest_over_smallest,
+            format!(
+                "continuity {} ({} runs), summation {} ({} runs); (b) holds below 1",
+                range(&c),
+                c.len(),
+                range(&s),
+                s.len()
+            ),
+        ),
+        finding(
+            format!(
+                "{CONTINUITY}does continuity density remove the free-surface tension finding? \
+                 Conditions (a), (b) met"
+            ),
+            f64::from(u8::from(a) + u8::from(b)),
+            format!(
+                "**{outcome}** (both: removed, one: partly); the summation finding: muller thrown \
+                 apart, forms A and pressure-sum 11 % to 45 % off near the surface"
+            ),
+        ),
+    ]
 }

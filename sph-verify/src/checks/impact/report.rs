@@ -4,7 +4,7 @@ use super::metrics::{HISTORY_WINDOW, PEAK_WINDOW, SensorFigures, figures, moving
 use super::reference::{self, Curve};
 use super::{Change, ImpactCheck, NAME, Run, SENSORS};
 use crate::plot::{MeasuredFigure, MeasuredPanel, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Criterion, Report, ReportError, SummaryRow};
 use serde::Serialize;
 use sph_core::probes::ProbeReading;
 use std::path::PathBuf;
@@ -347,6 +347,7 @@ fn mean_rms(figures: &[&Scored]) -> Option<f64> {
     values.map(|v| v.iter().sum::<f64>() / v.len() as f64)
 }
 
+/// "P1 0.562, P3 0.349, P4 0.228" ("-" for a run that stopped).
 fn rms_list(figures: &[&Scored]) -> String {
     figures
         .iter()
@@ -371,17 +372,16 @@ fn summary_rows(check: &ImpactCheck, scored: &[Scored]) -> Vec<SummaryRow> {
     if ensemble(check).len() > 1 {
         rows.push(spread_row(check, scored, spread));
     }
-    rows.push(floor_row(check));
-    rows.push(readings_row(check, scored, spread));
+    rows.extend(floor_rows(check));
+    rows.extend(readings_rows(check, scored, spread));
     rows.extend(factor_rows(check, scored, spread));
-    rows.push(convergence_row(check, scored));
+    rows.extend(convergence_rows(check, scored));
     rows
 }
 
-fn row(item: String, measured: String, criterion: String, verdict: Verdict) -> SummaryRow {
-    SummaryRow::new(NAME, item, measured, criterion, verdict)
-}
-
+/// The goals, judged on the finest shipped run's wall-force sensors: the impact time and
+/// the P1 peak (a row per bound of its band), and per sensor the history RMS and the share
+/// of samples after the impact reading p <= 0.
 fn goal_rows(check: &ImpactCheck, scored: &[Scored]) -> Vec<SummaryRow> {
     let run = finest(check);
     let wall = of(scored, run, ProbeReading::WallForce);
@@ -396,71 +396,82 @@ fn goal_rows(check: &ImpactCheck, scored: &[Scored]) -> Vec<SummaryRow> {
     let impact = wall[0].figures.impact;
     let offset = impact.map(|t| t - experiment_impact);
     let ratio = wall[0].figures.peak / p1.peak();
-    let rms: Vec<Option<f64>> = wall.iter().map(|s| s.figures.history_rms).collect();
-    let worst_negative = wall
-        .iter()
-        .map(|s| s.figures.non_positive)
-        .fold(0.0, f64::max);
-    vec![
-        row(
-            item("impact time at P1"),
+    let peak_text = format!(
+        "{:.2} rho0 g H against the experiment's {:.2}",
+        wall[0].figures.peak,
+        p1.peak()
+    );
+    let mut rows = vec![
+        SummaryRow::judged(
+            NAME,
+            item("impact time at P1, abs(T - T_experiment)"),
+            offset.map_or(f64::NAN, f64::abs),
+            "",
+            Criterion::at_most(IMPACT_GOAL),
             match (impact, offset) {
                 (Some(t), Some(d)) => {
-                    format!("T = {t:.3}, {d:+.3} from the experiment's {experiment_impact:.3}")
+                    format!("T = {t:.3} against the experiment's {experiment_impact:.3} ({d:+.3})")
                 }
                 _ => "no impact".into(),
             },
-            format!("within {IMPACT_GOAL} in T"),
-            Verdict::from_pass(offset.is_some_and(|d| d.abs() <= IMPACT_GOAL)),
         ),
-        row(
-            item("P1 peak, 1 ms mean"),
-            format!(
-                "{:.2} rho0 g H, {ratio:.2} x the experiment's {:.2}",
-                wall[0].figures.peak,
-                p1.peak()
-            ),
-            format!("{} to {} x", PEAK_GOAL.0, PEAK_GOAL.1),
-            Verdict::from_pass((PEAK_GOAL.0..=PEAK_GOAL.1).contains(&ratio)),
+        SummaryRow::judged(
+            NAME,
+            item("P1 peak, 1 ms mean, over the experiment's: the band's lower end"),
+            ratio,
+            "",
+            Criterion::at_least(PEAK_GOAL.0),
+            peak_text.clone(),
         ),
-        row(
+        SummaryRow::judged(
+            NAME,
+            item("P1 peak, 1 ms mean, over the experiment's: the band's upper end"),
+            ratio,
+            "",
+            Criterion::at_most(PEAK_GOAL.1),
+            peak_text,
+        ),
+    ];
+    let interval = format!("T in [2.2, {:.1}]", end_t(check));
+    rows.extend(wall.iter().map(|s| {
+        SummaryRow::judged(
+            NAME,
             item(&format!(
-                "50 ms mean history against the experiment, T in [2.2, {:.1}]",
-                end_t(check)
+                "50 ms mean history against the experiment, {interval}, RMS at {}",
+                s.sensor
             )),
-            format!(
-                "RMS {} rho0 g H (against the experiment's own 50 ms mean: {})",
-                rms_list(&wall),
-                wall.iter()
-                    .map(|s| format!(
-                        "{} {:.3}",
-                        s.sensor,
-                        s.figures.history_rms_smoothed.unwrap_or(f64::NAN)
-                    ))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            format!("every sensor at most {RMS_GOAL}"),
-            Verdict::from_pass(rms.iter().all(|r| r.is_some_and(|r| r <= RMS_GOAL))),
-        ),
-        row(
-            item("samples after impact reading p <= 0"),
-            wall.iter()
-                .map(|s| format!("{} {:.1} %", s.sensor, 100.0 * s.figures.non_positive))
-                .collect::<Vec<_>>()
-                .join(", "),
-            format!("every sensor at most {:.0} %", 100.0 * NON_POSITIVE_GOAL),
-            Verdict::from_pass(worst_negative <= NON_POSITIVE_GOAL),
-        ),
-    ]
+            s.figures.history_rms.unwrap_or(f64::NAN),
+            "rho0 g H",
+            Criterion::at_most(RMS_GOAL),
+            match s.figures.history_rms_smoothed {
+                Some(r) => format!("against the experiment's own 50 ms mean: {r:.3}"),
+                None => "the run stopped early".into(),
+            },
+        )
+    }));
+    rows.extend(wall.iter().map(|s| {
+        SummaryRow::judged(
+            NAME,
+            item(&format!(
+                "samples after impact reading p <= 0 at {}",
+                s.sensor
+            )),
+            100.0 * s.figures.non_positive,
+            "%",
+            Criterion::at_most(100.0 * NON_POSITIVE_GOAL),
+            "a dry or tensile reading where the experiment's sensor is wet",
+        )
+    }));
+    rows
 }
 
-/// What the history RMS of the experiment's own curve is, sampled every 0.1 ms: the 50 ms
-/// mean flattens its impact spike, so no run can score below this against the raw curve.
-fn floor_row(check: &ImpactCheck) -> SummaryRow {
+/// What the history RMS of the experiment's own curve is, per sensor, sampled every 0.1 ms:
+/// the 50 ms mean flattens its impact spike, so no run can score below this against the raw
+/// curve.
+fn floor_rows(check: &ImpactCheck) -> Vec<SummaryRow> {
     let scale = scales(check).time;
     let end = end_t(check);
-    let floors: Vec<String> = SENSORS
+    SENSORS
         .iter()
         .map(|&(sensor, _)| {
             let curve = reference::curve(sensor);
@@ -470,15 +481,18 @@ fn floor_row(check: &ImpactCheck) -> SummaryRow {
                 .collect();
             let values: Vec<f64> = times.iter().map(|&t| curve.at(t)).collect();
             let f = figures(&times, &values, scale, &curve, true);
-            format!("{sensor} {:.3}", f.history_rms.unwrap_or(f64::NAN))
+            SummaryRow::finding(
+                NAME,
+                format!(
+                    "the history metric's floor at {sensor}: the experiment's own curve, through \
+                     the 50 ms mean, against itself (RMS)"
+                ),
+                f.history_rms.unwrap_or(f64::NAN),
+                "rho0 g H",
+                format!("a goal of {RMS_GOAL} below it cannot be met by any run"),
+            )
         })
-        .collect();
-    row(
-        "the history metric's floor: the experiment's own curve, through the 50 ms mean, against itself".into(),
-        format!("RMS {} rho0 g H", floors.join(", ")),
-        format!("a goal of {RMS_GOAL} below it cannot be met by any run"),
-        Verdict::Finding,
-    )
+        .collect()
 }
 
 /// The ensemble: the coarse shipped run and its jittered copies.
@@ -524,77 +538,109 @@ fn spread_row(check: &ImpactCheck, scored: &[Scored], spread: f64) -> SummaryRow
         format!("{low:.3} to {high:.3}")
     };
     let dx = members.first().map_or(0.0, |r| r.variant.spacing);
-    row(
+    SummaryRow::finding(
+        NAME,
         format!(
-            "ensemble spread: the shipped scene at dx = {} mm and {} copies jittered by {} dx",
+            "ensemble spread of the mean history RMS: the shipped scene at dx = {} mm and {} \
+             copies jittered by {} dx",
             dx * 1e3,
             members.len().saturating_sub(1),
             super::JITTER
         ),
+        spread,
+        "rho0 g H",
         format!(
-            "P1 impact T {}, P1 peak {} rho0 g H, mean history RMS spread {spread:.3}",
+            "the run-to-run noise, differences within it are ties; P1 impact T {}, P1 peak {} \
+             rho0 g H",
             range(&|s| s.figures.impact.unwrap_or(f64::NAN)),
             range(&|s| s.figures.peak),
         ),
-        "the run-to-run noise: differences within it are ties".into(),
-        Verdict::Finding,
     )
 }
 
-/// Ranks `entries` (label, mean RMS) and says which is closest, ties within `spread`.
-fn ranking(entries: &[(String, Option<f64>)], spread: f64) -> String {
-    let mut ranked: Vec<&(String, Option<f64>)> = entries.iter().collect();
-    ranked.sort_by(|a, b| {
-        a.1.unwrap_or(f64::INFINITY)
-            .total_cmp(&b.1.unwrap_or(f64::INFINITY))
-    });
-    let best = ranked[0].1.unwrap_or(f64::INFINITY);
-    let tied: Vec<&str> = ranked
-        .iter()
-        .filter(|e| e.1.is_some_and(|v| v - best <= spread))
-        .map(|e| e.0.as_str())
-        .collect();
-    let list = ranked
-        .iter()
-        .map(|(label, v)| match v {
-            Some(v) => format!("{label} {v:.3}"),
-            None => format!("{label} (stopped)"),
-        })
-        .collect::<Vec<_>>()
-        .join(", ");
-    let verdict = match tied.len() {
-        0 => "none completed".to_owned(),
-        1 => format!("closest: {}", tied[0]),
-        _ => format!("tie within the spread: {}", tied.join(", ")),
-    };
-    format!("{verdict} (mean history RMS: {list})")
+/// One entry of a ranking: its label, a detail for its note, and its mean history RMS
+/// (`None` for a run that stopped).
+struct Entry {
+    label: String,
+    detail: String,
+    rms: Option<f64>,
 }
 
-fn readings_row(check: &ImpactCheck, scored: &[Scored], spread: f64) -> SummaryRow {
+/// One finding per entry, its mean history RMS, in the entries' order, each noting where it
+/// ranks: the closest (lowest), tied with it (within `spread`, the ensemble's), or how far
+/// above it.
+fn ranked_rows(entries: &[Entry], spread: f64, item: impl Fn(&str) -> String) -> Vec<SummaryRow> {
+    let best = entries
+        .iter()
+        .filter_map(|e| e.rms.map(|v| (v, e.label.as_str())))
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let tied = entries
+        .iter()
+        .filter(|e| best.is_some_and(|b| e.rms.is_some_and(|v| v - b.0 <= spread)))
+        .count();
+    entries
+        .iter()
+        .map(|e| {
+            let rank = match (e.rms, best) {
+                (None, _) | (_, None) => "stopped".to_owned(),
+                (Some(v), Some((b, label))) if v - b <= spread => {
+                    if tied == 1 {
+                        "the closest".to_owned()
+                    } else if v == b && e.label == label {
+                        format!("the closest, {tied} tied within the spread {spread:.3}")
+                    } else {
+                        format!("tied with the closest, {label}, within the spread {spread:.3}")
+                    }
+                }
+                (Some(v), Some((b, label))) => format!("{:.3} above the closest, {label}", v - b),
+            };
+            SummaryRow::finding(
+                NAME,
+                item(&e.label),
+                e.rms.unwrap_or(f64::NAN),
+                "rho0 g H",
+                if e.detail.is_empty() {
+                    rank
+                } else {
+                    format!("{rank}; {}", e.detail)
+                },
+            )
+        })
+        .collect()
+}
+
+/// A run's P1 peak over the experiment's, for a note.
+fn peak_detail(scored: &[Scored], run: &Run, reading: ProbeReading) -> String {
+    let f = of(scored, run, reading);
+    format!(
+        "P1 peak {:.2} x",
+        f[0].figures.peak / reference::curve("P1").peak()
+    )
+}
+
+/// The three wall readings of the finest shipped run, ranked by their mean history RMS.
+fn readings_rows(check: &ImpactCheck, scored: &[Scored], spread: f64) -> Vec<SummaryRow> {
     let run = finest(check);
-    let entries: Vec<(String, Option<f64>)> = ProbeReading::ALL
+    let entries: Vec<Entry> = ProbeReading::ALL
         .iter()
-        .map(|&reading| {
-            let f = of(scored, run, reading);
-            let peak = f[0].figures.peak / reference::curve("P1").peak();
-            (format!("{reading} (P1 peak {peak:.2} x)"), mean_rms(&f))
+        .map(|&reading| Entry {
+            label: reading.to_string(),
+            detail: peak_detail(scored, run, reading),
+            rms: mean_rms(&of(scored, run, reading)),
         })
         .collect();
-    row(
+    ranked_rows(&entries, spread, |label| {
         format!(
-            "wall reading: wall force, Shepard on the face, corrected h inside (shipped scene, dx = {} mm)",
+            "wall reading {label} (shipped scene, dx = {} mm): mean history RMS over P1, P3, P4",
             run.variant.spacing * 1e3
-        ),
-        ranking(&entries, spread),
-        "lowest mean history RMS over P1, P3, P4; a difference within the ensemble spread is a tie"
-            .into(),
-        Verdict::Finding,
-    )
+        )
+    })
 }
 
-/// One row per factor and spacing (the default size varies every factor at the ensemble's
-/// spacing; `--full` at 5 mm too): each variant against the shipped scene at its spacing.
-/// The ensemble's spread, measured at its own spacing, is the tie rule at every spacing.
+/// Per factor and spacing (the default size varies every factor at the ensemble's spacing;
+/// `--full` at 5 mm too), a row per variant and the shipped scene at its spacing, ranked
+/// by their mean history RMS. The ensemble's spread, measured at its own spacing, is the tie
+/// rule at every spacing.
 fn factor_rows(check: &ImpactCheck, scored: &[Scored], spread: f64) -> Vec<SummaryRow> {
     let mut groups: Vec<(f64, &'static str)> = Vec::new();
     for run in &check.runs {
@@ -605,76 +651,85 @@ fn factor_rows(check: &ImpactCheck, scored: &[Scored], spread: f64) -> Vec<Summa
     }
     groups
         .into_iter()
-        .map(|(spacing, factor)| {
+        .flat_map(|(spacing, factor)| {
             let base = check
                 .runs
                 .iter()
                 .find(|r| r.variant.change == Change::Shipped && r.variant.spacing == spacing);
             let mut entries = Vec::new();
-            let members = check.runs.iter().filter(|r| {
-                r.variant.change.factor() == factor && r.variant.spacing == spacing
-            });
+            let members = check
+                .runs
+                .iter()
+                .filter(|r| r.variant.change.factor() == factor && r.variant.spacing == spacing);
             let mut shipped_label = String::new();
             for run in members {
                 shipped_label = run.variant.change.shipped_label(&check.scene);
-                entries.push((entry_label(check, scored, run), mean_rms(&of(scored, run, ProbeReading::WallForce))));
+                entries.push(Entry {
+                    label: run.variant.change.label(),
+                    detail: entry_detail(check, scored, run),
+                    rms: mean_rms(&of(scored, run, ProbeReading::WallForce)),
+                });
             }
             if let Some(base) = base {
-                entries.push((
-                    format!("{shipped_label} [shipped]"),
-                    mean_rms(&of(scored, base, ProbeReading::WallForce)),
-                ));
+                entries.push(Entry {
+                    label: format!("{shipped_label} [shipped]"),
+                    detail: peak_detail(scored, base, ProbeReading::WallForce),
+                    rms: mean_rms(&of(scored, base, ProbeReading::WallForce)),
+                });
             }
-            row(
-                format!("{factor} (dx = {} mm, wall force, one factor varied)", spacing * 1e3),
-                ranking(&entries, spread),
-                "lowest mean history RMS over P1, P3, P4; a difference within the ensemble spread is a tie".into(),
-                Verdict::Finding,
-            )
+            ranked_rows(&entries, spread, |label| {
+                format!(
+                    "{factor} (dx = {} mm, wall force, one factor varied): {label}, mean history \
+                     RMS over P1, P3, P4",
+                    spacing * 1e3
+                )
+            })
         })
         .collect()
 }
 
-/// A variant's label with its P1 peak ratio, and its step and stop for an implicit solver.
-fn entry_label(check: &ImpactCheck, scored: &[Scored], run: &Run) -> String {
+/// A variant's P1 peak ratio, and its step at the peak for an implicit solver and where it
+/// stopped if it did.
+fn entry_detail(check: &ImpactCheck, scored: &[Scored], run: &Run) -> String {
     let f = of(scored, run, ProbeReading::WallForce);
-    let peak = f[0].figures.peak / reference::curve("P1").peak();
-    let mut label = format!("{} (P1 peak {peak:.2} x", run.variant.change.label());
+    let mut detail = peak_detail(scored, run, ProbeReading::WallForce);
     if let Change::Solver(..) = run.variant.change {
         let row = run_row(check, f[0]);
-        label += &format!(", dt at the peak {:.2e} s", row.dt_at_peak);
+        detail += &format!(", dt at the peak {:.2e} s", row.dt_at_peak);
     }
     if run.failure.is_some() {
         let reached = run.times.last().copied().unwrap_or(0.0) * scales(check).time;
-        label += &format!(", stopped at T = {reached:.2}");
+        detail += &format!(", stopped at T = {reached:.2}");
     }
-    label + ")"
+    detail
 }
 
-fn convergence_row(check: &ImpactCheck, scored: &[Scored]) -> SummaryRow {
+/// The shipped scene at each spacing, coarsest first: its mean history RMS, with the impact
+/// time, the P1 peak and the sensors' RMS.
+fn convergence_rows(check: &ImpactCheck, scored: &[Scored]) -> Vec<SummaryRow> {
     let mut runs: Vec<&Run> = shipped_runs(check).collect();
     runs.sort_by(|a, b| b.variant.spacing.total_cmp(&a.variant.spacing));
-    let p1 = reference::curve("P1");
-    let measured = runs
-        .iter()
+    runs.iter()
         .map(|run| {
             let f = of(scored, run, ProbeReading::WallForce);
-            format!(
-                "dx = {} mm: impact T {}, P1 peak {:.2} x, RMS {}",
-                run.variant.spacing * 1e3,
-                f[0].figures
-                    .impact
-                    .map_or("-".into(), |t| format!("{t:.3}")),
-                f[0].figures.peak / p1.peak(),
-                rms_list(&f)
+            SummaryRow::finding(
+                NAME,
+                format!(
+                    "shipped scene with dx (wall force), dx = {} mm: mean history RMS over P1, \
+                     P3, P4",
+                    run.variant.spacing * 1e3
+                ),
+                mean_rms(&f).unwrap_or(f64::NAN),
+                "rho0 g H",
+                format!(
+                    "impact T {}, {}; RMS {}; convergence toward the experiment as dx falls",
+                    f[0].figures
+                        .impact
+                        .map_or("-".into(), |t| format!("{t:.3}")),
+                    peak_detail(scored, run, ProbeReading::WallForce),
+                    rms_list(&f)
+                ),
             )
         })
-        .collect::<Vec<_>>()
-        .join("; ");
-    row(
-        "shipped scene with dx (wall force)".into(),
-        measured,
-        "convergence toward the experiment as dx falls".into(),
-        Verdict::Finding,
-    )
+        .collect()
 }

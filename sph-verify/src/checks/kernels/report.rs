@@ -4,7 +4,7 @@ use super::{
     ContinuousFigures, DERIVATIVE_TOLERANCE, INTEGRAL_TOLERANCE, KernelCheck, LatticeFigures, NAME,
 };
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, format_figure, max_nan};
 use serde::Serialize;
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::{Kernel, KernelName, KernelVisitor, Vector};
@@ -12,6 +12,9 @@ use std::path::PathBuf;
 
 /// The h/dx at which the summary quotes the lattice figures.
 const QUOTED_H_OVER_DX: f64 = 2.0;
+
+/// A figure of one lattice measurement.
+type LatticeValue = fn(&LatticeFigures) -> f64;
 
 /// One row of `kernels.csv`.
 #[derive(Debug, Serialize)]
@@ -123,39 +126,57 @@ fn lattice_rows(l: &LatticeFigures) -> [KernelRow; 2] {
     ]
 }
 
+/// The summary rows: the three judged figures of (a) and (b), each the worst over the
+/// kernels and dimensions it covers (NaN if any is NaN, or none is covered, so that neither
+/// passes); the mismatch of every declared substitute Laplacian; and, per kernel, the lattice
+/// sum and the gradient moment at h = 2 dx (2D as the value, 3D in the note).
 fn summary_rows(check: &KernelCheck) -> Vec<SummaryRow> {
-    let max = |f: &dyn Fn(&ContinuousFigures) -> f64, exact_only: bool| {
-        check
+    let worst = |error: fn(&ContinuousFigures) -> f64, exact_only: bool| {
+        let of: Vec<&ContinuousFigures> = check
             .continuous
             .iter()
             .filter(|c| !exact_only || c.laplacian_declared_exact)
-            .map(f)
-            .fold(0.0_f64, f64::max)
+            .collect();
+        let max = max_nan(of.iter().map(|c| error(c)));
+        let at = of
+            .iter()
+            .max_by(|a, b| error(a).total_cmp(&error(b)))
+            .map_or_else(String::new, |c| format!("{} {}D", c.kernel, c.dim));
+        (max, at, of.len())
     };
-    let integral = max(&|c| (c.integral - 1.0).abs(), false);
-    let dw_dr = max(&|c| c.dw_dr_error, false);
-    let laplacian = max(&|c| c.laplacian_error, true);
-    let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(NAME, item, measured, criterion, verdict)
-    };
+    let (integral, integral_at, _) = worst(|c| (c.integral - 1.0).abs(), false);
+    let (dw_dr, dw_dr_at, _) = worst(|c| c.dw_dr_error, false);
+    let (laplacian, laplacian_at, exact) = worst(|c| c.laplacian_error, true);
     let mut rows = vec![
-        row(
-            "integral of W over its support (5 kernels, 2D and 3D)".into(),
-            format!("max abs(I - 1) = {integral:.1e}"),
-            format!("< {INTEGRAL_TOLERANCE:.0e}"),
-            Verdict::from_pass(integral < INTEGRAL_TOLERANCE),
+        SummaryRow::judged(
+            NAME,
+            "integral of W over its support, I: max abs(I - 1) (5 kernels, 2D and 3D)",
+            integral,
+            "",
+            Criterion::below(INTEGRAL_TOLERANCE),
+            format!(
+                "worst: {integral_at}; Gauss-Legendre, 16 panels of 8 points, exact for these \
+                 piecewise polynomials: round-off only"
+            ),
         ),
-        row(
-            "dW/dr against finite differences of W".into(),
-            format!("max scaled error {dw_dr:.1e}"),
-            format!("< {DERIVATIVE_TOLERANCE:.0e}"),
-            Verdict::from_pass(dw_dr < DERIVATIVE_TOLERANCE),
+        SummaryRow::judged(
+            NAME,
+            "max scaled error of dW/dr against finite differences of W (5 kernels, 2D and 3D)",
+            dw_dr,
+            "",
+            Criterion::below(DERIVATIVE_TOLERANCE),
+            format!("worst: {dw_dr_at}; 4th-order differences, d = 1e-4 h"),
         ),
-        row(
-            "Laplacian against finite differences, where declared exact".into(),
-            format!("max scaled error {laplacian:.1e}"),
-            format!("< {DERIVATIVE_TOLERANCE:.0e}"),
-            Verdict::from_pass(laplacian < DERIVATIVE_TOLERANCE),
+        SummaryRow::judged(
+            NAME,
+            format!(
+                "max scaled error of the Laplacian against finite differences of W ({exact} \
+                 kernel-dimension pairs that declare it exact)"
+            ),
+            laplacian,
+            "",
+            Criterion::below(DERIVATIVE_TOLERANCE),
+            format!("worst: {laplacian_at}; W'' + (D-1)/r W', both differenced from W"),
         ),
     ];
     for c in check
@@ -163,27 +184,44 @@ fn summary_rows(check: &KernelCheck) -> Vec<SummaryRow> {
         .iter()
         .filter(|c| !c.laplacian_declared_exact)
     {
-        rows.push(row(
+        rows.push(SummaryRow::finding(
+            NAME,
             format!(
-                "{} {}D Laplacian is a substitute, not the Laplacian of W",
+                "scaled mismatch of the {} {}D Laplacian against finite differences of W",
                 c.kernel, c.dim
             ),
-            format!("scaled mismatch {:.2}", c.laplacian_error),
-            "reported (a substitute must be stated)".into(),
-            Verdict::Finding,
+            c.laplacian_error,
+            "",
+            "a declared substitute, not the Laplacian of W: stated, and not held to the \
+             tolerance",
         ));
     }
+    let quantities: [(&str, LatticeValue); 2] = [
+        ("lattice sum (sum_j V W_ij)", |l| l.lattice_sum),
+        (
+            "gradient moment (sum_j V (x_j - x_i) gradW_ij, diagonal)",
+            |l| l.gradient_moment,
+        ),
+    ];
     for kernel in KernelName::ALL {
         let at = |dim| check.lattice_at(kernel, dim, QUOTED_H_OVER_DX);
-        if let (Some(two), Some(three)) = (at(2), at(3)) {
-            rows.push(row(
-                format!("{kernel} on a lattice at h = 2 dx: sum V W, gradient moment (2D; 3D)"),
-                format!(
-                    "{:.4}, {:.4}; {:.4}, {:.4}",
-                    two.lattice_sum, two.gradient_moment, three.lattice_sum, three.gradient_moment
-                ),
-                "ideal 1, 1".into(),
-                Verdict::Finding,
+        let (Some(two), Some(three)) = (at(2), at(3)) else {
+            continue;
+        };
+        for (quantity, value) in quantities {
+            rows.push(SummaryRow::finding(
+                NAME,
+                format!("{kernel}: {quantity} on an ideal lattice at h = 2 dx, 2D"),
+                value(two),
+                "",
+                if value(two).is_infinite() {
+                    format!(
+                        "3D: {}; ideal 1 (infinite: W(0) is)",
+                        format_figure(value(three))
+                    )
+                } else {
+                    format!("3D: {}; ideal 1", format_figure(value(three)))
+                },
             ));
         }
     }

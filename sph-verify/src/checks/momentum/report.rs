@@ -3,7 +3,7 @@
 use super::{
     CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumFigures, NAME,
 };
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::PressureForm;
 use sph_kernels::KernelSetName;
@@ -47,15 +47,16 @@ pub fn write_momentum_report(
     ])
 }
 
+/// The summary rows: per conservative force, the largest relative force sum and torque sum
+/// over every kernel set and dimension, judged against [`CONSERVATION_TOLERANCE`] (Müller's
+/// torque, which need not vanish, is a finding when measured); then the control's smallest
+/// force sum, which must exceed [`CONTROL_THRESHOLD`].
 fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
-    let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(NAME, item, measured, criterion, verdict)
-    };
     // NaN-propagating (and NaN over no figures), so that neither a NaN nor a missing
     // figure passes.
     let max =
         |force, form, value: fn(&MomentumFigures) -> f64| max_nan(check.of(force, form).map(value));
-    let criterion = format!("< {CONSERVATION_TOLERANCE:.0e}");
+    let criterion = Criterion::below(CONSERVATION_TOLERANCE);
     let mut rows = Vec::new();
     let conserving = PressureForm::ALL
         .into_iter()
@@ -71,37 +72,51 @@ fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
         ]);
     for (force, form, name) in conserving {
         let f = max(force, form, |m| m.rel_force_sum);
-        rows.push(row(
-            format!("{name}: max rel. force sum (4 kernel sets, 2D and 3D)"),
-            format!("{f:.1e}"),
-            criterion.clone(),
-            Verdict::from_pass(f < CONSERVATION_TOLERANCE),
+        rows.push(SummaryRow::judged(
+            NAME,
+            format!(
+                "max rel. force sum abs(sum m a) / sum abs(m a), {name} (4 kernel sets, 2D and 3D)"
+            ),
+            f,
+            "",
+            criterion,
+            format!(
+                "worst: {}; equal and opposite pair forces leave round-off, ~N eps",
+                worst(check, force, form, |m| m.rel_force_sum)
+            ),
         ));
         let t = max(force, form, |m| m.rel_torque_sum);
+        let item = format!(
+            "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), {name} (4 kernel sets, 2D and \
+             3D)"
+        );
+        let at = worst(check, force, form, |m| m.rel_torque_sum);
         // Müller's pair force is along v_j - v_i, not r_ij: it need not conserve angular
         // momentum, so a torque above round-off is reported as a finding, not a failure (a
         // NaN torque is still a failure: it measures nothing).
-        let (t_criterion, verdict) = if force == ForceKind::MullerViscosity && !t.is_nan() {
-            if t < CONSERVATION_TOLERANCE {
-                (criterion.clone(), Verdict::Pass)
-            } else {
-                (
-                    "none: pair force along v_ij, not r_ij (angular momentum not conserved)".into(),
-                    Verdict::Finding,
+        rows.push(
+            if force == ForceKind::MullerViscosity && !t.is_nan() && !criterion.holds(t) {
+                SummaryRow::finding(
+                    NAME,
+                    item,
+                    t,
+                    "",
+                    format!(
+                        "worst: {at}; pair force along v_ij, not r_ij: angular momentum is not \
+                         conserved"
+                    ),
                 )
-            }
-        } else {
-            (
-                criterion.clone(),
-                Verdict::from_pass(t < CONSERVATION_TOLERANCE),
-            )
-        };
-        rows.push(row(
-            format!("{name}: max rel. torque sum (4 kernel sets, 2D and 3D)"),
-            format!("{t:.1e}"),
-            t_criterion,
-            verdict,
-        ));
+            } else {
+                SummaryRow::judged(
+                    NAME,
+                    item,
+                    t,
+                    "",
+                    criterion,
+                    format!("worst: {at}; pair torques that cancel leave round-off, ~N eps"),
+                )
+            },
+        );
     }
     let control = PressureForm::NonConservative;
     let min = min_nan(
@@ -109,11 +124,37 @@ fn summary_rows(check: &MomentumCheck) -> Vec<SummaryRow> {
             .of(ForceKind::Pressure, Some(control))
             .map(|m| m.rel_force_sum),
     );
-    rows.push(row(
-        format!("pressure, {control} (control): min rel. force sum"),
-        format!("{min:.1e}"),
-        format!("> {CONTROL_THRESHOLD:.0e} (the control must fail)"),
-        Verdict::from_pass(min > CONTROL_THRESHOLD),
+    let weakest = check
+        .of(ForceKind::Pressure, Some(control))
+        .min_by(|a, b| a.rel_force_sum.total_cmp(&b.rel_force_sum))
+        .map_or_else(|| "none measured".to_owned(), describe);
+    rows.push(SummaryRow::judged(
+        NAME,
+        format!("min rel. force sum abs(sum m a) / sum abs(m a), pressure, {control} (control, 4 kernel \
+             sets, 2D and 3D)"),
+        min,
+        "",
+        Criterion::above(CONTROL_THRESHOLD),
+        format!("the control must fail: p_j/(rho_i rho_j) is not symmetric; weakest: {weakest}"),
     ));
     rows
+}
+
+/// The case of `force` and `form` with the largest `value` (a NaN counts as the largest),
+/// e.g. "3D cubic".
+fn worst(
+    check: &MomentumCheck,
+    force: ForceKind,
+    form: Option<PressureForm>,
+    value: fn(&MomentumFigures) -> f64,
+) -> String {
+    check
+        .of(force, form)
+        .max_by(|a, b| value(a).total_cmp(&value(b)))
+        .map_or_else(|| "none measured".to_owned(), describe)
+}
+
+/// "3D cubic": a measurement's dimension and kernel set.
+fn describe(f: &MomentumFigures) -> String {
+    format!("{}D {}", f.dim, f.kernel_set)
 }

@@ -15,7 +15,7 @@ use super::dam_break::SolverRun;
 use super::{NAME, SolversCheck};
 use crate::checks::dynamics::dam_break::experiment::{Comparison, compare};
 use crate::plot::{LogLogFigure, LogLogPanel, MeasuredFigure, MeasuredPanel, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, max_nan};
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -341,18 +341,32 @@ fn column_figure(check: &SolversCheck) -> crate::plot::Figure {
 fn summary_rows(check: &SolversCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for dim in dims(check) {
-        rows.push(cost_row(check, dim));
-        rows.push(low_sound_speed_row(check, dim));
-        rows.push(tolerance_row(check, dim));
-        rows.push(pairing_row(check, dim));
+        rows.extend(check.dam_breaks_in(dim).map(|r| cost_row(check, r)));
+        rows.extend(
+            check
+                .dam_breaks_in(dim)
+                .filter(|r| r.contender.form == sph_core::PressureForm::DensityWeighted)
+                .map(|r| compression_row(check, r)),
+        );
+        rows.extend(tolerance_rows(check, dim));
+        rows.extend(
+            check
+                .dam_breaks_in(dim)
+                .filter(|r| r.contender.solver.is_implicit())
+                .map(|r| pairing_row(check, r)),
+        );
     }
     for s in &check.config.columns {
-        rows.push(column_summary_row(check, s.dim, s.resolution));
+        rows.extend(
+            check
+                .columns_in(s.dim)
+                .map(|c| column_summary_row(c, s.dim, s.resolution)),
+        );
     }
     rows
 }
 
-/// "2D dam break (a/dx = 40, 3,200 fluid)".
+/// "2D dam break (a/dx = 40, 3200 fluid particles, to t = 0.6 s)".
 fn dam_break_title(check: &SolversCheck, dim: usize) -> String {
     let run = check.dam_breaks_in(dim).next();
     format!(
@@ -363,171 +377,208 @@ fn dam_break_title(check: &SolversCheck, dim: usize) -> String {
     )
 }
 
-/// "4.11 s/s, 636 steps" or how it failed.
-fn run_text(r: &SolverRun) -> String {
-    let outcome = match (&r.run.failure, r.run.left_tank()) {
-        (Some(_), _) => format!("stopped at t = {:.3} s (blow-up)", r.time),
-        (None, true) => "fluid left the tank".into(),
+/// "; fluid left the tank", "; stopped at t = 0.312 s (blow-up)" or "" for a sound run.
+fn outcome_text(r: &SolverRun) -> String {
+    match (&r.run.failure, r.run.left_tank()) {
+        (Some(_), _) => format!("; stopped at t = {:.3} s (blow-up)", r.time),
+        (None, true) => "; fluid left the tank".into(),
         (None, false) => String::new(),
-    };
-    let cost = format!(
-        "{:.2} s per simulated s, {} steps",
-        r.seconds_per_simulated_second(),
-        r.run.steps
-    );
-    if outcome.is_empty() {
-        cost
-    } else {
-        format!("{cost}, {outcome}")
     }
 }
 
-fn cost_row(check: &SolversCheck, dim: usize) -> SummaryRow {
-    let measured: Vec<String> = check
+/// One contender's wall time per simulated second (a finding: the machine's), with its
+/// steps and how many times sooner than the baseline it finishes.
+fn cost_row(check: &SolversCheck, r: &SolverRun) -> SummaryRow {
+    let dim = r.run.case.dim;
+    let baseline = check
         .dam_breaks_in(dim)
-        .map(|r| {
-            format!(
-                "{}: {} ({:.2}x)",
-                r.contender.label(r.sound_speed),
-                run_text(r),
-                speedup(check, r)
-            )
-        })
-        .collect();
-    SummaryRow::new(
+        .find(|b| b.contender.is_baseline())
+        .map_or("the baseline".into(), |b| b.contender.label(b.sound_speed));
+    let against = if r.contender.is_baseline() {
+        "the baseline".to_owned()
+    } else {
+        format!("speed-up over {baseline}: {:.2}x", speedup(check, r))
+    };
+    let issue = if r.contender.solver == sph_core::PressureSolver::Dfsph
+        && r.contender.form == sph_core::PressureForm::DensityWeighted
+        && r.contender.walls == sph_core::WallTreatment::Adami
+    {
+        "; issue 14: SPlisHSPlasH's DFSPH 3.6-4x sooner than WCSPH c = 40 m/s in 2D"
+    } else {
+        ""
+    };
+    SummaryRow::finding(
         NAME,
-        format!("{}: wall time per simulated second, {} threads (times faster than WCSPH at the scene's c)", dam_break_title(check, dim), check.threads),
-        measured.join("; "),
-        "issue 14: SPlisHSPlasH's DFSPH finished this 2D scene 3.6-4x sooner than our WCSPH at c = 40 m/s".into(),
-        Verdict::Finding,
+        format!(
+            "{}: wall time per simulated second, {}, {} threads",
+            dam_break_title(check, dim),
+            r.contender.label(r.sound_speed),
+            check.threads
+        ),
+        r.seconds_per_simulated_second(),
+        "s",
+        format!("{} steps, {against}{}{issue}", r.run.steps, outcome_text(r)),
     )
 }
 
-fn compression_text(r: &SolverRun) -> String {
-    format!(
-        "mean compression {:.2e} (largest particle {:.2e})",
+/// One contender's mean compression of the summed densities: what a low sound speed costs.
+fn compression_row(check: &SolversCheck, r: &SolverRun) -> SummaryRow {
+    SummaryRow::finding(
+        NAME,
+        format!(
+            "{}: mean compression max(0, rho/rho0 - 1), {}",
+            dam_break_title(check, r.run.case.dim),
+            r.contender.label(r.sound_speed)
+        ),
         r.tally.per_step(r.tally.compression),
-        r.tally.max_compression
+        "",
+        format!(
+            "largest particle {:.2e}{}; {}",
+            r.tally.max_compression,
+            outcome_text(r),
+            if r.contender.solver.is_implicit() {
+                "the implicit solvers should hold 1e-3"
+            } else {
+                "the notes: a low c makes the water compressible and too dense"
+            }
+        ),
     )
 }
 
-fn low_sound_speed_row(check: &SolversCheck, dim: usize) -> SummaryRow {
-    let measured: Vec<String> = check
-        .dam_breaks_in(dim)
-        .filter(|r| r.contender.form == sph_core::PressureForm::DensityWeighted)
-        .map(|r| {
-            format!(
-                "{}: {}, {:.2} s per simulated s",
-                r.contender.label(r.sound_speed),
-                compression_text(r),
-                r.seconds_per_simulated_second()
-            )
-        })
-        .collect();
-    SummaryRow::new(
-        NAME,
-        format!("{}: what a low sound speed costs, against an implicit solver", dam_break_title(check, dim)),
-        measured.join("; "),
-        "the notes: a low c makes the water compressible and too dense; the implicit solvers hold 1e-3".into(),
-        Verdict::Finding,
-    )
-}
-
-/// Pass if every implicit run completed with its fluid in the tank and its solves' mean
-/// predicted compression within the tolerance, with no more than 1 % of its steps
-/// unconverged (the runs report those steps rather than stop: a step at the iteration cap
-/// is a cost of the settings, counted, not hidden).
-fn tolerance_row(check: &SolversCheck, dim: usize) -> SummaryRow {
+/// The implicit solves hold their tolerance: every implicit run completes with its fluid in
+/// the tank, its solves' mean predicted compression within the tolerance, with no more than
+/// 1 % of its steps unconverged (the runs report those steps rather than stop: a step at
+/// the iteration cap is a cost of the settings, counted, not hidden). One judged row per
+/// condition, each over every implicit run (NaN, failing, if there is none).
+fn tolerance_rows(check: &SolversCheck, dim: usize) -> [SummaryRow; 3] {
     let tolerance = sph_core::PressureSolve::default().density_tolerance;
     let implicit: Vec<&SolverRun> = check
         .dam_breaks_in(dim)
         .filter(|r| r.contender.solver.is_implicit())
         .collect();
-    let ok = implicit.iter().all(|r| {
-        let t = &r.tally;
-        r.is_sound()
-            && t.per_step(t.solve_error) <= tolerance
-            && (t.unconverged as f64) <= 0.01 * t.steps as f64
-    });
-    let measured: Vec<String> = implicit
+    let title = format!(
+        "{}: the implicit solves hold their tolerance",
+        dam_break_title(check, dim)
+    );
+    // The largest of `f` over the implicit runs (NaN if one is NaN or there is none) and the
+    // run that has it.
+    let worst = |f: &dyn Fn(&SolverRun) -> f64| {
+        let value = max_nan(implicit.iter().map(|r| f(r)));
+        (value, implicit.iter().find(|r| f(r) == value))
+    };
+    let label =
+        |r: Option<&&SolverRun>| r.map_or("none".into(), |r| r.contender.label(r.sound_speed));
+    let unsound = implicit.iter().filter(|r| !r.is_sound()).count();
+    let (left, left_by) = worst(&|r| r.tally.per_step(r.tally.solve_error));
+    let (unconverged, unconverged_by) =
+        worst(&|r| 100.0 * r.tally.unconverged as f64 / r.tally.steps as f64);
+    let unconverged_text = match unconverged_by {
+        Some(r) if r.tally.unconverged > 0 => format!(
+            "worst: {}, {} of {} steps",
+            label(Some(r)),
+            r.tally.unconverged,
+            r.tally.steps
+        ),
+        Some(_) => "no step missed it".to_owned(),
+        None => "no implicit run".to_owned(),
+    };
+    let iterations = implicit
         .iter()
-        .map(|r| {
-            let t = &r.tally;
+        .map(|r| r.tally.per_step(r.tally.iterations as f64));
+    let (fewest, most) = iterations.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    [
+        SummaryRow::judged(
+            NAME,
             format!(
-                "{}: {:.2} iterations per step (max {}), divergence {:.2}; solves left {:.2e} (max {:.2e}); {} of {} steps unconverged; {}",
-                r.contender.label(r.sound_speed),
-                t.per_step(t.iterations as f64),
-                t.max_iterations,
-                t.per_step(t.divergence_iterations as f64),
-                t.per_step(t.solve_error),
-                t.max_solve_error,
-                t.unconverged,
-                t.steps,
-                compression_text(r)
-            )
-        })
-        .collect();
-    SummaryRow::new(
+                "{title}: implicit runs that stopped or lost fluid (of {})",
+                implicit.len()
+            ),
+            if implicit.is_empty() {
+                f64::NAN
+            } else {
+                unsound as f64
+            },
+            "",
+            Criterion::at_most(0.0),
+            "every implicit run reaches the end time with its fluid in the tank",
+        ),
+        SummaryRow::judged(
+            NAME,
+            format!("{title}: largest mean predicted compression left by the solves"),
+            left,
+            "",
+            Criterion::at_most(tolerance),
+            format!(
+                "worst: {}; {fewest:.2} to {most:.2} density iterations per step over the \
+                 implicit runs",
+                label(left_by)
+            ),
+        ),
+        SummaryRow::judged(
+            NAME,
+            format!("{title}: largest share of steps whose solves missed the tolerance"),
+            unconverged,
+            "%",
+            Criterion::at_most(1.0),
+            format!(
+                "{unconverged_text}; such a step is reported, not stopped: a cost of the settings"
+            ),
+        ),
+    ]
+}
+
+/// An implicit contender's front against Martin & Moyce's (RMS in Z): the pairing's
+/// difference, form A against pressure-sum, with its iterations and compression.
+fn pairing_row(check: &SolversCheck, r: &SolverRun) -> SummaryRow {
+    let front = front_comparison(check, r);
+    SummaryRow::finding(
         NAME,
         format!(
-            "{}: the implicit solves hold their tolerance",
-            dam_break_title(check, dim)
+            "{}: the implicit solvers' pairing, form A against pressure-sum: front RMS against \
+             Martin & Moyce (Z < 4), {}",
+            dam_break_title(check, r.run.case.dim),
+            r.contender.label(r.sound_speed)
         ),
-        measured.join("; "),
+        front.map_or(f64::NAN, |c| c.rms),
+        "",
         format!(
-            "every implicit run completes, solves' mean predicted compression <= {tolerance:e}, at most 1 % of steps unconverged"
+            "{}{:.2} iterations per step, mean compression {:.2e}",
+            if front.is_none() {
+                "no front fit; "
+            } else {
+                ""
+            },
+            r.tally.per_step(r.tally.iterations as f64),
+            r.tally.per_step(r.tally.compression),
         ),
-        Verdict::from_pass(ok && !implicit.is_empty()),
     )
 }
 
-fn pairing_row(check: &SolversCheck, dim: usize) -> SummaryRow {
-    let measured: Vec<String> = check
-        .dam_breaks_in(dim)
-        .filter(|r| r.contender.solver.is_implicit())
-        .map(|r| {
-            let front = front_comparison(check, r)
-                .map_or("no front fit".into(), |c| format!("front RMS {:.3}", c.rms));
-            format!(
-                "{}: {:.2} iterations per step, {}, {front}",
-                r.contender.label(r.sound_speed),
-                r.tally.per_step(r.tally.iterations as f64),
-                compression_text(r)
-            )
-        })
-        .collect();
-    SummaryRow::new(
+/// A contender's settled column: its interior pressure error against incompressible water,
+/// with the other regions' and the compression (centre-of-mass drop).
+fn column_summary_row(c: &ColumnResult, dim: usize, resolution: usize) -> SummaryRow {
+    let label = c.contender.label(c.sound_speed);
+    let outcome = c.run.outcome.as_str();
+    let text = match c.run.metrics {
+        Some(m) => format!(
+            "{outcome}; wall {:.3}, surface {:.3}; centre-of-mass drop {:.2e} H (the exact \
+             column of sound speed c: g H / (3 c^2))",
+            m.l2_wall,
+            m.l2_surface,
+            c.centre_drop().unwrap_or(f64::NAN)
+        ),
+        None => outcome.to_owned(),
+    };
+    SummaryRow::finding(
         NAME,
-        format!("{}: the implicit solvers' pairing, form A against pressure-sum", dam_break_title(check, dim)),
-        measured.join("; "),
-        "issue 14: offer the pressure-sum pairing if well defined and measure the difference (front: Martin & Moyce Table 2, Z < 4)".into(),
-        Verdict::Finding,
-    )
-}
-
-fn column_summary_row(check: &SolversCheck, dim: usize, resolution: usize) -> SummaryRow {
-    let measured: Vec<String> = check
-        .columns_in(dim)
-        .map(|c| {
-            let label = c.contender.label(c.sound_speed);
-            match c.run.metrics {
-                Some(m) => format!(
-                    "{label}: {}, pressure error interior {:.3} / wall {:.3} / surface {:.3}, centre-of-mass drop {:.2e} H",
-                    c.run.outcome.as_str(),
-                    m.l2_interior,
-                    m.l2_wall,
-                    m.l2_surface,
-                    c.centre_drop().unwrap_or(f64::NAN)
-                ),
-                None => format!("{label}: {}", c.run.outcome.as_str()),
-            }
-        })
-        .collect();
-    SummaryRow::new(
-        NAME,
-        format!("{dim}D hydrostatic column, H/dx = {resolution}, muller set, linear-clamped: pressure error per region (relative L2) and compression (centre-of-mass drop)"),
-        measured.join("; "),
-        "against incompressible water rho0 g (H - y) (drop 0; the exact column of sound speed c drops g H / (3 c^2); the drop also counts any fluid settling closer to the floor); Check 3's regions, window and settling criterion".into(),
-        Verdict::Finding,
+        format!(
+            "{dim}D hydrostatic column, H/dx = {resolution}, muller set, linear-clamped: interior \
+             pressure error against rho0 g (H - y) (relative L2), {label}"
+        ),
+        c.run.metrics.map_or(f64::NAN, |m| m.l2_interior),
+        "",
+        text,
     )
 }

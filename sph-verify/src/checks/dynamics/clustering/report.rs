@@ -7,7 +7,7 @@ use super::{
 };
 use crate::checks::dynamics::configuration::eos_name;
 use crate::plot::{ColourMap, Figure, MapFigure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Criterion, Report, ReportError, SummaryRow};
 use serde::Serialize;
 use sph_core::{Eos, PressureForm};
 use sph_kernels::KernelSetName;
@@ -410,89 +410,119 @@ fn summary_rows(study: &ClusteringStudy) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = study
         .scene_eoses()
         .into_iter()
-        .map(|(scene, eos)| case_row(study, scene, eos))
+        .flat_map(|(scene, eos)| {
+            study
+                .config
+                .kernel_sets
+                .iter()
+                .map(move |&set| case_row(study, scene, eos, set))
+        })
         .collect();
-    rows.extend(control_row(study));
-    rows.push(claim_row(study));
+    rows.extend(control_rows(study));
+    rows.extend(claim_rows(study));
     rows
 }
 
-/// The worst-form fractions of every set in one case, and the runs that blew up.
-fn case_row(study: &ClusteringStudy, scene: SceneKind, eos: Eos) -> SummaryRow {
-    let fractions = study
-        .config
-        .kernel_sets
-        .iter()
-        .map(|&set| format!("{set} {:.3}", study.worst_close_fraction(scene, eos, set)))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let failures: Vec<String> = study
+/// The largest clustering fraction of one set in one case, the worst of its forms, with
+/// the form that reached it and the runs that blew up.
+fn case_row(study: &ClusteringStudy, scene: SceneKind, eos: Eos, set: KernelSetName) -> SummaryRow {
+    let runs: Vec<&ClusteringRun> = study
         .of(scene, eos)
+        .filter(|r| r.case.configuration.kernel_set == set)
+        .collect();
+    let worst = study.worst_close_fraction(scene, eos, set);
+    // The form that reached the worst fraction, where any particle came that close.
+    let worst_form = runs
+        .iter()
+        .filter(|r| {
+            let fraction = r.max_close_fraction();
+            fraction > 0.0 || fraction.is_nan()
+        })
+        .max_by(|a, b| a.max_close_fraction().total_cmp(&b.max_close_fraction()))
+        .map_or(String::new(), |r| {
+            format!("worst form {}; ", r.case.configuration.form_name())
+        });
+    let failures: Vec<String> = runs
+        .iter()
         .filter_map(|r| {
-            r.failure.as_ref().map(|f| {
-                format!(
-                    "{}/{} at step {} (t = {:.3} s)",
-                    r.case.configuration.kernel_set_name(),
-                    r.case.configuration.form_name(),
-                    f.step,
-                    f.time
-                )
-            })
+            let f = r.failure.as_ref()?;
+            Some(format!(
+                "{} at t = {:.3} s",
+                r.case.configuration.form_name(),
+                f.time
+            ))
         })
         .collect();
     let failures = if failures.is_empty() {
         "none blew up".to_owned()
     } else {
-        format!("blew up: {}", failures.join("; "))
+        format!(
+            "{} of {} blew up: {}",
+            failures.len(),
+            runs.len(),
+            failures.join(", ")
+        )
     };
-    let particles = study.of(scene, eos).next().map_or(0, |r| r.fluid_particles);
-    SummaryRow::new(
+    let particles = runs.first().map_or(0, |r| r.fluid_particles);
+    SummaryRow::finding(
         SECTION,
         format!(
-            "clustering, {} ({particles} fluid particles), {}",
+            "largest clustering fraction (fluid particles with a neighbour closer than 0.5 \
+             dx), worst of the forms: {}, {particles} fluid particles, {}, {set}",
             scene.as_str(),
             eos_name(eos)
         ),
-        format!(
-            "largest fraction of fluid particles with a neighbour closer than 0.5 dx, worst of \
-             the three forms: {fractions}; {failures}"
-        ),
-        format!("a run clusters above {CLUSTERED_FRACTION}"),
-        Verdict::Finding,
+        worst,
+        "",
+        format!("{worst_form}{failures}; a run clusters above {CLUSTERED_FRACTION}"),
     )
 }
 
 /// The control: without tension (the clamped law) the tension block does not cluster, so
-/// the clustering of the linear law is the tension's.
-fn control_row(study: &ClusteringStudy) -> Option<SummaryRow> {
+/// the clustering of the linear law is the tension's. Two conditions, a row each: no run
+/// clusters (its largest fraction at most [`CLUSTERED_FRACTION`]; NaN fails), and every run
+/// completes.
+fn control_rows(study: &ClusteringStudy) -> Vec<SummaryRow> {
     let control: Vec<&ClusteringRun> = study
         .runs
         .iter()
         .filter(|r| is_control(r.case.scene, r.case.configuration.eos))
         .collect();
     if control.is_empty() {
-        return None;
+        return Vec::new();
     }
     let worst = crate::report::max_nan(control.iter().map(|r| r.max_close_fraction()));
-    let calm = control.iter().all(|r| !r.clusters() && r.failure.is_none());
-    Some(SummaryRow::new(
-        SECTION,
-        "control: the tension block with the clamped law (no tension) does not cluster".into(),
-        format!(
-            "largest clustering fraction over every set and form {worst:.3}; {} of {} runs completed",
-            control.iter().filter(|r| r.failure.is_none()).count(),
-            control.len()
+    let blown = control.iter().filter(|r| r.failure.is_some()).count();
+    vec![
+        SummaryRow::judged(
+            SECTION,
+            "control: largest clustering fraction of the tension block with the clamped law (no \
+             tension), every set and form",
+            worst,
+            "",
+            Criterion::at_most(CLUSTERED_FRACTION),
+            "without tension no set may cluster: the linear law's clustering is the tension's",
         ),
-        format!("every run completes at most {CLUSTERED_FRACTION}"),
-        Verdict::from_pass(calm),
-    ))
+        SummaryRow::judged(
+            SECTION,
+            format!(
+                "control: runs of the tension block with the clamped law that blew up, of {}",
+                control.len()
+            ),
+            blown as f64,
+            "",
+            Criterion::at_most(0.0),
+            "every control run must complete",
+        ),
+    ]
 }
 
 /// The verdict on the notes' claim, by the rule of the module documentation: over the cases
 /// (scene and equation of state, the control left out) in which poly6-only clusters, muller
 /// avoids clustering if none of its forms clusters; supported if it does in all of them, not
-/// supported if in none, mixed otherwise.
-fn claim_row(study: &ClusteringStudy) -> SummaryRow {
+/// supported if in none, mixed otherwise. Two findings: the cases muller avoids clustering
+/// in (the verdict's figure), and those it clusters less than poly6-only in.
+fn claim_rows(study: &ClusteringStudy) -> [SummaryRow; 2] {
     let worst = |scene, eos, set| study.worst_close_fraction(scene, eos, set);
     let clusters = |fraction: f64| fraction.is_nan() || fraction > CLUSTERED_FRACTION;
     let tested: Vec<(SceneKind, Eos)> = study
@@ -501,34 +531,15 @@ fn claim_row(study: &ClusteringStudy) -> SummaryRow {
         .filter(|&(scene, eos)| !is_control(scene, eos))
         .filter(|&(scene, eos)| clusters(worst(scene, eos, KernelSetName::Poly6Only)))
         .collect();
-    let describe = |&(scene, eos): &(SceneKind, Eos)| {
-        format!(
-            "{}/{} muller {:.3} vs poly6-only {:.3}",
-            scene.as_str(),
-            eos_name(eos),
-            worst(scene, eos, KernelSetName::Muller),
-            worst(scene, eos, KernelSetName::Poly6Only)
-        )
-    };
-    let (avoided, clustered): (Vec<_>, Vec<_>) = tested
+    let avoided = tested
         .iter()
-        .partition(|&&(scene, eos)| !clusters(worst(scene, eos, KernelSetName::Muller)));
-    let verdict = match (avoided.len(), clustered.len()) {
+        .filter(|&&(scene, eos)| !clusters(worst(scene, eos, KernelSetName::Muller)))
+        .count();
+    let verdict = match (avoided, tested.len() - avoided) {
         (0, 0) => "not tested (poly6-only clustered nowhere)",
         (_, 0) => "supported",
         (0, _) => "not supported",
         _ => "mixed",
-    };
-    let list = |cases: &[&(SceneKind, Eos)]| {
-        if cases.is_empty() {
-            "none".to_owned()
-        } else {
-            cases
-                .iter()
-                .map(|c| describe(c))
-                .collect::<Vec<_>>()
-                .join("; ")
-        }
     };
     let less = tested
         .iter()
@@ -537,30 +548,33 @@ fn claim_row(study: &ClusteringStudy) -> SummaryRow {
         })
         .count();
     let (low, high) = verdict_range(study);
-    SummaryRow::new(
-        SECTION,
-        "notes: the muller set's spiky gradient \"gives more repulsive pressure at short \
-         distances and thus avoids clustering\""
-            .into(),
-        format!(
-            "**{verdict}**: of the {} cases where poly6-only clusters, muller avoids clustering \
-             in {} ({}) and clusters in {} ({}); muller clusters less than poly6-only in {less} \
-             of them. The same verdict for any threshold in [{low:.3}, {high:.3})",
-            tested.len(),
-            avoided.len(),
-            list(&avoided),
-            clustered.len(),
-            list(&clustered),
+    let claim = "notes' claim, the muller set's spiky gradient \"avoids clustering\"";
+    [
+        SummaryRow::finding(
+            SECTION,
+            format!(
+                "{claim}: cases where muller avoids clustering (no form clusters), of the {} \
+                 where poly6-only clusters",
+                tested.len()
+            ),
+            avoided as f64,
+            "",
+            format!(
+                "**{verdict}** (supported if in all, not supported if in none); the same for \
+                 any threshold in [{low:.3}, {high:.3})"
+            ),
         ),
-        format!(
-            "rule: a run clusters if its largest fraction with a neighbour < 0.5 dx exceeds \
-             {CLUSTERED_FRACTION}; in each scene and EOS where poly6-only clusters (the \
-             clamped tension control left out), muller avoids clustering if none of its three \
-             forms clusters; supported if it avoids it in every such case, not supported if in \
-             none, mixed otherwise"
+        SummaryRow::finding(
+            SECTION,
+            format!(
+                "{claim}: cases where muller's worst fraction is below poly6-only's, of the {}",
+                tested.len()
+            ),
+            less as f64,
+            "",
+            "not the rule's figure: muller may cluster less than poly6-only and still cluster",
         ),
-        Verdict::Finding,
-    )
+    ]
 }
 
 /// The range of thresholds around [`CLUSTERED_FRACTION`] within which no worst-form

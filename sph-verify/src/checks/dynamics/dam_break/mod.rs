@@ -265,6 +265,12 @@ impl Scales {
         self.density * self.gravity * self.height
     }
 
+    /// The depth of the water once it has settled over the whole floor (m): the column's
+    /// area spread over the tank's length, `a 2a / 4a = a/2`.
+    pub fn settled_depth(&self) -> f64 {
+        self.width * self.height / self.tank
+    }
+
     /// `sqrt(2 g / a)`: T per second.
     pub fn t_rate(&self) -> f64 {
         (2.0 * self.gravity / self.width).sqrt()

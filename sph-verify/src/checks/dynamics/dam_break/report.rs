@@ -2,9 +2,10 @@
 
 use super::experiment::{Comparison, Point, compare};
 use super::probes::{ProbeTrace, impact_speed};
-use super::{DamBreakCheck, FRONT_END, Run, SECTION, Study, animation, release};
+use super::{DamBreakCheck, FRONT_END, Run, SECTION, Scales, Study, animation, release};
+use crate::checks::impact::metrics::{HISTORY_WINDOW, moving_mean};
 use crate::plot::{Figure, MeasuredFigure, MeasuredPanel, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Report, ReportError, SummaryRow, median};
 use serde::Serialize;
 use sph_core::PressureForm;
 use sph_kernels::KernelSetName;
@@ -110,7 +111,11 @@ pub fn write_dam_break_report(
     files.extend(report.save_figure("dam_break_front", &resolution_figure(check))?);
     if check.runs.iter().any(|r| !r.probes.is_empty()) {
         files.push(report.write_csv("dam_break_probes.csv", probe_rows(check))?);
-        files.extend(report.save_figure("dam_break_probes", &probe_figure(check))?);
+        files.extend(report.save_figure("dam_break_probes", &probe_figure(check, Signal::Raw))?);
+        files.extend(report.save_figure(
+            "dam_break_probes_smoothed",
+            &probe_figure(check, Signal::Smoothed),
+        )?);
     }
     let sweep = check.sweep();
     if !sweep.is_empty() {
@@ -270,7 +275,8 @@ impl Quantity {
         }
     }
 
-    fn measured(self, check: &DamBreakCheck) -> Vec<(f64, f64)> {
+    /// The experiment's points of this curve, for the plot.
+    fn experiment_points(self, check: &DamBreakCheck) -> Vec<(f64, f64)> {
         let points: &[Point] = match self {
             Quantity::Front => &check.experiment.front,
             Quantity::Height => &check.experiment.height,
@@ -292,7 +298,7 @@ impl Quantity {
                 y_range: Some(y_range),
                 ..Panel::default()
             },
-            measured: self.measured(check),
+            measured: self.experiment_points(check),
             measured_label: "Martin & Moyce 1952".into(),
             legend_left: self == Quantity::Front,
         }
@@ -331,9 +337,21 @@ fn resolution_figure(check: &DamBreakCheck) -> MeasuredFigure {
     }
 }
 
+/// How a probe figure shows the signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Signal {
+    /// Every sample, as read.
+    Raw,
+    /// The centred moving mean over [`HISTORY_WINDOW`] (50 ms, the impact check's history
+    /// mean), which shows the pressure's level under the impact's spikes.
+    Smoothed,
+}
+
 /// `p / (rho0 g 2a)` against T, one panel per probe (in the first sampled run's order),
-/// every sampled run as a line.
-fn probe_figure(check: &DamBreakCheck) -> Figure {
+/// every sampled run as a line, raw or smoothed; the reference is the hydrostatic pressure
+/// at the probe once the water has settled over the tank's floor
+/// ([`Scales::settled_depth`]).
+fn probe_figure(check: &DamBreakCheck, signal: Signal) -> Figure {
     let sampled: Vec<&Run> = check.runs.iter().filter(|r| !r.probes.is_empty()).collect();
     let panels = sampled[0]
         .probes
@@ -344,41 +362,56 @@ fn probe_figure(check: &DamBreakCheck) -> Figure {
                 .enumerate()
                 .filter_map(|(colour, run)| {
                     let trace = run.probes.iter().find(|t| t.name == probe.name)?;
-                    let s = run.scales;
                     Some(Series {
                         label: format!("{}D, a/dx = {}", run.case.dim, run.case.a_over_dx),
-                        points: trace
-                            .readings
-                            .iter()
-                            .map(|r| (r.time * s.t_rate(), r.pressure / s.pressure()))
-                            .collect(),
+                        points: probe_points(run.scales, trace, signal),
                         colour,
                     })
                 })
                 .collect();
+            let scales = sampled[0].scales;
+            let settled = (scales.settled_depth() - probe.y).max(0.0) / scales.height;
             Panel {
                 title: format!(
                     "far wall, y = {} m (y / 2a = {:.3})",
                     probe.y,
-                    probe.y / sampled[0].scales.height
+                    probe.y / scales.height
                 ),
                 x_label: "T = t sqrt(2 g / a)".into(),
                 y_label: "p / (rho0 g 2a)".into(),
                 series,
-                reference: Some((1.0, "rho0 g 2a".into())),
+                reference: Some((settled, "settled, rho0 g (d - y)".into())),
                 ..Panel::default()
             }
         })
         .collect();
+    let shown = match signal {
+        Signal::Raw => format!("unsmoothed, every {} ms", probe_interval_ms(sampled[0])),
+        Signal::Smoothed => format!("{} ms moving mean", HISTORY_WINDOW * 1e3),
+    };
     Figure {
         title: format!(
-            "Dam break, {}: far-wall pressure probes (unsmoothed, every {} ms)",
+            "Dam break, {}: far-wall pressure probes ({shown})",
             super::Configuration::example().label(),
-            probe_interval_ms(sampled[0])
         ),
         panels,
         columns: 2,
     }
+}
+
+/// A probe's readings as (T, p / (rho0 g 2a)), raw or smoothed.
+fn probe_points(scales: Scales, trace: &ProbeTrace, signal: Signal) -> Vec<(f64, f64)> {
+    let times: Vec<f64> = trace.readings.iter().map(|r| r.time).collect();
+    let pressures: Vec<f64> = trace.readings.iter().map(|r| r.pressure).collect();
+    let shown = match signal {
+        Signal::Raw => pressures,
+        Signal::Smoothed => moving_mean(&times, &pressures, HISTORY_WINDOW),
+    };
+    times
+        .iter()
+        .zip(shown)
+        .map(|(t, p)| (t * scales.t_rate(), p / scales.pressure()))
+        .collect()
 }
 
 fn sweep_figure(check: &DamBreakCheck, sweep: &[&Run], quantity: Quantity) -> MeasuredFigure {
@@ -420,8 +453,9 @@ fn sweep_figure(check: &DamBreakCheck, sweep: &[&Run], quantity: Quantity) -> Me
     }
 }
 
-fn percent(x: Option<f64>) -> String {
-    x.map_or("-".into(), |x| format!("{:.1} %", 100.0 * x))
+/// `x` as a percentage (NaN for none).
+fn percent(x: Option<f64>) -> f64 {
+    x.map_or(f64::NAN, |x| 100.0 * x)
 }
 
 fn quoted_fronts(run: &Run) -> String {
@@ -439,7 +473,7 @@ fn outcome(run: &Run) -> String {
         .map_or(0.0, |s| s.time * run.scales.t_rate());
     match &run.failure {
         None if run.left_tank() => format!(
-            "**fluid left the tank** through the far wall (not caught by the blow-up limits; {} steps)",
+            "**fluid left the tank** (far wall; not caught by the blow-up limits; {} steps)",
             run.steps
         ),
         None => format!("completed ({} steps)", run.steps),
@@ -447,86 +481,88 @@ fn outcome(run: &Run) -> String {
     }
 }
 
-fn comparison_text(
-    front: Option<Comparison>,
-    height: Option<Comparison>,
-    early: Option<Comparison>,
-) -> String {
-    let front = front.map_or("front: no point reached".into(), |f| {
-        format!(
-            "front RMS vs experiment {} over {} points, {} with a time shift of {:+.3} in T",
-            percent(Some(f.rms)),
-            f.points,
-            percent(Some(f.rms_shifted)),
-            f.shift
-        )
-    });
-    let height = height.map_or("height: no point reached".into(), |h| {
-        format!(
-            "height RMS {} over {} points ({} shifted by {:+.3} in tau)",
-            percent(Some(h.rms)),
-            h.points,
-            percent(Some(h.rms_shifted)),
-            h.shift
-        )
-    });
-    let early = early.map_or(String::new(), |h| {
-        format!(
-            ", {} over the {} points with tau <= {:.2} that every run reaches",
-            percent(Some(h.rms)),
-            h.points,
-            common_tau_end()
-        )
-    });
-    format!("{front}; {height}{early}")
-}
-
 fn summary_rows(check: &DamBreakCheck) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = check
         .runs
         .iter()
         .filter(|r| r.case.study != Study::Configurations)
-        .map(|run| example_row(check, run))
+        .flat_map(|run| example_rows(check, run))
         .collect();
     rows.extend(probe_summary_rows(check));
-    rows.extend(convergence_row(check));
+    rows.extend(convergence_rows(check));
     rows.extend(release_row(check));
     let sweep = check.sweep();
     rows.extend(
         KernelSetName::ALL
             .iter()
-            .filter_map(|&set| kernel_set_row(check, &sweep, set)),
+            .flat_map(|&set| kernel_set_rows(check, &sweep, set)),
     );
     rows
 }
 
-fn example_row(check: &DamBreakCheck, run: &Run) -> SummaryRow {
-    SummaryRow::new(
-        SECTION,
+/// A run of the example, at a resolution or in 3D: its front's RMS against Table 2 and its
+/// column height's against Table 6 (NaN for a run that stopped or lost fluid: it is not
+/// fitted).
+fn example_rows(check: &DamBreakCheck, run: &Run) -> [SummaryRow; 2] {
+    let name = format!(
+        "dam break {}D, a/dx = {}, {}",
+        run.case.dim,
+        run.case.a_over_dx,
+        run.case.configuration.label()
+    );
+    let front = front_comparison(check, run);
+    let height = height_comparison(check, run, f64::INFINITY);
+    let early = height_comparison(check, run, common_tau_end());
+    let not_fitted = "not fitted: the run stopped or lost fluid";
+    let front_text = front.map_or("not fitted".to_owned(), |f| {
         format!(
-            "dam break {}D, a/dx = {}, {}",
-            run.case.dim,
-            run.case.a_over_dx,
-            run.case.configuration.label()
-        ),
-        format!(
-            "{}; front Z at T = 1, 2, 3: {}; {}",
-            outcome(run),
-            quoted_fronts(run),
-            comparison_text(
-                front_comparison(check, run),
-                height_comparison(check, run, f64::INFINITY),
-                height_comparison(check, run, common_tau_end())
+            "{:.1} % with a time shift of {:+.3} in T; over {} points",
+            100.0 * f.rms_shifted,
+            f.shift,
+            f.points
+        )
+    });
+    let height_text = height.map_or(not_fitted.to_owned(), |h| {
+        let early = early.map_or(String::new(), |e| {
+            format!(
+                "; {:.1} % over the {} points with tau <= {:.2} that every run reaches",
+                100.0 * e.rms,
+                e.points,
+                common_tau_end()
             )
+        });
+        format!(
+            "over {} points; {:.1} % shifted by {:+.3} in tau{early}",
+            h.points,
+            100.0 * h.rms_shifted,
+            h.shift
+        )
+    });
+    [
+        SummaryRow::finding(
+            SECTION,
+            format!("{name}: front RMS against Martin & Moyce (1952) Table 2 (Z < 4)"),
+            percent(front.map(|f| f.rms)),
+            "%",
+            format!(
+                "{}; Z at T = 1, 2, 3: {}; {front_text}",
+                outcome(run),
+                quoted_fronts(run)
+            ),
         ),
-        "Martin & Moyce (1952) n^2 = 2, Tables 2 and 6 (front: points with Z < 4; RMS of the relative difference; the shift minimises it)".into(),
-        Verdict::Finding,
-    )
+        SummaryRow::finding(
+            SECTION,
+            format!("{name}: column height RMS against Martin & Moyce (1952) Table 6"),
+            percent(height.map(|h| h.rms)),
+            "%",
+            height_text,
+        ),
+    ]
 }
 
-/// One row per probe of the example at [`DamBreakConfig::probe_resolution`]: when it first
-/// got wet and its peak pressure over `rho0 g 2a`, against the measured impact peaks and the
-/// acoustic scale `rho0 c U`.
+/// One row per probe of the example at [`DamBreakConfig::probe_resolution`]: its peak
+/// pressure over `rho0 g 2a` (NaN if it never got wet), when it first got wet, and the peak
+/// against the measured impact peaks ([`MEASURED_PEAKS`]) and the acoustic scale `rho0 c U`.
 ///
 /// [`DamBreakConfig::probe_resolution`]: super::DamBreakConfig::probe_resolution
 fn probe_summary_rows(check: &DamBreakCheck) -> Vec<SummaryRow> {
@@ -536,32 +572,27 @@ fn probe_summary_rows(check: &DamBreakCheck) -> Vec<SummaryRow> {
     run.probes
         .iter()
         .map(|trace| {
-            SummaryRow::new(
+            let s = run.scales;
+            let peak = trace.first_wet().and(trace.peak());
+            SummaryRow::finding(
                 SECTION,
                 format!(
-                    "dam break probe {} (y = {} m, y / 2a = {:.3}), a/dx = {}",
+                    "dam break probe {} (y = {} m, y / 2a = {:.3}), a/dx = {}: peak pressure",
                     trace.name,
                     trace.y,
-                    trace.y / run.scales.height,
+                    trace.y / s.height,
                     run.case.a_over_dx
                 ),
+                peak.map_or(f64::NAN, |p| p.pressure / s.pressure()),
+                "rho0 g 2a",
                 probe_text(run, trace),
-                format!(
-                    "wall-impact peaks measured in dam breaks are of order {}-{} rho g H, H = 2a \
-                     (Zhou et al. 1999, Lobovsky et al. 2014); a WCSPH acoustic spike would be \
-                     of order rho0 c U, U the surge front's speed at the wall; sampled every {} \
-                     ms, unsmoothed",
-                    MEASURED_PEAKS.0,
-                    MEASURED_PEAKS.1,
-                    probe_interval_ms(run)
-                ),
-                Verdict::Finding,
             )
         })
         .collect()
 }
 
-/// The probe's first wet time and peak, with the acoustic scale of the impact.
+/// The probe's first wet time and peak time, the peak against the measured order, and the
+/// acoustic scale of the impact.
 fn probe_text(run: &Run, trace: &ProbeTrace) -> String {
     let s = run.scales;
     let (Some(wet), Some(peak)) = (trace.first_wet(), trace.peak()) else {
@@ -571,21 +602,23 @@ fn probe_text(run: &Run, trace: &ProbeTrace) -> String {
     let ratio = peak.pressure / s.pressure();
     let speed = impact_speed(run, run.case.scene().params.h);
     let acoustic = speed.map(|u| s.sound_speed * u / (s.gravity * s.height));
-    let order = if ratio > MEASURED_PEAKS.1 {
-        let share = acoustic.map_or("-".into(), |c| format!("{:.2}", ratio / c));
-        format!("**above the measured order**, {share} of the acoustic scale")
-    } else if ratio < MEASURED_PEAKS.0 {
-        "**below the measured order**".to_owned()
+    let (low, high) = MEASURED_PEAKS;
+    let order = if ratio > high {
+        format!("**above** the measured {low}-{high} rho g H")
+    } else if ratio < low {
+        format!("**below** the measured {low}-{high} rho g H")
     } else {
-        "within the measured order".to_owned()
+        format!("within the measured {low}-{high} rho g H")
     };
     let scale = match (speed, acoustic) {
-        (Some(u), Some(c)) => format!("acoustic scale c U / (g 2a) = {c:.1} with U = {u:.2} m/s"),
+        (Some(u), Some(c)) => format!(
+            "{:.2} of the acoustic scale c U / (g 2a) = {c:.1} (U = {u:.2} m/s)",
+            ratio / c
+        ),
         _ => "the front never reached the wall: no acoustic scale".to_owned(),
     };
     format!(
-        "first wet at T = {:.3}; peak p / (rho0 g 2a) = {ratio:.2} at T = {:.3}: {order} \
-         ({scale})",
+        "first wet at T = {:.3}, peak at T = {:.3}: {order}; {scale}",
         wet.time * s.t_rate(),
         peak.time * s.t_rate()
     )
@@ -596,8 +629,10 @@ fn probe_interval_ms(run: &Run) -> f64 {
     1e3 * run.case.scene().probe_sampling_interval()
 }
 
-/// The change of Z at T = 1, 2, 3 between successive resolutions of the example.
-fn convergence_row(check: &DamBreakCheck) -> Option<SummaryRow> {
+/// The largest change of Z at T = 1, 2, 3 between successive resolutions of the example, a
+/// row per refinement (NaN where a run did not reach T = 3); converging if each refinement
+/// changes the front less than the one before.
+fn convergence_rows(check: &DamBreakCheck) -> Vec<SummaryRow> {
     let runs: Vec<&Run> = check
         .config
         .resolutions
@@ -605,7 +640,7 @@ fn convergence_row(check: &DamBreakCheck) -> Option<SummaryRow> {
         .filter_map(|&n| check.example_at(n))
         .collect();
     if runs.len() < 3 {
-        return None;
+        return Vec::new();
     }
     let change = |a: &Run, b: &Run| -> Option<f64> {
         QUOTED_T
@@ -614,36 +649,37 @@ fn convergence_row(check: &DamBreakCheck) -> Option<SummaryRow> {
             .try_fold(0.0_f64, |m, d| Some(m.max(d?)))
     };
     let changes: Vec<Option<f64>> = runs.windows(2).map(|w| change(w[0], w[1])).collect();
-    let text = runs
-        .windows(2)
+    runs.windows(2)
         .zip(&changes)
-        .map(|(w, d)| {
-            format!(
-                "a/dx {} -> {}: {}",
-                w[0].case.a_over_dx,
-                w[1].case.a_over_dx,
-                d.map_or("-".into(), |d| format!("{d:.3}"))
+        .enumerate()
+        .map(|(k, (w, &d))| {
+            let text = match k.checked_sub(1).map(|j| changes[j]) {
+                None => "converging if each refinement changes the front less than the one \
+                         before"
+                    .to_owned(),
+                Some(before) => match (before, d) {
+                    (Some(b), Some(d)) if d < b => {
+                        format!("less than the refinement before ({b:.3}): shrinking")
+                    }
+                    (Some(b), _) => {
+                        format!("**not less** than the refinement before ({b:.3}): not shrinking")
+                    }
+                    (None, _) => "**not shrinking**: the refinement before has no change".into(),
+                },
+            };
+            SummaryRow::finding(
+                SECTION,
+                format!(
+                    "dam break convergence (example configuration): largest change of Z at T = \
+                     1, 2, 3, a/dx {} -> {}",
+                    w[0].case.a_over_dx, w[1].case.a_over_dx
+                ),
+                d.unwrap_or(f64::NAN),
+                "",
+                text,
             )
         })
-        .collect::<Vec<_>>()
-        .join("; ");
-    let shrinking = changes
-        .windows(2)
-        .all(|w| matches!((w[0], w[1]), (Some(a), Some(b)) if b < a));
-    Some(SummaryRow::new(
-        SECTION,
-        "dam break convergence with resolution (example configuration)".into(),
-        format!(
-            "largest change of Z at T = 1, 2, 3 between resolutions: {text}: {}",
-            if shrinking {
-                "shrinking"
-            } else {
-                "**not shrinking**"
-            }
-        ),
-        "converging if each refinement changes the front less than the one before".into(),
-        Verdict::Finding,
-    ))
+        .collect()
 }
 
 /// The centre of mass's early acceleration against the potential-flow value.
@@ -657,87 +693,121 @@ fn release_row(check: &DamBreakCheck) -> Option<SummaryRow> {
     let s = run.scales;
     let expected = release::initial_acceleration_over_g(s.width, s.height);
     let measured = release::measured_over_g(run);
-    Some(SummaryRow::new(
+    Some(SummaryRow::finding(
         SECTION,
         format!(
-            "dam break initial acceleration of the centre of mass (a/dx = {})",
+            "dam break initial acceleration of the centre of mass a_x, mean over {} (a/dx = {})",
+            release::WINDOW_TEXT,
             run.case.a_over_dx
         ),
+        measured,
+        "g",
         format!(
-            "a_x / g = {measured:.3} (mean over {}), potential flow {expected:.4} (ratio {:.2}); \
-             the hydrostatic wall force would give {:.2}",
-            release::WINDOW_TEXT,
+            "potential flow at t = 0+ gives {expected:.4} g (ratio {:.2}); the hydrostatic wall \
+             force would give {:.2} g",
             measured / expected,
             s.height / (2.0 * s.width)
         ),
-        "potential-flow pressure at t = 0+ (lap p = 0, p = 0 on the free surfaces): the wall's force over the fluid's mass".into(),
-        Verdict::Finding,
     ))
 }
 
-/// One kernel set's runs in the sweep: how many completed, and their RMS against the
-/// experiment.
-fn kernel_set_row(check: &DamBreakCheck, sweep: &[&Run], set: KernelSetName) -> Option<SummaryRow> {
+/// One kernel set's runs in the sweep: how many completed with the fluid in the tank, and
+/// the median of their front RMS against the experiment.
+fn kernel_set_rows(check: &DamBreakCheck, sweep: &[&Run], set: KernelSetName) -> Vec<SummaryRow> {
     let runs: Vec<&Run> = sweep
         .iter()
         .copied()
         .filter(|r| r.case.configuration.kernel_set == set)
         .collect();
     if runs.is_empty() {
-        return None;
+        return Vec::new();
     }
+    let name = format!(
+        "dam break a/dx = {}, kernel set {}",
+        check.config.sweep_resolution,
+        set.as_str()
+    );
     let completed: Vec<&Run> = runs.iter().copied().filter(|r| r.is_sound()).collect();
-    let blown: Vec<String> = runs
+    let blew_up: Vec<f64> = runs
         .iter()
-        .filter(|r| !r.is_sound())
-        .map(|r| {
-            let c = &r.case.configuration;
-            let reached = r.samples.last().map_or(0.0, |s| s.time * r.scales.t_rate());
-            let what = if r.failure.is_some() {
-                format!("blew up at T = {reached:.2}")
-            } else {
-                "fluid left the tank".to_owned()
-            };
-            format!("{}/{} {what}", short_form(c.form), c.eos_name())
-        })
+        .filter(|r| r.failure.is_some())
+        .map(|r| r.samples.last().map_or(0.0, |s| s.time * r.scales.t_rate()))
         .collect();
-    let per_run: Vec<String> = completed
+    let left = runs
         .iter()
-        .map(|r| {
-            let c = &r.case.configuration;
-            let f = front_comparison(check, r);
+        .filter(|r| r.failure.is_none() && r.left_tank())
+        .count();
+    let mut failed = Vec::new();
+    if !blew_up.is_empty() {
+        failed.push(format!(
+            "{} blew up (the first at T = {:.2})",
+            blew_up.len(),
+            crate::report::min_nan(blew_up.iter().copied())
+        ));
+    }
+    if left > 0 {
+        failed.push(format!("{left} lost fluid through the far wall"));
+    }
+    let failed = if failed.is_empty() {
+        "none failed".to_owned()
+    } else {
+        failed.join(", ")
+    };
+    let fits: Vec<(&Run, Comparison)> = completed
+        .iter()
+        .filter_map(|&r| Some((r, front_comparison(check, r)?)))
+        .collect();
+    let label = |r: &Run| {
+        let c = &r.case.configuration;
+        format!("{}/{}", short_form(c.form), c.eos_name())
+    };
+    let rms: Vec<f64> = fits.iter().map(|(_, f)| 100.0 * f.rms).collect();
+    let shifted: Vec<f64> = fits.iter().map(|(_, f)| 100.0 * f.rms_shifted).collect();
+    let worst = fits
+        .iter()
+        .max_by(|a, b| a.1.rms.total_cmp(&b.1.rms))
+        .map_or("-".to_owned(), |(r, _)| label(r));
+    let spread = match fits.as_slice() {
+        [] => "no run completed".to_owned(),
+        [(run, f)] => format!(
+            "one run, {}: Z at T = 1, 2, 3: {}; {:.1} % shifted by {:+.2} in T",
+            label(run),
+            quoted_fronts(run),
+            100.0 * f.rms_shifted,
+            f.shift
+        ),
+        _ => format!(
+            "range {:.1} to {:.1} % (worst {worst}); {:.1} to {:.1} % with the best time shift",
+            crate::report::min_nan(rms.iter().copied()),
+            crate::report::max_nan(rms.iter().copied()),
+            crate::report::min_nan(shifted.iter().copied()),
+            crate::report::max_nan(shifted.iter().copied())
+        ),
+    };
+    vec![
+        SummaryRow::finding(
+            SECTION,
             format!(
-                "{}/{}: Z = {} (RMS {}, {} shifted {:+.2})",
-                short_form(c.form),
-                c.eos_name(),
-                quoted_fronts(r),
-                percent(f.map(|f| f.rms)),
-                percent(f.map(|f| f.rms_shifted)),
-                f.map_or(f64::NAN, |f| f.shift)
-            )
-        })
-        .collect();
-    Some(SummaryRow::new(
-        SECTION,
-        format!(
-            "dam break a/dx = {}, kernel set {}",
-            check.config.sweep_resolution,
-            set.as_str()
+                "{name}: runs completed to T = {FRONT_END} with the fluid in the tank, of {} \
+                 (forms x EOS)",
+                runs.len()
+            ),
+            completed.len() as f64,
+            "",
+            failed,
         ),
-        format!(
-            "completed {}/{} to T = {FRONT_END} with the fluid in the tank; failed: {}; front at T = 1, 2, 3 and RMS vs experiment: {}",
-            completed.len(),
-            runs.len(),
-            if blown.is_empty() {
-                "none".into()
-            } else {
-                blown.join(", ")
-            },
-            per_run.join("; ")
+        SummaryRow::finding(
+            SECTION,
+            format!(
+                "{name}: median front RMS against Martin & Moyce (1952) Table 2 (Z < 4) over \
+                 the {} completed runs",
+                fits.len()
+            ),
+            median(rms),
+            "%",
+            spread,
         ),
-        "Martin & Moyce (1952) Table 2 (points with Z < 4)".into(),
-        Verdict::Finding,
-    ))
+    ]
 }
 
 fn short_form(form: PressureForm) -> &'static str {

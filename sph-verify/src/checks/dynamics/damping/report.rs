@@ -18,7 +18,7 @@ use super::decay::MONOTONE_TOLERANCE;
 use super::random_field::{self, RandomFieldRun};
 use super::taylor_green::{self, TaylorGreenRun, ViscosityModel, Window};
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan};
+use crate::report::{Report, ReportError, SummaryRow, max_nan};
 use serde::Serialize;
 use sph_core::{PressureForm, Viscosity};
 use sph_kernels::KernelSetName;
@@ -335,7 +335,7 @@ fn summary_rows(check: &DampingCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     if !check.taylor_green.is_empty() {
         rows.extend(rate_rows(check));
-        rows.push(taylor_green_claim(check));
+        rows.extend(taylor_green_claim(check));
     }
     if !check.random_field.is_empty() {
         rows.extend(random_rows(check));
@@ -366,88 +366,92 @@ fn by_side(
     runs
 }
 
-/// "0.95 (N = 20) -> 1.02 (N = 40), order 1.3" for the early energy-rate ratios.
-fn convergence_text(runs: &[&TaylorGreenRun], window: Window) -> String {
-    let parts: Vec<String> = runs
-        .iter()
-        .map(|r| match &r.failure {
-            Some(_) if !r.covers(window) => {
-                format!(
-                    "stopped at t = {:.2} s (N = {})",
-                    r.samples[r.samples.len() - 1].t,
-                    r.case.side
-                )
-            }
-            _ => format!("{:.3} (N = {})", r.energy_rate_ratio(window), r.case.side),
-        })
-        .collect();
-    let mut text = parts.join(" -> ");
-    if let [coarse, .., fine] = runs {
-        let (e0, e1) = (
-            (coarse.energy_rate_ratio(window) - 1.0).abs(),
-            (fine.energy_rate_ratio(window) - 1.0).abs(),
-        );
-        let order = (e0 / e1).ln() / (fine.case.side as f64 / coarse.case.side as f64).ln();
-        if order.is_finite() {
-            text.push_str(&format!(", observed order {order:.2}"));
-        }
+/// A run's energy-rate ratio in `window`, "0.953", or "stopped at t = 0.20 s" if it stopped
+/// before the window's end.
+fn rate_text(run: &TaylorGreenRun, window: Window) -> String {
+    if run.covers(window) {
+        format!("{:.3}", run.energy_rate_ratio(window))
+    } else {
+        format!(
+            "stopped at t = {:.2} s",
+            run.samples[run.samples.len() - 1].t
+        )
     }
-    text
 }
 
-/// Per support ratio and viscosity: the energy-rate ratios of every set (form A) in both
-/// windows, with the resolution change, and the lattice operator's ratio.
+/// The observed order of the energy-rate error `|ratio - 1|` from the coarsest to the finest
+/// run, ", order 0.27", or nothing if it is not finite (a run stopped, or no change).
+fn order_text(runs: &[&TaylorGreenRun], window: Window) -> String {
+    let [coarse, .., fine] = runs else {
+        return String::new();
+    };
+    let (e0, e1) = (
+        (coarse.energy_rate_ratio(window) - 1.0).abs(),
+        (fine.energy_rate_ratio(window) - 1.0).abs(),
+    );
+    let order = (e0 / e1).ln() / (fine.case.side as f64 / coarse.case.side as f64).ln();
+    if order.is_finite() {
+        format!(", order {order:.2}")
+    } else {
+        String::new()
+    }
+}
+
+/// Per support ratio, viscosity and set (form A): the early window's energy-rate ratio at
+/// the finest resolution (NaN if that run stopped before the window's end), with the
+/// coarsest's, the observed order, the late window's and the lattice operator's ratio.
 fn rate_rows(check: &DampingCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     let form = PressureForm::DensityWeighted;
     for sweep in &check.config.sweeps {
         for &viscosity in &check.config.viscosities {
-            let measured: Vec<String> = check
-                .config
-                .kernel_sets
-                .iter()
-                .map(|&set| {
-                    let runs = by_side(check, set, form, viscosity, sweep.support_ratio);
-                    let lattice = runs
-                        .iter()
-                        .map(|r| format!("{:.3}", r.case.lattice_rate_ratio()))
-                        .collect::<Vec<_>>()
-                        .join(", ");
-                    let lattice = if viscosity == ViscosityModel::Muller {
-                        format!("; on the initial lattice {lattice}")
-                    } else {
+            for &set in &check.config.kernel_sets {
+                let runs = by_side(check, set, form, viscosity, sweep.support_ratio);
+                let (Some(&coarse), Some(&fine)) = (runs.first(), runs.last()) else {
+                    continue;
+                };
+                let coarse_text = |window| {
+                    if runs.len() < 2 {
                         String::new()
-                    };
+                    } else {
+                        format!(
+                            "N = {}: {}{}",
+                            coarse.case.side,
+                            rate_text(coarse, window),
+                            order_text(&runs, window)
+                        )
+                    }
+                };
+                let lattice = if viscosity == ViscosityModel::Muller {
                     format!(
-                        "{set}: early {}; late {}{lattice}",
-                        convergence_text(&runs, Window::Early),
-                        convergence_text(&runs, Window::Late)
+                        "; on the initial lattice {:.3}",
+                        fine.case.lattice_rate_ratio()
                     )
-                })
-                .collect();
-            let calibration = match viscosity {
-                ViscosityModel::Muller => "mu = rho0 nu, the set's Laplacian".to_owned(),
-                ViscosityModel::Artificial => {
-                    "alpha = 2 (D + 2) nu / (c h/2) (Monaghan 2005), approaching pairs only".into()
-                }
-            };
-            rows.push(SummaryRow::new(
-                super::SECTION,
-                format!(
-                    "Taylor-Green Re = {}, {viscosity} viscosity ({calibration}), h = {} dx, \
-                     form A: fitted KE decay rate / exact {:.3}/s, early window 0 to {:.3} s \
-                     (lattice strain e), late {:.3} s to {} s",
-                    taylor_green::REYNOLDS,
-                    sweep.support_ratio,
-                    taylor_green::exact_energy_rate(),
-                    taylor_green::strain_time(),
-                    taylor_green::strain_time(),
-                    check.config.end_time
-                ),
-                measured.join("; "),
-                "none; exact = 1; the resolution change shows the order".into(),
-                Verdict::Finding,
-            ));
+                } else {
+                    String::new()
+                };
+                rows.push(SummaryRow::finding(
+                    super::SECTION,
+                    format!(
+                        "Taylor-Green Re = {}, {viscosity} viscosity, h = {} dx, form A, {set}: \
+                         fitted / exact ({:.3}/s) KE decay rate, early window (to {:.3} s), N = {}",
+                        taylor_green::REYNOLDS,
+                        sweep.support_ratio,
+                        taylor_green::exact_energy_rate(),
+                        taylor_green::strain_time(),
+                        fine.case.side
+                    ),
+                    fine.energy_rate_ratio(Window::Early),
+                    "",
+                    format!(
+                        "{}; late window (to {} s) {} ({}){lattice}",
+                        coarse_text(Window::Early),
+                        check.config.end_time,
+                        rate_text(fine, Window::Late),
+                        coarse_text(Window::Late)
+                    ),
+                ));
+            }
         }
     }
     rows
@@ -478,7 +482,9 @@ fn worst_early_error(check: &DampingCheck, set: KernelSetName) -> f64 {
     max_nan(errors)
 }
 
-fn taylor_green_claim(check: &DampingCheck) -> SummaryRow {
+/// The Taylor-Green claim: a row per set with its worst early error (the verdict in
+/// muller's row), and a row for the runs that stopped early.
+fn taylor_green_claim(check: &DampingCheck) -> Vec<SummaryRow> {
     let sets = &check.config.kernel_sets;
     let errors: Vec<(KernelSetName, f64)> = sets
         .iter()
@@ -491,61 +497,80 @@ fn taylor_green_claim(check: &DampingCheck) -> SummaryRow {
     let supported = errors
         .iter()
         .all(|&(s, e)| s == KernelSetName::Muller || muller < e);
-    let stopped = check
+    let finest = check.config.sides.iter().copied().max().unwrap_or(0);
+    let mut rows: Vec<SummaryRow> = errors
+        .iter()
+        .map(|&(set, error)| {
+            let lattice = claim_runs(check, set)
+                .next()
+                .map_or(f64::NAN, |r| r.case.lattice_rate_ratio());
+            let verdict = if set == KernelSetName::Muller {
+                format!(
+                    "; supported if muller's is the smallest: **{}**",
+                    supported_text(supported)
+                )
+            } else {
+                String::new()
+            };
+            SummaryRow::finding(
+                super::SECTION,
+                format!(
+                    "claim: the muller set damps better (Taylor-Green, Müller viscosity, h = 2 \
+                     dx, N = {finest}, early window): worst over the forms of abs(fitted / exact \
+                     KE rate - 1), {set}"
+                ),
+                error,
+                "",
+                format!(
+                    "its operator on the initial lattice gives {lattice:.3} of the exact rate; \
+                     a stopped run counts as infinite{verdict}"
+                ),
+            )
+        })
+        .collect();
+    let stopped: Vec<&TaylorGreenRun> = check
         .taylor_green
         .iter()
         .filter(|r| r.failure.is_some())
-        .map(|r| {
-            format!(
-                "{} {} {} N={} h={}dx at t = {:.2} s",
-                r.case.kernel_set,
-                r.case.form,
-                r.case.viscosity,
-                r.case.side,
-                r.case.support_ratio,
-                r.samples[r.samples.len() - 1].t
-            )
-        })
-        .collect::<Vec<_>>();
-    let measured = errors
+        .collect();
+    let by_set: Vec<String> = sets
         .iter()
-        .map(|&(s, e)| {
-            let lattice = claim_runs(check, s)
-                .next()
-                .map_or(f64::NAN, |r| r.case.lattice_rate_ratio());
-            format!(
-                "{s} {e:.3} (its operator on the initial lattice: {lattice:.3} of the exact rate)"
-            )
+        .filter_map(|&set| {
+            let n = stopped.iter().filter(|r| r.case.kernel_set == set).count();
+            (n > 0).then(|| format!("{set} {n}"))
         })
-        .collect::<Vec<_>>()
-        .join(", ");
-    SummaryRow::new(
+        .collect();
+    rows.push(SummaryRow::finding(
         super::SECTION,
-        "claim: the muller set damps better (Taylor-Green, Müller viscosity, h = 2 dx, finest \
-         N, worst over the forms of |fitted / exact KE rate - 1|, early window)"
-            .into(),
         format!(
-            "{measured}: {}; {} of {} runs stopped early{}",
-            if supported {
-                "supported"
-            } else {
-                "not supported"
-            },
-            stopped.len(),
-            check.taylor_green.len(),
-            if stopped.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", stopped.join("; "))
-            }
+            "Taylor-Green runs stopped early, of {}",
+            check.taylor_green.len()
         ),
-        "supported if muller's error is the smallest of the sets (a stopped run counts as \
-         infinite)"
-            .into(),
-        Verdict::Finding,
-    )
+        stopped.len() as f64,
+        "",
+        if by_set.is_empty() {
+            "every run reached its end time".to_owned()
+        } else {
+            format!(
+                "by kernel set: {} (damping.csv names them)",
+                by_set.join(", ")
+            )
+        },
+    ));
+    rows
 }
 
+fn supported_text(supported: bool) -> &'static str {
+    if supported {
+        "supported"
+    } else {
+        "not supported"
+    }
+}
+
+/// The random field, per set: the largest kinetic-energy rise, the kinetic energy at the end
+/// (the "damps better" claim) and the largest stable step (the "more stable viscosity"
+/// claim), each claim's verdict in muller's row.
 fn random_rows(check: &DampingCheck) -> Vec<SummaryRow> {
     let runs = &check.random_field;
     let muller = runs
@@ -555,51 +580,7 @@ fn random_rows(check: &DampingCheck) -> Vec<SummaryRow> {
         runs.iter()
             .filter(|r| r.case.kernel_set != KernelSetName::Muller)
     };
-    let monotone: Vec<String> = runs
-        .iter()
-        .map(|r| {
-            format!(
-                "{} {} (largest rise {:.2e} KE0 at t = {:.3} s, {} rising steps)",
-                r.case.kernel_set,
-                if r.is_monotone() {
-                    "monotone"
-                } else {
-                    "not monotone"
-                },
-                r.rise.largest,
-                r.rise.at,
-                r.rise.count
-            )
-        })
-        .collect();
-    let decay: Vec<String> = runs
-        .iter()
-        .map(|r| {
-            format!(
-                "{} rate {:.2}/s, KE(end) = {:.2e} KE0",
-                r.case.kernel_set,
-                r.decay_rate(),
-                r.final_ratio()
-            )
-        })
-        .collect();
     let damps_better = muller.is_some_and(|m| others().all(|o| m.final_ratio() < o.final_ratio()));
-    let stable: Vec<String> = runs
-        .iter()
-        .map(|r| {
-            let scale = r.case.acoustic_step();
-            format!(
-                "{} {} h/c",
-                r.case.kernel_set,
-                match (r.stability.stable, r.stability.unstable) {
-                    (Some(s), Some(u)) =>
-                        format!("{:.3} (unstable at {:.3})", s / scale, u / scale),
-                    (Some(s), None) => format!(">= {:.3}", s / scale),
-                    (None, _) => format!("< {:.3}", random_field::DT_RANGE.0),
-                }
-            )
-        })
-        .collect();
     let more_stable = muller.and_then(|m| m.stability.stable).is_some_and(|m| {
         others().all(|o| {
             o.stability
@@ -610,61 +591,85 @@ fn random_rows(check: &DampingCheck) -> Vec<SummaryRow> {
     let (nu, side) = runs
         .first()
         .map_or((f64::NAN, 0), |r| (r.case.nu, r.case.side));
-    let setting = format!(
-        "random field, closed box {side} x {side}, h = 2 dx, Müller viscosity nu = {nu} m^2/s \
-         for every set, c = {} m/s, A = {} m/s",
-        runs.first().map_or(f64::NAN, |r| r.case.sound_speed),
-        random_field::AMPLITUDE
-    );
-    vec![
-        SummaryRow::new(
+    let setting =
+        format!("random field, closed box {side} x {side}, Müller viscosity nu = {nu} m^2/s");
+    let verdict = |run: &RandomFieldRun, rule: &str, supported: bool| {
+        if run.case.kernel_set == KernelSetName::Muller {
+            format!(
+                "; supported if muller's {rule}: **{}**",
+                supported_text(supported)
+            )
+        } else {
+            String::new()
+        }
+    };
+    let mut rows: Vec<SummaryRow> = runs
+        .iter()
+        .map(|r| {
+            SummaryRow::finding(
+                super::SECTION,
+                format!(
+                    "{setting}: largest kinetic-energy rise between steps, {}",
+                    r.case.kernel_set
+                ),
+                r.rise.largest,
+                "KE0",
+                format!(
+                    "{} (no rise above {MONOTONE_TOLERANCE:.0e} KE0): {} rising steps, the \
+                     largest at t = {:.3} s; sound waves trade kinetic for elastic energy",
+                    if r.is_monotone() {
+                        "monotone"
+                    } else {
+                        "not monotone"
+                    },
+                    r.rise.count,
+                    r.rise.at
+                ),
+            )
+        })
+        .collect();
+    rows.extend(runs.iter().map(|r| {
+        SummaryRow::finding(
             super::SECTION,
-            format!("{setting}: kinetic energy monotone, every step"),
-            monotone.join("; "),
             format!(
-                "none; monotone: no rise above {MONOTONE_TOLERANCE:.0e} KE0 between steps (a \
-                 compressible field also trades kinetic for elastic energy in sound waves)"
+                "claim: the muller set damps better ({setting}): kinetic energy at t = {} s, {}",
+                random_field::END_TIME,
+                r.case.kernel_set
             ),
-            Verdict::Finding,
-        ),
-        SummaryRow::new(
+            r.final_ratio(),
+            "KE0",
+            format!(
+                "fitted decay rate {:.2}/s{}",
+                r.decay_rate(),
+                verdict(r, "is the smallest", damps_better)
+            ),
+        )
+    }));
+    rows.extend(runs.iter().map(|r| {
+        let scale = r.case.acoustic_step();
+        let bracket = match (r.stability.stable, r.stability.unstable) {
+            (Some(_), Some(u)) => format!("unstable at {:.3} h/c", u / scale),
+            (Some(_), None) => format!(
+                "stable up to the search's top, {} h/c",
+                random_field::DT_RANGE.1
+            ),
+            (None, _) => format!("none stable down to {} h/c", random_field::DT_RANGE.0),
+        };
+        SummaryRow::finding(
             super::SECTION,
             format!(
-                "claim: the muller set damps better ({setting}, to t = {} s)",
-                random_field::END_TIME
+                "claim: the muller set has a more stable viscosity ({setting}): largest stable \
+                 fixed dt, symplectic Euler, to {} s, {}",
+                random_field::STABILITY_TIME,
+                r.case.kernel_set
             ),
+            r.stability.stable.map_or(f64::NAN, |dt| dt / scale),
+            "h/c",
             format!(
-                "{}: {}",
-                decay.join("; "),
-                if damps_better {
-                    "supported"
-                } else {
-                    "not supported"
-                }
+                "{bracket}; stable: no step error, KE never above KE0{}",
+                verdict(r, "exceeds every other set's by more than 5 %", more_stable)
             ),
-            "supported if muller's KE(end) / KE0 is the smallest of the sets".into(),
-            Verdict::Finding,
-        ),
-        SummaryRow::new(
-            super::SECTION,
-            format!(
-                "claim: the muller set has a more stable viscosity ({setting}): the largest \
-                 stable fixed dt, symplectic Euler, {} s",
-                random_field::STABILITY_TIME
-            ),
-            format!(
-                "{}: {}",
-                stable.join("; "),
-                if more_stable {
-                    "supported"
-                } else {
-                    "not supported"
-                }
-            ),
-            "stable: no step error and KE never above KE0; supported if muller's dt exceeds \
-             every other set's by more than the bisection's 5 %"
-                .into(),
-            Verdict::Finding,
-        ),
-    ]
+        )
+    }));
+    rows
 }

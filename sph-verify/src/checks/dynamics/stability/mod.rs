@@ -33,7 +33,7 @@
 pub mod blow_up;
 mod report;
 
-pub use report::write_stability_report;
+pub use report::{default_limit_rows, write_stability_report};
 
 use super::bisection::{Bracket, largest_stable};
 use super::configuration::{Configuration, dam_break_scene};

@@ -7,7 +7,7 @@ use super::{
 };
 use crate::checks::dynamics::configuration::{EOSES, FORMS, eos_name};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel, Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, max_nan, median, min_nan};
 use serde::Serialize;
 use sph_core::Integrator;
 use sph_kernels::KernelSetName;
@@ -45,17 +45,6 @@ pub fn write_stability_report(
     files.extend(report.save_figure("stability_limits", &limits_figure(check))?);
     files.push(report.update_summary(SECTION, &summary_rows(check))?);
     Ok(files)
-}
-
-/// The stability criterion in words, for the summary.
-fn criterion_text() -> String {
-    format!(
-        "stable = no engine error, largest fluid speed <= {SPEED_BOUND} sqrt(2 g H), mean \
-         |rho/rho0 - 1| <= {DENSITY_ERROR_BOUND}, no fluid particle more than {WALL_TOLERANCE} dx \
-         past the walls or floor nor above the tank, at every step to the end time; bisection \
-         to {:.0} % between {LOW} and {HIGH} h/c",
-        100.0 * TOLERANCE
-    )
 }
 
 /// One row of `stability.csv`.
@@ -425,27 +414,17 @@ fn short_label(run: &LimitRun) -> String {
     format!("{resolution}, {}", run.health.as_str())
 }
 
-/// The median of `values`, NaN for none.
-fn median(mut values: Vec<f64>) -> f64 {
-    if values.is_empty() {
-        return f64::NAN;
-    }
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
-    }
-}
-
 fn summary_rows(check: &StabilityCheck) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = cases(check)
         .into_iter()
-        .map(|(scene, integrator)| case_row(check, scene, integrator))
+        .flat_map(|(scene, integrator)| {
+            KernelSetName::ALL
+                .into_iter()
+                .filter_map(move |set| case_row(check, scene, integrator, set))
+        })
         .collect();
-    rows.push(claim_row(check));
-    rows.push(eos_row(check));
+    rows.extend(claim_rows(check));
+    rows.extend(eos_rows(check));
     rows.push(monotone_row(check));
     rows.extend(wall_row(check));
     rows.extend(limit_rows(check));
@@ -453,10 +432,11 @@ fn summary_rows(check: &StabilityCheck) -> Vec<SummaryRow> {
 }
 
 /// The largest stable step of each first-order-walls search against its Adami counterpart
-/// (the same scene, integrator and configuration otherwise).
+/// (the same scene, integrator and configuration otherwise): the median ratio where both are
+/// stable.
 fn wall_row(check: &StabilityCheck) -> Option<SummaryRow> {
     let treatment = check.wall_searches.first()?.configuration.walls;
-    let parts: Vec<String> = check
+    let pairs: Vec<(f64, f64)> = check
         .wall_searches
         .iter()
         .filter_map(|other| {
@@ -465,83 +445,102 @@ fn wall_row(check: &StabilityCheck) -> Option<SummaryRow> {
                     && s.integrator == other.integrator
                     && s.configuration == other.configuration.with_adami_walls()
             })?;
-            Some(format!(
-                "{} {} {}: {:.2} -> {:.2}",
-                other.scene.as_str(),
-                other.integrator.as_str(),
-                other.configuration.kernel_set_name(),
-                adami.stable_over_acoustic(),
-                other.stable_over_acoustic()
-            ))
+            Some((adami.stable_over_acoustic(), other.stable_over_acoustic()))
         })
         .collect();
+    let ratios: Vec<f64> = pairs
+        .iter()
+        .filter(|&&(adami, other)| adami > 0.0 && other > 0.0)
+        .map(|&(adami, other)| other / adami)
+        .collect();
+    let count = |wanted| {
+        pairs
+            .iter()
+            .filter(|&&(adami, other)| compare(other, adami) == wanted)
+            .count()
+    };
     let example = check.wall_searches[0].configuration;
-    Some(SummaryRow::new(
+    Some(SummaryRow::finding(
         SECTION,
         format!(
-            "wall treatment: largest stable fixed dt / (h/c), adami -> {treatment}, {} / {}",
+            "wall treatment: largest stable fixed dt with {treatment} over adami's, {} / {}: \
+             median over the {} searches where both are stable",
             example.form_name(),
-            example.eos_name()
+            example.eos_name(),
+            ratios.len()
         ),
-        parts.join("; "),
-        format!("{}; the same search for both treatments", criterion_text()),
-        Verdict::Finding,
+        median(ratios.clone()),
+        "",
+        format!(
+            "range {:.2} to {:.2}; {treatment} smaller by more than 5 % in {}, larger in {} of \
+             {} pairs",
+            min_nan(ratios.iter().copied()),
+            max_nan(ratios.iter().copied()),
+            count(Comparison::Smaller),
+            count(Comparison::Larger),
+            pairs.len()
+        ),
     ))
 }
 
-/// Per kernel set, over the searches of one scene and integrator: median (range) of the
-/// largest stable dt over h/c (0 where none is stable), how many are stable, and the clamped
-/// law's median.
-fn case_row(check: &StabilityCheck, scene: StabilityScene, integrator: Integrator) -> SummaryRow {
-    let searches: Vec<&Search> = searches_of(check, scene, integrator).collect();
-    let per_set: Vec<String> = KernelSetName::ALL
-        .into_iter()
-        .map(|set| {
-            let of: Vec<&&Search> = searches
-                .iter()
-                .filter(|s| s.configuration.kernel_set == set)
-                .collect();
-            let values: Vec<f64> = of.iter().map(|s| s.stable_over_acoustic()).collect();
-            let clamped: Vec<f64> = of
-                .iter()
-                .filter(|s| s.configuration.eos == sph_core::Eos::LinearClamped)
-                .map(|s| s.stable_over_acoustic())
-                .collect();
-            let stable = of.iter().filter(|s| s.bracket.stable.is_some()).count();
-            let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = max_nan(values.iter().copied());
-            format!(
-                "{set} {:.2} ({lo:.2} to {hi:.2}; stable in {stable} of {}; linear-clamped {:.2})",
-                median(values.clone()),
-                values.len(),
-                median(clamped)
-            )
-        })
+/// One kernel set over the searches of one scene and integrator: the median of the largest
+/// stable dt over h/c (0 where none is stable), with its range, how many are stable, the
+/// clamped law's median and the steps over the engine's CFL bound; `None` if the set was not
+/// searched there.
+fn case_row(
+    check: &StabilityCheck,
+    scene: StabilityScene,
+    integrator: Integrator,
+    set: KernelSetName,
+) -> Option<SummaryRow> {
+    let of: Vec<&Search> = searches_of(check, scene, integrator)
+        .filter(|s| s.configuration.kernel_set == set)
         .collect();
-    let over_cfl: Vec<f64> = searches
+    if of.is_empty() {
+        return None;
+    }
+    let values: Vec<f64> = of.iter().map(|s| s.stable_over_acoustic()).collect();
+    let stable = of.iter().filter(|s| s.bracket.stable.is_some()).count();
+    let clamped = if of
         .iter()
-        .filter_map(|s| s.stable_over_cfl())
-        .collect();
-    let (lo, hi) = (
-        over_cfl.iter().copied().fold(f64::INFINITY, f64::min),
-        max_nan(over_cfl.iter().copied()),
-    );
-    SummaryRow::new(
+        .all(|s| s.configuration.eos == sph_core::Eos::LinearClamped)
+    {
+        String::new()
+    } else {
+        let clamped: Vec<f64> = of
+            .iter()
+            .filter(|s| s.configuration.eos == sph_core::Eos::LinearClamped)
+            .map(|s| s.stable_over_acoustic())
+            .collect();
+        format!("; linear-clamped {:.2}", median(clamped))
+    };
+    let over_cfl: Vec<f64> = of.iter().filter_map(|s| s.stable_over_cfl()).collect();
+    let over_cfl = if over_cfl.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; {:.1} to {:.1} times the CFL bound lambda h/(c + v_max)",
+            min_nan(over_cfl.iter().copied()),
+            max_nan(over_cfl.iter().copied())
+        )
+    };
+    Some(SummaryRow::finding(
         SECTION,
         format!(
-            "largest stable fixed dt / (h/c), {scene}, {}: per kernel set, median (range) over \
-             {} forms x EOS (0 where none is stable)",
+            "largest stable fixed dt, {scene}, {}, {set}: median over {} forms x EOS (0 where \
+             none is stable)",
             integrator.as_str(),
-            searches.len() / KernelSetName::ALL.len()
+            values.len()
         ),
+        median(values.clone()),
+        "h/c",
         format!(
-            "{}; dt over the engine's CFL bound lambda h/(c + v_max) at the stable ends: \
-             {lo:.1} to {hi:.1}",
-            per_set.join("; ")
+            "range {:.2} to {:.2}; stable in {stable} of {}{clamped}{over_cfl}",
+            min_nan(values.iter().copied()),
+            max_nan(values.iter().copied()),
+            values.len()
         ),
-        format!("none; {}", criterion_text()),
-        Verdict::Finding,
-    )
+    ))
 }
 
 /// How muller's stable step compares with another set's in one matched configuration.
@@ -579,70 +578,99 @@ fn matched(check: &StabilityCheck, search: &Search, set: KernelSetName) -> Optio
         .map(Search::stable_over_acoustic)
 }
 
-/// The notes' claim, read for this study: the muller set allows larger stable steps. Rule
-/// (stated in the row): paired comparisons against each other set.
-fn claim_row(check: &StabilityCheck) -> SummaryRow {
-    let muller: Vec<&Search> = check
+/// Muller's stable steps against `other`'s in the matched searches where either is stable:
+/// (larger, smaller, ties) by [`compare`].
+fn tally(check: &StabilityCheck, other: KernelSetName) -> (usize, usize, usize) {
+    let (mut larger, mut smaller, mut ties) = (0, 0, 0);
+    let muller = check
         .searches
         .iter()
-        .filter(|s| s.configuration.kernel_set == KernelSetName::Muller)
-        .collect();
-    let mut supported = true;
-    let mut measured = Vec::new();
-    for other in KernelSetName::ALL
+        .filter(|s| s.configuration.kernel_set == KernelSetName::Muller);
+    for search in muller {
+        let Some(theirs) = matched(check, search, other) else {
+            continue;
+        };
+        let ours = search.stable_over_acoustic();
+        if ours == 0.0 && theirs == 0.0 {
+            continue;
+        }
+        match compare(ours, theirs) {
+            Comparison::Larger => larger += 1,
+            Comparison::Smaller => smaller += 1,
+            Comparison::Tie => ties += 1,
+        }
+    }
+    (larger, smaller, ties)
+}
+
+/// The notes' claim, read for this study: the muller set allows larger stable steps. Rule
+/// (fixed before the numbers): paired comparisons against each other set, a step larger by
+/// more than the bisection's resolution counting for muller, smaller against, else a tie;
+/// supported if muller's larger outnumber its smaller against each of the other three sets.
+/// A row per other set, its figure larger less smaller (the claim needs it above 0), and a
+/// row for how often muller has the largest step of all.
+fn claim_rows(check: &StabilityCheck) -> Vec<SummaryRow> {
+    let others: Vec<KernelSetName> = KernelSetName::ALL
         .into_iter()
         .filter(|&s| s != KernelSetName::Muller)
-    {
-        let (mut larger, mut smaller, mut ties) = (0, 0, 0);
-        for search in &muller {
-            let Some(theirs) = matched(check, search, other) else {
-                continue;
-            };
-            let ours = search.stable_over_acoustic();
-            if ours == 0.0 && theirs == 0.0 {
-                continue;
-            }
-            match compare(ours, theirs) {
-                Comparison::Larger => larger += 1,
-                Comparison::Smaller => smaller += 1,
-                Comparison::Tie => ties += 1,
-            }
-        }
-        supported &= larger > smaller;
-        measured.push(format!(
-            "against {other}: larger in {larger}, smaller in {smaller}, within 5 % in {ties}"
-        ));
-    }
-    let largest = largest_counts(check);
-    SummaryRow::new(
+        .collect();
+    let tallies: Vec<(usize, usize, usize)> = others.iter().map(|&o| tally(check, o)).collect();
+    let supported = tallies.iter().all(|&(larger, smaller, _)| larger > smaller);
+    let verdict = if supported {
+        "supported"
+    } else {
+        "not supported"
+    };
+    let mut rows: Vec<SummaryRow> = others
+        .iter()
+        .zip(&tallies)
+        .map(|(other, &(larger, smaller, ties))| {
+            SummaryRow::finding(
+                SECTION,
+                format!(
+                    "notes' claim, muller allows larger time steps, against {other}: matched \
+                     searches where muller's largest stable dt is larger by more than {:.0} %, \
+                     less those where it is smaller",
+                    100.0 * TOLERANCE
+                ),
+                larger as f64 - smaller as f64,
+                "",
+                format!(
+                    "larger in {larger}, smaller in {smaller}, a tie in {ties}; supported if \
+                     above 0 against every other set: **{verdict}**"
+                ),
+            )
+        })
+        .collect();
+    let (counts, total) = largest_counts(check);
+    let muller = KernelSetName::ALL
+        .iter()
+        .position(|&s| s == KernelSetName::Muller)
+        .map_or(f64::NAN, |k| counts[k] as f64);
+    let rest: Vec<String> = KernelSetName::ALL
+        .into_iter()
+        .zip(counts)
+        .filter(|&(set, _)| set != KernelSetName::Muller)
+        .map(|(set, n)| format!("{set} {n}"))
+        .collect();
+    rows.push(SummaryRow::finding(
         SECTION,
-        "the notes' claim that the muller set allows damping at fairly large time steps, read \
-         here as: muller's largest stable dt exceeds the other sets' (matched scene x \
-         integrator x form x EOS where either is stable)"
-            .into(),
         format!(
-            "{}; {}; the largest step (within 5 %) by set: {largest}",
-            if supported {
-                "supported"
-            } else {
-                "not supported"
-            },
-            measured.join("; ")
+            "notes' claim, muller allows larger time steps: matched searches where muller's \
+             stable dt is the largest of the four sets (within {:.0} %), of {total}",
+            100.0 * TOLERANCE
         ),
-        format!(
-            "rule, fixed before the numbers: a step larger by more than the bisection's {:.0} % \
-             counts for a set, smaller against, else a tie; supported if muller's larger \
-             outnumber its smaller against each of the other three sets; {}",
-            100.0 * TOLERANCE,
-            criterion_text()
-        ),
-        Verdict::Finding,
-    )
+        muller,
+        "",
+        format!("the other sets: {}", rest.join(", ")),
+    ));
+    rows
 }
 
 /// In how many matched configurations (where any set is stable) each set has the largest
-/// stable step, within the bisection's resolution.
-fn largest_counts(check: &StabilityCheck) -> String {
+/// stable step, within the bisection's resolution, in [`KernelSetName::ALL`] order, and of
+/// how many.
+fn largest_counts(check: &StabilityCheck) -> ([usize; 4], usize) {
     let mut counts = [0usize; 4];
     let mut total = 0;
     for search in check
@@ -665,71 +693,50 @@ fn largest_counts(check: &StabilityCheck) -> String {
             }
         }
     }
-    let parts: Vec<String> = KernelSetName::ALL
-        .into_iter()
-        .zip(counts)
-        .map(|(set, n)| format!("{set} {n}"))
-        .collect();
-    format!("{} of {total}", parts.join(", "))
+    (counts, total)
 }
 
-/// The equation of state against the kernel set: how many searches per law found no stable
-/// step in range.
-fn eos_row(check: &StabilityCheck) -> SummaryRow {
-    let parts: Vec<String> = EOSES
-        .into_iter()
-        .filter_map(|eos| {
+/// The equation of state against the kernel set: per law and scene, how many searches found
+/// no stable step in range, and the kernel sets that have any.
+fn eos_rows(check: &StabilityCheck) -> Vec<SummaryRow> {
+    let mut rows = Vec::new();
+    for eos in EOSES {
+        for scene in StabilityScene::ALL {
             let of: Vec<&Search> = check
                 .searches
                 .iter()
-                .filter(|s| s.configuration.eos == eos)
+                .filter(|s| s.configuration.eos == eos && s.scene == scene)
                 .collect();
             if of.is_empty() {
-                return None;
+                continue;
             }
-            let by_scene: Vec<String> = StabilityScene::ALL
+            let none = of.iter().filter(|s| s.bracket.stable.is_none()).count();
+            let sets: Vec<&str> = KernelSetName::ALL
                 .into_iter()
-                .map(|scene| {
-                    let in_scene: Vec<&&Search> = of.iter().filter(|s| s.scene == scene).collect();
-                    let none = in_scene.iter().filter(|s| s.bracket.stable.is_none());
-                    let sets: Vec<&str> = KernelSetName::ALL
-                        .into_iter()
-                        .filter(|&set| {
-                            in_scene
-                                .iter()
-                                .filter(|s| s.configuration.kernel_set == set)
-                                .any(|s| s.bracket.stable.is_none())
-                        })
-                        .map(KernelSetName::as_str)
-                        .collect();
-                    format!(
-                        "{scene} {} of {}{}",
-                        none.count(),
-                        in_scene.len(),
-                        if sets.is_empty() {
-                            String::new()
-                        } else {
-                            format!(" ({})", sets.join(", "))
-                        }
-                    )
+                .filter(|&set| {
+                    of.iter()
+                        .any(|s| s.configuration.kernel_set == set && s.bracket.stable.is_none())
                 })
+                .map(KernelSetName::as_str)
                 .collect();
-            Some(format!("{}: {}", eos_name(eos), by_scene.join(", ")))
-        })
-        .collect();
-    SummaryRow::new(
-        SECTION,
-        format!(
-            "searches with no stable step down to {LOW} h/c, per equation of state (the kernel \
-             sets that have any)"
-        ),
-        parts.join("; "),
-        format!(
-            "none; separates the equation of state from the kernel set; {}",
-            criterion_text()
-        ),
-        Verdict::Finding,
-    )
+            rows.push(SummaryRow::finding(
+                SECTION,
+                format!(
+                    "searches with no stable step down to {LOW} h/c, {}, {scene}, of {}",
+                    eos_name(eos),
+                    of.len()
+                ),
+                none as f64,
+                "",
+                if sets.is_empty() {
+                    "every kernel set has a stable step with this law".to_owned()
+                } else {
+                    format!("kernel sets with any: {}", sets.join(", "))
+                },
+            ));
+        }
+    }
+    rows
 }
 
 /// Searches with a stable probe above their unstable end.
@@ -739,48 +746,35 @@ fn monotone_row(check: &StabilityCheck) -> SummaryRow {
         .iter()
         .filter(|s| !s.probes.is_empty())
         .collect();
-    let broken: Vec<String> = probed
-        .iter()
-        .filter(|s| !s.monotone())
-        .map(|s| {
-            let dts: Vec<String> = s
-                .probes
-                .iter()
-                .filter(|t| t.stable())
-                .map(|t| format!("{:.2}", t.dt / s.acoustic_step))
-                .collect();
-            format!(
-                "{} {} {} (stable end {:.2}, stable probes at {} h/c)",
-                s.scene,
-                s.configuration.label(),
-                s.integrator.as_str(),
-                s.stable_over_acoustic(),
-                dts.join(", ")
-            )
-        })
-        .collect();
+    let broken: Vec<&&Search> = probed.iter().filter(|s| !s.monotone()).collect();
     let factors: Vec<String> = PROBE_FACTORS.iter().map(|f| format!("{f:.2}")).collect();
-    SummaryRow::new(
+    let text = if broken.is_empty() {
+        "stability is monotone in dt wherever probed: the reported steps are thresholds".to_owned()
+    } else {
+        let per_scene: Vec<String> = StabilityScene::ALL
+            .into_iter()
+            .map(|scene| {
+                let n = broken.iter().filter(|s| s.scene == scene).count();
+                format!("{scene} {n}")
+            })
+            .collect();
+        format!(
+            "{} (stable_probes in stability.csv): there the reported step is a stable step \
+             beside an unstable one, not a threshold",
+            per_scene.join(", ")
+        )
+    };
+    SummaryRow::finding(
         SECTION,
         format!(
             "monotonicity: searches with a stable step above the unstable end (probes at {} \
-             times it, up to {HIGH} h/c)",
-            factors.join(", ")
+             times it, up to {HIGH} h/c), of {}",
+            factors.join(", "),
+            probed.len()
         ),
-        format!(
-            "{} of {}{}",
-            broken.len(),
-            probed.len(),
-            if broken.is_empty() {
-                String::new()
-            } else {
-                format!(": {}", broken.join("; "))
-            }
-        ),
-        "none; where stability is not monotone in dt the reported step is a stable step \
-         beside an unstable one, not a threshold"
-            .into(),
-        Verdict::Finding,
+        broken.len() as f64,
+        "",
+        text,
     )
 }
 
@@ -812,92 +806,112 @@ fn stable_runs(check: &StabilityCheck) -> Vec<(&Trial, Limits)> {
         .collect()
 }
 
-/// The blow-up limit rows: the healthy runs' maxima, the runaways', and the engine default
-/// against both.
+/// The blow-up limit rows, with the engine's limits lifted: the largest speed of every
+/// example run and of the searches' stable runs and unstable ends, then the engine default
+/// against them.
 fn limit_rows(check: &StabilityCheck) -> Vec<SummaryRow> {
     let study = &check.blow_up;
-    let of = |health| study.examples.iter().filter(move |r| r.health == health);
-    let example_text = |run: &LimitRun| {
-        format!(
-            "{}: {:.2} v_s, {:.3}",
-            short_label(run),
-            run.run.max_speed_ratio,
-            run.run.max_density_error
-        )
-    };
-    let stable = stable_runs(check);
-    let stable_speed = max_nan(stable.iter().map(|(t, _)| t.run.max_speed_ratio));
-    let stable_density = max_nan(stable.iter().map(|(t, _)| t.run.max_density_error));
-    let healthy: Vec<String> = of(Health::Healthy).map(example_text).collect();
-    let mut rows = vec![SummaryRow::new(
-        SECTION,
-        "blow-up limits, healthy runs: largest speed / v_s (v_s = sqrt(2 g H)) and largest mean \
-         |rho/rho0 - 1|, engine limits lifted"
-            .into(),
-        format!(
-            "example dam break (muller, form A, linear-clamped, adaptive dt) to 1 s: {}; the \
-             searches' {} stable runs: {stable_speed:.2} v_s, {stable_density:.3} (speed capped \
-             by the criterion at {SPEED_BOUND})",
-            healthy.join("; "),
-            stable.len()
-        ),
-        "none; a default limit must stay above these".into(),
-        Verdict::Finding,
-    )];
-    let runaway: Vec<String> = of(Health::Runaway)
+    let mut rows: Vec<SummaryRow> = study
+        .examples
+        .iter()
         .map(|run| {
-            format!(
-                "{}; stopped by the previous limits {}, by the engine default {}",
-                example_text(run),
-                stops(run.previous.first()),
-                stops(run.default.first())
+            let stopped = match run.health {
+                Health::Healthy => String::new(),
+                Health::Runaway => format!(
+                    "; stopped by the previous limits {}, by the engine default {}",
+                    stops(run.previous.first()),
+                    stops(run.default.first())
+                ),
+            };
+            SummaryRow::finding(
+                SECTION,
+                format!(
+                    "blow-up limits lifted: largest fluid speed, {} ({})",
+                    run.label,
+                    run.health.as_str()
+                ),
+                run.run.max_speed_ratio,
+                "v_s",
+                format!(
+                    "v_s = sqrt(2 g H); largest mean abs(rho/rho0 - 1) {:.3}{stopped}",
+                    run.run.max_density_error
+                ),
             )
         })
         .collect();
+    let stable = stable_runs(check);
+    rows.push(SummaryRow::finding(
+        SECTION,
+        format!(
+            "blow-up limits lifted: largest fluid speed over the searches' {} stable runs \
+             (healthy)",
+            stable.len()
+        ),
+        max_nan(stable.iter().map(|(t, _)| t.run.max_speed_ratio)),
+        "v_s",
+        format!(
+            "largest mean abs(rho/rho0 - 1) {:.3}; the speed is capped by the stability \
+             criterion at {SPEED_BOUND} v_s",
+            max_nan(stable.iter().map(|(t, _)| t.run.max_density_error))
+        ),
+    ));
     let ends = &study.unstable_ends;
     let caught =
         |pick: fn(&LimitRun) -> Option<f64>| ends.iter().filter(|r| pick(r).is_some()).count();
-    let reached = median(ends.iter().map(|r| r.run.max_speed_ratio).collect());
-    rows.push(SummaryRow::new(
+    rows.push(SummaryRow::finding(
         SECTION,
-        "blow-up limits, runaway runs: largest speed / v_s and mean |rho/rho0 - 1| reached with \
-         the engine's limits lifted, and when each pair of limits stops them"
-            .into(),
         format!(
-            "example dam break, unclamped linear law, adaptive dt: {}; the searches' {} unstable \
-             ends rerun to their end time: median largest speed {reached:.2} v_s, stopped by \
-             the previous limits in {}, by the engine default in {}",
-            runaway.join("; "),
-            ends.len(),
+            "blow-up limits lifted: median largest fluid speed of the searches' {} unstable \
+             ends, rerun to their end time (runaway)",
+            ends.len()
+        ),
+        median(ends.iter().map(|r| r.run.max_speed_ratio)),
+        "v_s",
+        format!(
+            "stopped by the previous limits in {}, by the engine default in {}",
             caught(|r| r.previous.first()),
             caught(|r| r.default.first())
         ),
-        "none; previous (the engine's rule before this study): max_speed = max(c, 10 v_s), \
-         max_density_error = max(0.5, 10 (v_s/c)^2); engine default: Scene::run_params"
-            .into(),
-        Verdict::Finding,
     ));
-    rows.push(default_row(check, &stable));
+    rows.extend(default_rows(check, &stable));
     rows
 }
 
+/// The two rows that judge the engine's default limits ([`default_rows`]) against the stable
+/// runs of `check`'s searches and its blow-up study.
+pub fn default_limit_rows(check: &StabilityCheck) -> [SummaryRow; 2] {
+    default_rows(check, &stable_runs(check))
+}
+
 /// The engine's default limits, adopted from this study, against the measured runs: a real
-/// criterion, failed if the default stops a healthy run or misses the example's runaway.
-fn default_row(check: &StabilityCheck, stable: &[(&Trial, Limits)]) -> SummaryRow {
+/// criterion in two rows, failed if the default stops a healthy run (the example dam breaks
+/// to 1 s, the searches' stable runs) or misses the example's unclamped runaway at any
+/// resolution run (the share stopped must be 1; NaN, so failed, if none was run). The density
+/// error does not separate them (the runaway stays below the splash), so its rule stays
+/// where it was.
+fn default_rows(check: &StabilityCheck, stable: &[(&Trial, Limits)]) -> [SummaryRow; 2] {
     let study = &check.blow_up;
     let of = |health| -> Vec<&LimitRun> {
         let runs = study.examples.iter().filter(|r| r.health == health);
         runs.collect()
     };
     let (healthy, runaway) = (of(Health::Healthy), of(Health::Runaway));
+    let spares = "engine default blow-up limits (Scene::run_params): healthy runs stopped";
+    let catches = "engine default blow-up limits (Scene::run_params): share of the example's \
+                   unclamped runaway resolutions stopped";
     let Some(default) = study.examples.first().map(|r| r.default_limits) else {
-        return SummaryRow::new(
-            SECTION,
-            "engine default blow-up limits (Scene::run_params)".into(),
-            "not measured: no example dam break was run".into(),
-            "the default must stop the example's runaway and spare its healthy run".into(),
-            Verdict::from_pass(false),
-        );
+        let text = "not measured: no example dam break was run";
+        return [
+            SummaryRow::judged(SECTION, spares, f64::NAN, "", Criterion::at_most(0.0), text),
+            SummaryRow::judged(
+                SECTION,
+                catches,
+                f64::NAN,
+                "",
+                Criterion::at_least(1.0),
+                text,
+            ),
+        ];
     };
     let previous = study.examples[0].previous_limits;
     let healthy_speed = max_nan(
@@ -912,56 +926,50 @@ fn default_row(check: &StabilityCheck, stable: &[(&Trial, Limits)]) -> SummaryRo
             .map(|r| r.run.max_density_error)
             .chain(stable.iter().map(|(t, _)| t.run.max_density_error)),
     );
-    let healthy_stopped = healthy.iter().filter(|r| r.default.first().is_some());
-    let healthy_stopped = healthy_stopped.count();
+    let healthy_stopped = healthy
+        .iter()
+        .filter(|r| r.default.first().is_some())
+        .count();
     let stable_stopped = stable
         .iter()
         .filter(|(t, limits)| stopped_by(limits, t.run.max_speed_ratio, t.run.max_density_error))
         .count();
-    let when = |pick: fn(&LimitRun) -> Option<f64>| -> Vec<String> {
-        let at = |r: &&LimitRun| format!("{} {}", short_label(r), stops(pick(r)));
-        runaway.iter().map(at).collect()
-    };
-    let count = |runs: &[&LimitRun], pick: fn(&LimitRun) -> Option<f64>| {
-        runs.iter().filter(|r| pick(r).is_some()).count()
-    };
-    let runaway_stopped = count(&runaway, |r| r.default.first());
-    let previous_stopped = count(&runaway, |r| r.previous.first());
-    let ends: Vec<&LimitRun> = study.unstable_ends.iter().collect();
-    let spares = healthy_stopped == 0 && stable_stopped == 0;
-    let catches = !runaway.is_empty() && runaway_stopped == runaway.len();
-    SummaryRow::new(
-        SECTION,
-        format!(
-            "engine default blow-up limits (Scene::run_params), adopted from this study: \
-             max_speed = {:.1} v_s (v_s = sqrt(2 g H) + v0; c where v_s = 0), \
-             max_density_error = max(0.5, 10 (v_s/c)^2) = {} here (unchanged); previous rule \
-             max(c, 10 v_s) = {:.1} v_s here",
-            default.speed_ratio, default.density_error, previous.speed_ratio
+    let count =
+        |pick: fn(&LimitRun) -> Option<f64>| runaway.iter().filter(|r| pick(r).is_some()).count();
+    let runaway_stopped = count(|r| r.default.first());
+    [
+        SummaryRow::judged(
+            SECTION,
+            format!(
+                "{spares} (max_speed = {:.1} v_s, max_density_error = {}), of {} example dam \
+                 breaks and {} stable search runs",
+                default.speed_ratio,
+                default.density_error,
+                healthy.len(),
+                stable.len()
+            ),
+            (healthy_stopped + stable_stopped) as f64,
+            "",
+            Criterion::at_most(0.0),
+            format!(
+                "healthy maxima {healthy_speed:.2} v_s and {healthy_density:.3}: margins {:.2} \
+                 and {:.2} under the default",
+                default.speed_ratio / healthy_speed,
+                default.density_error / healthy_density,
+            ),
         ),
-        format!(
-            "stops the example's unclamped runaway in {runaway_stopped} of {} resolutions ({}; \
-             the previous limits in {previous_stopped}: {}) and {} of {} unstable search ends \
-             (previous: {}); spares the healthy runs: stopped {healthy_stopped} of {} example \
-             dam breaks and {stable_stopped} of {} stable search runs, healthy maxima \
-             {healthy_speed:.2} v_s and {healthy_density:.3}, margins {:.2} and {:.2} under the \
-             default",
-            runaway.len(),
-            when(|r| r.default.first()).join(", "),
-            when(|r| r.previous.first()).join(", "),
-            count(&ends, |r| r.default.first()),
-            ends.len(),
-            count(&ends, |r| r.previous.first()),
-            healthy.len(),
-            stable.len(),
-            default.speed_ratio / healthy_speed,
-            default.density_error / healthy_density,
+        SummaryRow::judged(
+            SECTION,
+            format!("{catches}, of {}", runaway.len()),
+            runaway_stopped as f64 / runaway.len() as f64,
+            "",
+            Criterion::at_least(1.0),
+            format!(
+                "the previous rule max(c, 10 v_s) = {:.1} v_s stops {} of them; v_s = sqrt(2 g \
+                 H) + v0",
+                previous.speed_ratio,
+                count(|r| r.previous.first())
+            ),
         ),
-        "pass if the default stops no healthy run (the example dam breaks to 1 s, the \
-         searches' stable runs) and stops the example's unclamped runaway at every resolution \
-         run; the density error does not separate them (runaway below the splash), so its \
-         rule stays where it was"
-            .into(),
-        Verdict::from_pass(spares && catches),
-    )
+    ]
 }

@@ -5,7 +5,7 @@
 //! summation runs, and `momentum_drift_energy_continuity_{2d,3d}` (the same for the
 //! continuity runs, with summation pressure-sum beside them). The summation runs' files and
 //! rows are those of the check before continuity density (only the column is new); the
-//! continuity runs add their own rows and the pairing verdicts.
+//! continuity runs add their own rows and the pairing findings.
 
 use super::{
     ARTIFICIAL_ALPHA, DriftCheck, DriftRun, DriftSample, REFINEMENT_KERNEL_SET, SECTION,
@@ -13,7 +13,7 @@ use super::{
 };
 use crate::checks::momentum::CONTROL_THRESHOLD;
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, form_colour, max_nan, min_nan};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, form_colour, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::{DensityFormulation, Integrator, PressureForm};
 use sph_kernels::KernelSetName;
@@ -402,7 +402,7 @@ fn stopped_at_first_step(r: &DriftRun) -> bool {
 }
 
 /// The summation rows (as before continuity density), then the continuity rows and the
-/// pairing verdicts.
+/// pairing findings.
 fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = density_rows(
         &restricted(check, DensityFormulation::Summation),
@@ -419,17 +419,8 @@ fn summary_rows(check: &DriftCheck) -> Vec<SummaryRow> {
 /// The rows of the runs of one density formulation (`check` holds only those).
 fn density_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryRow> {
     let tag = density_tag(density);
-    let row = |item, measured, criterion, verdict| {
-        SummaryRow::new(SECTION, item, measured, criterion, verdict)
-    };
     let mut rows = Vec::new();
     let steps = check.steps;
-    let tolerance_text = format!(
-        "< steps x 100 eps = {:.1e} at {steps} steps ({:.1e} at {})",
-        check.tolerance(),
-        round_off_tolerance(2 * steps),
-        2 * steps
-    );
     let conservative: Vec<&DriftRun> = check
         .runs
         .iter()
@@ -456,57 +447,83 @@ fn density_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryR
     ];
     for (name, drift) in quantities {
         if !conservative.is_empty() {
-            let max = max_nan(conservative.iter().map(|r| drift(r)));
-            let ok = conservative
+            // Each run is held to its own tolerance, its steps x 100 eps (a refinement run
+            // takes twice the steps, a stopped one fewer): the judged figure is the largest
+            // drift in units of its run's tolerance, which must stay below 1.
+            let in_tolerances = |r: &DriftRun| drift(r) / round_off_tolerance(r.steps.max(1));
+            let worst = conservative
                 .iter()
-                .all(|r| drift(r) < round_off_tolerance(r.steps.max(1)));
-            rows.push(row(
+                .max_by(|a, b| in_tolerances(a).total_cmp(&in_tolerances(b)))
+                .copied();
+            let max_drift = max_nan(conservative.iter().map(|r| drift(r)));
+            rows.push(SummaryRow::judged(
+                SECTION,
                 format!(
-                    "{name}{tag}: max rel. drift over every step, symmetric forms ({} runs: \
-                     {scope})",
+                    "{name}{tag}: max rel. drift over every step, in its run's steps x 100 eps, \
+                     symmetric forms ({} runs: {scope})",
                     conservative.len()
                 ),
-                format!("{max:.1e}"),
-                tolerance_text.clone(),
-                Verdict::from_pass(ok),
+                max_nan(conservative.iter().map(|r| in_tolerances(r))),
+                "steps x 100 eps",
+                Criterion::below(1.0),
+                format!(
+                    "worst: {}; largest rel. drift {max_drift:.1e}; steps x 100 eps = {:.1e} at \
+                     {steps} steps",
+                    worst.map_or_else(String::new, run_name),
+                    check.tolerance()
+                ),
             ));
         }
         if !control.is_empty() {
-            let min = min_nan(control_measured.iter().map(|r| drift(r)));
-            let mut measured = if control_measured.is_empty() {
-                "no run took a step".to_owned()
-            } else if control_measured.len() < control.len() {
-                format!(
-                    "{min:.1e} ({} runs that took steps)",
-                    control_measured.len()
-                )
-            } else {
-                format!("{min:.1e}")
+            // A run that took steps counts by its drift, one that stopped at its first step
+            // as an infinite one (it failed to conserve), one that did not start as NaN (it
+            // measured nothing, so the control is not shown to fail).
+            let control_drift = |r: &DriftRun| {
+                if r.samples.is_empty() {
+                    f64::NAN
+                } else if stopped_at_first_step(r) {
+                    f64::INFINITY
+                } else {
+                    drift(r)
+                }
             };
+            let took_steps = control_measured.len();
+            let mut notes = Vec::new();
+            if took_steps == control.len() {
+                let weakest = control_measured
+                    .iter()
+                    .min_by(|a, b| drift(a).total_cmp(&drift(b)));
+                notes.push(format!(
+                    "weakest: {}",
+                    weakest.map_or_else(String::new, |r| run_name(r))
+                ));
+            } else if took_steps == 0 {
+                notes.push("no run took a step".to_owned());
+            } else {
+                notes.push(format!("{took_steps} took steps"));
+            }
             if control_stopped > 0 {
-                let _ = write!(
-                    measured,
-                    "; {control_stopped} stopped at the first step (a blow-up: counted as failing \
+                notes.push(format!(
+                    "{control_stopped} stopped at the first step (a blow-up: counted as failing \
                      to conserve)"
-                );
+                ));
             }
             if control_unstarted > 0 {
-                let _ = write!(
-                    measured,
-                    "; {control_unstarted} did not start (no measurement: not shown to fail)"
-                );
+                notes.push(format!(
+                    "{control_unstarted} did not start (no measurement: not shown to fail)"
+                ));
             }
-            let ok =
-                control_unstarted == 0 && (control_measured.is_empty() || min > CONTROL_THRESHOLD);
-            rows.push(row(
+            rows.push(SummaryRow::judged(
+                SECTION,
                 format!(
                     "{name}{tag}: min rel. drift, {} (control, {} runs)",
                     PressureForm::NonConservative,
                     control.len()
                 ),
-                measured,
-                format!("> {CONTROL_THRESHOLD:.0e} (the control must fail)"),
-                Verdict::from_pass(ok),
+                min_nan(control.iter().map(|r| control_drift(r))),
+                "",
+                Criterion::above(CONTROL_THRESHOLD),
+                notes.join("; "),
             ));
         }
     }
@@ -516,41 +533,51 @@ fn density_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryR
         // The continuity refinement runs are reported by [`pairing_rows`].
         rows.extend(refinement_rows(check));
     }
-    let failed: Vec<String> = check
-        .runs
-        .iter()
-        .filter(|r| !r.completed())
-        .map(|r| {
-            format!(
-                "{}D {} {} {}{} after {} steps",
-                r.dim,
-                r.kernel_set,
-                r.form,
-                r.integrator.as_str(),
-                if r.viscosity == ViscosityCase::None {
-                    String::new()
-                } else {
-                    format!(" {} viscosity", r.viscosity)
-                },
-                r.steps
-            )
-        })
-        .collect();
+    let failed: Vec<&DriftRun> = check.runs.iter().filter(|r| !r.completed()).collect();
     if !failed.is_empty() {
-        rows.push(row(
+        let by_form: Vec<String> = PressureForm::ALL
+            .into_iter()
+            .filter_map(|form| {
+                let n = failed.iter().filter(|r| r.form == form).count();
+                (n > 0).then(|| format!("{form} {n}"))
+            })
+            .collect();
+        rows.push(SummaryRow::finding(
+            SECTION,
             format!(
-                "runs stopped early{tag} (their samples up to the stop are kept above; messages \
-                 in momentum_drift.csv): {} of {}",
-                failed.len(),
+                "runs stopped early{tag}, of {} runs (their samples up to the stop are kept \
+                 above; messages in momentum_drift.csv)",
                 check.runs.len()
             ),
-            failed.join("; "),
-            "none: a stop is a result (speeds grew until dt exceeded the CFL bound, or a blow-up)"
-                .into(),
-            Verdict::Finding,
+            failed.len() as f64,
+            "",
+            format!(
+                "by form: {}; a stop is a result (speeds took dt past the CFL bound, or a \
+                 blow-up)",
+                by_form.join(", ")
+            ),
         ));
     }
     rows
+}
+
+/// "2D muller pressure-sum symplectic-euler": a run's case, with its viscosity and
+/// refinement if any.
+fn run_name(r: &DriftRun) -> String {
+    let mut name = format!(
+        "{}D {} {} {}",
+        r.dim,
+        r.kernel_set,
+        r.form,
+        r.integrator.as_str()
+    );
+    if r.viscosity != ViscosityCase::None {
+        let _ = write!(name, " {} viscosity", r.viscosity);
+    }
+    if r.refinement > 1 {
+        let _ = write!(name, " dt/{}", r.refinement);
+    }
+    name
 }
 
 /// "2D and 3D, 4 kernel sets, 2 integrators" as far as the check ran them.
@@ -582,24 +609,46 @@ fn scope_text(check: &DriftCheck) -> String {
     )
 }
 
-/// A run's max energy drift, with its final drift beside it (the max is set by the acoustic
-/// transient of the first ~10 steps; the final one is what the integrator and form leave
-/// after it), marked if the run stopped early.
-fn energy_text(r: &DriftRun) -> String {
-    let mut text = format!(
-        "{:.1e} (final {:+.1e}",
-        r.max_energy_drift(),
-        r.final_energy_drift()
-    );
-    if !r.completed() {
-        let _ = write!(text, ", stopped after {} steps", r.steps);
-    }
-    text.push(')');
-    text
+/// The kernel sets of `runs`, in report order: "poly6-only, cubic, wendland-c2".
+fn set_names(runs: &[&DriftRun]) -> String {
+    KernelSetName::ALL
+        .into_iter()
+        .filter(|&set| runs.iter().any(|r| r.kernel_set == set))
+        .map(KernelSetName::as_str)
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
-/// Per integrator and form, no viscosity, base dt: max |E - E0| / KE0 per kernel set, and
-/// the final (E - E0) / KE0.
+/// Whether a kernel set takes the density and the pressure gradient from one kernel (every
+/// set but `muller`: poly6 density, spiky gradient).
+const fn one_kernel(set: KernelSetName) -> bool {
+    match set {
+        KernelSetName::Muller => false,
+        KernelSetName::Poly6Only | KernelSetName::Cubic | KernelSetName::WendlandC2 => true,
+    }
+}
+
+/// Whether, by the derivation, `form` with `density` and kernel set `set` is variational
+/// (conserves the energy up to the integrator's error): with summation density form A with
+/// one kernel for density and gradient; with continuity density form A and pressure-sum,
+/// each with its paired continuity equation, for every kernel set (both take the pressure
+/// kernel's gradient). The energy rows are grouped by it.
+fn variational(density: DensityFormulation, form: PressureForm, set: KernelSetName) -> bool {
+    match density {
+        DensityFormulation::Summation => form == PressureForm::DensityWeighted && one_kernel(set),
+        DensityFormulation::Continuity => {
+            matches!(
+                form,
+                PressureForm::DensityWeighted | PressureForm::PressureSum
+            )
+        }
+    }
+}
+
+/// Per integrator and form, no viscosity, base dt: the largest max |E - E0| / KE0 over the
+/// kernel sets for which the pair is variational ([`variational`]), and over the others.
+/// The max is set by the acoustic transient of the first ~10 steps; the worst run's final
+/// drift, what the integrator and form leave after it, is in the note.
 fn energy_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryRow> {
     let tag = density_tag(density);
     let mut rows = Vec::new();
@@ -612,24 +661,62 @@ fn energy_rows(check: &DriftCheck, density: DensityFormulation) -> Vec<SummaryRo
             if runs.is_empty() {
                 continue;
             }
-            let measured = by_dim(|dim| {
-                runs.iter()
-                    .filter(|r| r.dim == dim)
-                    .map(|r| format!("{} {}", r.kernel_set, energy_text(r)))
-                    .collect()
-            });
             let (t_end, _) = end_time(&runs);
-            rows.push(SummaryRow::new(
-                SECTION,
-                format!(
-                    "energy, {form}, {}, no viscosity{tag}: max abs(E - E0) / KE0 over every \
-                     step of {t_end:.3} s (final (E - E0) / KE0, at the last step)",
-                    integrator.as_str()
-                ),
-                measured,
-                energy_criterion(form, integrator, density),
-                Verdict::Finding,
-            ));
+            // With summation density `muller` (poly6 density, spiky gradient) is not
+            // variational with any form, and its energy error dwarfs the others': its runs
+            // have a row of their own. The control's runs stay together.
+            let split = density == DensityFormulation::Summation && form.conserves_momentum();
+            let groups: Vec<Vec<&DriftRun>> = if split {
+                [true, false]
+                    .into_iter()
+                    .map(|one| {
+                        runs.iter()
+                            .copied()
+                            .filter(|r| one_kernel(r.kernel_set) == one)
+                            .collect()
+                    })
+                    .collect()
+            } else {
+                vec![runs.clone()]
+            };
+            for group in groups {
+                let Some(worst) = group
+                    .iter()
+                    .max_by(|a, b| a.max_energy_drift().total_cmp(&b.max_energy_drift()))
+                else {
+                    continue;
+                };
+                let mut note = format!(
+                    "worst: {}D {}, final {:+.1e} KE0",
+                    worst.dim,
+                    worst.kernel_set,
+                    worst.final_energy_drift()
+                );
+                let stopped = group.iter().filter(|r| !r.completed()).count();
+                if stopped > 0 {
+                    let _ = write!(note, "; {stopped} of {} stopped early", group.len());
+                }
+                let expected = variational(density, form, worst.kernel_set);
+                let one = one_kernel(worst.kernel_set);
+                let _ = write!(note, "; {}", energy_note(form, integrator, density, one));
+                rows.push(SummaryRow::finding(
+                    SECTION,
+                    format!(
+                        "energy, {form}, {}, no viscosity{tag}: max abs(E - E0) over every step \
+                         of {t_end:.3} s, {} ({})",
+                        integrator.as_str(),
+                        set_names(&group),
+                        if expected {
+                            "variational"
+                        } else {
+                            "not variational"
+                        }
+                    ),
+                    max_nan(group.iter().map(|r| r.max_energy_drift())),
+                    "KE0",
+                    note,
+                ));
+            }
         }
     }
     rows
@@ -644,54 +731,49 @@ fn end_time(runs: &[&DriftRun]) -> (f64, bool) {
     (t, runs.iter().all(|r| r.completed()))
 }
 
-fn energy_criterion(
+/// Why the energy of `form` with `density` drifts as it does, for the kernel sets of one
+/// kernel for density and gradient (`one`) or for `muller`.
+fn energy_note(
     form: PressureForm,
     integrator: Integrator,
     density: DensityFormulation,
+    one: bool,
 ) -> String {
     let order = match integrator {
-        Integrator::SymplecticEuler => "first order, O(dt)",
-        Integrator::Leapfrog => "second order, O(dt^2)",
+        Integrator::SymplecticEuler => "O(dt)",
+        Integrator::Leapfrog => "O(dt^2)",
     };
-    if density == DensityFormulation::Continuity {
-        return match form {
-            PressureForm::DensityWeighted => format!(
-                "none; variational with its continuity equation (mass-weighted, with the pressure \
-                 kernel's gradient) for every kernel set, muller included: integrator error \
-                 only, {order}"
-            ),
-            PressureForm::PressureSum => format!(
-                "none; variational with its continuity equation (volume-weighted, with the \
-                 pressure kernel's gradient) for every kernel set: integrator error only, {order}"
-            ),
-            PressureForm::MeanPressure => "none; not variational: given the volume-weighted \
-                 rate, whose partner is pressure-sum (its own would be half that rate, no \
-                 consistent continuity equation), so about half the pressure force"
-                .into(),
-            PressureForm::NonConservative => {
-                "none; the control: not even momentum-conserving".into()
-            }
-        };
-    }
-    match form {
-        PressureForm::DensityWeighted => format!(
-            "none; variational with poly6-only, cubic, wendland-c2 (one kernel for density and \
-             gradient): integrator error only, {order}; muller (poly6 density, spiky gradient) \
-             is not variational"
-        ),
-        PressureForm::MeanPressure => "none; not variational: about half the pressure force \
-             (conserves ~ KE + U/2, so E = KE + U drifts by ~U/2)"
-            .into(),
-        PressureForm::PressureSum => {
-            "none; not variational with summation density (variational with the continuity \
-             equation instead)"
+    match (density, form) {
+        (_, PressureForm::NonConservative) => "the control: not even momentum-conserving".into(),
+        (DensityFormulation::Summation, _) if !one => {
+            "poly6 density, spiky gradient: not variational with summation density, whatever \
+             the form"
                 .into()
         }
-        PressureForm::NonConservative => "none; the control: not even momentum-conserving".into(),
+        (DensityFormulation::Summation, PressureForm::DensityWeighted) => {
+            format!("one kernel for density and gradient: integrator error only, {order}")
+        }
+        (DensityFormulation::Summation, PressureForm::MeanPressure) => {
+            "about half the pressure force: conserves ~ KE + U/2, so E drifts by ~U/2".into()
+        }
+        (DensityFormulation::Summation, PressureForm::PressureSum) => {
+            "not variational with summation density (it is with the continuity equation)".into()
+        }
+        (DensityFormulation::Continuity, PressureForm::DensityWeighted) => {
+            format!("with the mass-weighted continuity equation: integrator error only, {order}")
+        }
+        (DensityFormulation::Continuity, PressureForm::PressureSum) => {
+            format!("with the volume-weighted continuity equation: integrator error only, {order}")
+        }
+        (DensityFormulation::Continuity, PressureForm::MeanPressure) => {
+            "given the volume-weighted rate, half the force of its partner pressure-sum".into()
+        }
     }
 }
 
-/// The energy lost to artificial viscosity: final (E - E0) / KE0 per form, over kernel sets.
+/// The energy lost to artificial viscosity, per integrator: the final (E - E0) / KE0 of the
+/// symmetric forms, its largest over the kernel sets of one kernel (where it falls) and its
+/// smallest over `muller` (where it rises), with the range in the note.
 fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for integrator in Integrator::ALL {
@@ -706,80 +788,84 @@ fn viscous_rows(check: &DriftCheck) -> Vec<SummaryRow> {
         if runs.is_empty() {
             continue;
         }
-        let measured = by_dim(|dim| {
-            KernelSetName::ALL
-                .into_iter()
-                .filter_map(|set| {
-                    let finals: Vec<f64> = runs
-                        .iter()
-                        .filter(|r| r.dim == dim && r.kernel_set == set)
-                        .map(|r| r.final_energy_drift())
-                        .collect();
-                    let lo = min_nan(finals.iter().copied());
-                    let hi = max_nan(finals.iter().copied());
-                    (!finals.is_empty()).then(|| format!("{set} {lo:+.2} to {hi:+.2}"))
-                })
-                .collect()
-        });
         let (t_end, _) = end_time(&runs);
-        rows.push(SummaryRow::new(
-            SECTION,
-            format!(
-                "energy with artificial viscosity (alpha = {ARTIFICIAL_ALPHA}, beta = 0), {}: \
-                 final (E - E0) / KE0 after {t_end:.3} s, symmetric forms",
-                integrator.as_str()
-            ),
-            measured,
-            "none; the viscosity only dissipates, so E falls where the pressure force conserves \
-             it (poly6-only, cubic, wendland-c2); not with muller (poly6 density, spiky \
-             gradient: not variational), whose pressure force adds energy faster than the \
-             viscosity removes it, so E rises instead"
-                .into(),
-            Verdict::Finding,
-        ));
+        for one in [true, false] {
+            let group: Vec<&DriftRun> = runs
+                .iter()
+                .copied()
+                .filter(|r| one_kernel(r.kernel_set) == one)
+                .collect();
+            if group.is_empty() {
+                continue;
+            }
+            let finals = || group.iter().map(|r| r.final_energy_drift());
+            let (lo, hi) = (min_nan(finals()), max_nan(finals()));
+            let (statistic, value, why) = if one {
+                ("largest", hi, "the viscosity only dissipates, so E falls")
+            } else {
+                (
+                    "smallest",
+                    lo,
+                    "E rises: the pressure force (not variational) adds more than the viscosity \
+                     removes",
+                )
+            };
+            rows.push(SummaryRow::finding(
+                SECTION,
+                format!(
+                    "energy with artificial viscosity (alpha = {ARTIFICIAL_ALPHA}, beta = 0), {}: \
+                     {statistic} final E - E0 after {t_end:.3} s, symmetric forms, {}",
+                    integrator.as_str(),
+                    set_names(&group)
+                ),
+                value,
+                "KE0",
+                format!("range {lo:+.2} to {hi:+.2} KE0; {why}"),
+            ));
+        }
     }
     rows
 }
 
-/// Per form: the max energy drift at dt and at dt/2 (same start, same end time).
+/// Per form and integrator: the ratio of the max energy drift at dt to that at dt/2 (same
+/// start, same end time), with both maxima and final drifts in the note.
 fn refinement_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for form in PressureForm::ALL {
-        let pairs: Vec<(&DriftRun, &DriftRun)> = check
+        let pairs = check
             .runs
             .iter()
             .filter(|r| r.refinement > 1 && r.form == form)
-            .filter_map(|fine| check.base_of(fine).map(|base| (base, fine)))
-            .collect();
-        if pairs.is_empty() {
-            continue;
-        }
-        let measured: Vec<String> = pairs
-            .iter()
-            .map(|(base, fine)| {
-                let (coarse, finer) = (base.max_energy_drift(), fine.max_energy_drift());
+            .filter_map(|fine| check.base_of(fine).map(|base| (base, fine)));
+        for (base, fine) in pairs {
+            let (coarse, finer) = (base.max_energy_drift(), fine.max_energy_drift());
+            let mut note = format!(
+                "{coarse:.1e} -> {finer:.1e} KE0 (final {:+.1e} -> {:+.1e})",
+                base.final_energy_drift(),
+                fine.final_energy_drift()
+            );
+            if !(base.completed() && fine.completed()) {
+                note.push_str(", a run stopped early");
+            }
+            note.push_str(
+                "; an integrator's error gives ~2 (symplectic Euler) or ~4 (leapfrog), a form's ~1",
+            );
+            rows.push(SummaryRow::finding(
+                SECTION,
                 format!(
-                    "{}: {} -> {} (ratio of the maxima {:.1})",
+                    "energy, {form}, {}D {}, {}: ratio of max abs(E - E0) at dt = {:.2e} s to that \
+                     at dt/{}",
+                    base.dim,
+                    base.kernel_set,
                     base.integrator.as_str(),
-                    energy_text(base),
-                    energy_text(fine),
-                    coarse / finer
-                )
-            })
-            .collect();
-        let (base, fine) = pairs[0];
-        rows.push(SummaryRow::new(
-            SECTION,
-            format!(
-                "energy, {form}, {}D {}: max abs(E - E0) / KE0 at dt = {:.2e} s -> dt/{}",
-                base.dim, base.kernel_set, base.dt, fine.refinement
-            ),
-            measured.join("; "),
-            "none; integrator-limited error shrinks by 2 (symplectic Euler) or 4 (leapfrog) per \
-             halving, a form's error does not (ratio ~1)"
-                .into(),
-            Verdict::Finding,
-        ));
+                    base.dt,
+                    fine.refinement
+                ),
+                coarse / finer,
+                "",
+                note,
+            ));
+        }
     }
     rows
 }
@@ -800,22 +886,8 @@ const fn order_ratio(integrator: Integrator) -> f64 {
 /// the form's, not the integrator's.
 const SHRINK_RATIO: f64 = 1.5;
 
-/// How a measured ratio (max energy error at dt over at dt/2) reads by the rule of
-/// [`order_ratio`] and [`SHRINK_RATIO`].
-fn ratio_class(integrator: Integrator, ratio: f64) -> &'static str {
-    if ratio >= order_ratio(integrator) {
-        "at the integrator's order"
-    } else if ratio >= SHRINK_RATIO {
-        "shrinks, below the integrator's order"
-    } else if ratio.is_nan() {
-        "not measured"
-    } else {
-        "does not shrink"
-    }
-}
-
 /// The ratios max abs(E - E0) at dt over at dt/2 of the refinement runs of one density
-/// formulation and form, as (base, fine, ratio).
+/// formulation and form, as (base, fine, ratio); NaN if either run stopped early.
 fn refinement_ratios(
     check: &DriftCheck,
     density: DensityFormulation,
@@ -837,76 +909,57 @@ fn refinement_ratios(
         .collect()
 }
 
-/// The pairing verdicts: with continuity density, per symmetric form, the ratio of the max
-/// energy error at dt to that at dt/2 for every kernel set and integrator of the refinement
-/// runs, read by the rule stated in the criterion; then, per form, which density formulation
-/// its error shrinks with.
+/// The pairing findings: with continuity density, per form and integrator, the smallest
+/// ratio of the max energy error at dt to that at dt/2 over the kernel sets of the
+/// refinement runs, with how many are at the integrator's order ([`order_ratio`]) and how
+/// many shrink ([`SHRINK_RATIO`]); then, per form, with which density formulation its error
+/// shrinks.
 fn pairing_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
-    let rule = format!(
-        "rule: a variational pair leaves only the integrator's error, which halving dt divides \
-         by ~2 (symplectic Euler) or ~4 (leapfrog): ratio >= {} resp. >= {} is at the \
-         integrator's order; a form's error does not shrink: ratio < {SHRINK_RATIO} (~1)",
-        order_ratio(Integrator::SymplecticEuler),
-        order_ratio(Integrator::Leapfrog)
-    );
     for form in PressureForm::ALL {
         let pairs = refinement_ratios(check, DensityFormulation::Continuity, form);
-        let Some(&(first, fine, _)) = pairs.first() else {
-            continue;
-        };
-        let measured: Vec<String> = Integrator::ALL
-            .into_iter()
-            .filter_map(|integrator| {
-                let of: Vec<_> = pairs
-                    .iter()
-                    .filter(|(base, _, _)| base.integrator == integrator)
-                    .collect();
-                if of.is_empty() {
-                    return None;
-                }
-                let at_order = of
-                    .iter()
-                    .filter(|(_, _, ratio)| *ratio >= order_ratio(integrator))
-                    .count();
-                let shrinking = of
-                    .iter()
-                    .filter(|(_, _, ratio)| *ratio >= SHRINK_RATIO)
-                    .count();
-                let sets: Vec<String> = of
-                    .iter()
-                    .map(|(base, fine, ratio)| {
-                        format!(
-                            "{} {:.1e} -> {:.1e} (ratio {ratio:.2})",
-                            base.kernel_set,
-                            base.max_energy_drift(),
-                            fine.max_energy_drift()
-                        )
-                    })
-                    .collect();
-                Some(format!(
-                    "{}: {}; at the integrator's order for {at_order} of {} kernel sets, \
-                     shrinking for {shrinking} of {}",
+        for integrator in Integrator::ALL {
+            let of: Vec<_> = pairs
+                .iter()
+                .filter(|(base, _, _)| base.integrator == integrator)
+                .collect();
+            let Some(&&(first, fine, _)) = of.first() else {
+                continue;
+            };
+            let at_order = of
+                .iter()
+                .filter(|(_, _, ratio)| *ratio >= order_ratio(integrator))
+                .count();
+            let shrinking = of
+                .iter()
+                .filter(|(_, _, ratio)| *ratio >= SHRINK_RATIO)
+                .count();
+            let weakest = of
+                .iter()
+                .min_by(|a, b| a.2.total_cmp(&b.2))
+                .map_or("", |(base, _, _)| base.kernel_set.as_str());
+            rows.push(SummaryRow::finding(
+                SECTION,
+                format!(
+                    "pairing, {form} with continuity density ({}), {}: min over kernel sets of \
+                     the ratio of max abs(E - E0) at dt to that at dt/{}, {}D, no viscosity",
+                    continuity_equation(form),
                     integrator.as_str(),
-                    sets.join(", "),
-                    of.len(),
-                    of.len()
-                ))
-            })
-            .collect();
-        rows.push(SummaryRow::new(
-            SECTION,
-            format!(
-                "pairing, {form} with continuity density ({}): max abs(E - E0) / KE0 at dt -> \
-                 dt/{}, {}D, no viscosity, ratio dt over dt/2",
-                continuity_equation(form),
-                fine.refinement,
-                first.dim
-            ),
-            measured.join("; "),
-            format!("none; {rule}; expected: {}", pairing_expectation(form)),
-            Verdict::Finding,
-        ));
+                    fine.refinement,
+                    first.dim
+                ),
+                min_nan(of.iter().map(|(_, _, ratio)| *ratio)),
+                "",
+                format!(
+                    "weakest: {weakest}; at the integrator's order (>= {}) for {at_order} of {n}, \
+                     shrinking (>= {SHRINK_RATIO}) for {shrinking} of {n} kernel sets; expected: \
+                     {}",
+                    order_ratio(integrator),
+                    pairing_expectation(form),
+                    n = of.len()
+                ),
+            ));
+        }
     }
     rows.extend(pairs_with_rows(check));
     rows
@@ -927,19 +980,17 @@ fn continuity_equation(form: PressureForm) -> &'static str {
 fn pairing_expectation(form: PressureForm) -> &'static str {
     match form {
         PressureForm::DensityWeighted | PressureForm::PressureSum => {
-            "variational for every kernel set (gradW of the pressure kernel in both the force \
-             and the continuity equation)"
+            "variational for every kernel set"
         }
-        PressureForm::MeanPressure => {
-            "not variational (half the pressure force of the rate it is given)"
-        }
+        PressureForm::MeanPressure => "not variational (half the force)",
         PressureForm::NonConservative => "not variational",
     }
 }
 
 /// Per symmetric form with refinement runs of both formulations: with which density
 /// formulation its energy error shrinks with dt (every ratio >= [`SHRINK_RATIO`]), on the
-/// kernel sets both refined.
+/// kernel sets both refined. One row per formulation, its smallest ratio as the figure; the
+/// answer in the note.
 fn pairs_with_rows(check: &DriftCheck) -> Vec<SummaryRow> {
     let mut rows = Vec::new();
     for form in PressureForm::ALL {
@@ -955,63 +1006,62 @@ fn pairs_with_rows(check: &DriftCheck) -> Vec<SummaryRow> {
         if both.is_empty() {
             continue;
         }
-        let verdict = |pairs: &[(&DriftRun, &DriftRun, f64)]| {
-            let of: Vec<_> = pairs
-                .iter()
-                .filter(|(b, _, _)| both.contains(&b.kernel_set))
-                .collect();
-            let ratios: Vec<String> = of
-                .iter()
-                .map(|(b, _, ratio)| {
-                    format!(
-                        "{} {ratio:.2} ({})",
-                        b.integrator.as_str(),
-                        ratio_class(b.integrator, *ratio)
-                    )
-                })
-                .collect();
-            let shrinks = of.iter().all(|(_, _, ratio)| *ratio >= SHRINK_RATIO);
-            (shrinks, ratios.join(", "))
+        // The smallest ratio on the kernel sets both refined (NaN if any is): the error
+        // shrinks with the formulation if every ratio, so the smallest, is >= SHRINK_RATIO.
+        let smallest = |pairs: &[(&DriftRun, &DriftRun, f64)]| {
+            min_nan(
+                pairs
+                    .iter()
+                    .filter(|(b, _, _)| both.contains(&b.kernel_set))
+                    .map(|(_, _, ratio)| *ratio),
+            )
         };
-        let (with_summation, s_text) = verdict(&summation);
-        let (with_continuity, c_text) = verdict(&continuity);
-        let pairs_with = match (with_summation, with_continuity) {
+        let (with_summation, with_continuity) = (smallest(&summation), smallest(&continuity));
+        let pairs_with = match (
+            with_summation >= SHRINK_RATIO,
+            with_continuity >= SHRINK_RATIO,
+        ) {
             (true, true) => "both",
             (true, false) => "summation only",
             (false, true) => "continuity only",
             (false, false) => "neither",
         };
-        let sets: Vec<String> = both.iter().map(ToString::to_string).collect();
-        rows.push(SummaryRow::new(
-            SECTION,
-            format!(
-                "pairing, {form}: the density formulation with which its energy error shrinks \
-                 with dt (2D {}, ratio max abs(E - E0) at dt over at dt/2)",
-                sets.join(", ")
-            ),
-            format!("{pairs_with}: summation {s_text}; continuity {c_text}"),
-            format!(
-                "none; shrinks: every ratio >= {SHRINK_RATIO}; expected from the derivation: {}",
-                match form {
-                    PressureForm::DensityWeighted => "both",
-                    PressureForm::PressureSum => "continuity only",
-                    _ => "neither",
-                }
-            ),
-            Verdict::Finding,
-        ));
+        let expected = match form {
+            PressureForm::DensityWeighted => "both",
+            PressureForm::PressureSum => "continuity only",
+            _ => "neither",
+        };
+        let sets: Vec<&str> = both.iter().map(|s| s.as_str()).collect();
+        for (density, ratio) in [
+            (DensityFormulation::Summation, with_summation),
+            (DensityFormulation::Continuity, with_continuity),
+        ] {
+            let reading = if ratio >= SHRINK_RATIO {
+                format!("shrinks with dt (every ratio >= {SHRINK_RATIO})")
+            } else if ratio.is_nan() {
+                "not measured (a run stopped early)".to_owned()
+            } else {
+                format!("does not shrink with dt (a ratio below {SHRINK_RATIO})")
+            };
+            rows.push(SummaryRow::finding(
+                SECTION,
+                format!(
+                    "pairing, {form}, {} density: min ratio of max abs(E - E0) at dt to that \
+                     at dt/2 (2D {}, every integrator)",
+                    match density {
+                        DensityFormulation::Summation => "summation",
+                        DensityFormulation::Continuity => "continuity",
+                    },
+                    sets.join(", ")
+                ),
+                ratio,
+                "",
+                format!(
+                    "{reading}; so its error shrinks with: {pairs_with}; expected from the \
+                     derivation: {expected}"
+                ),
+            ));
+        }
     }
     rows
-}
-
-/// "2D: a, b; 3D: c" from the texts of each dimension (a dimension without any is left out).
-fn by_dim(texts: impl Fn(usize) -> Vec<String>) -> String {
-    [2, 3]
-        .into_iter()
-        .filter_map(|dim| {
-            let texts = texts(dim);
-            (!texts.is_empty()).then(|| format!("{dim}D: {}", texts.join(", ")))
-        })
-        .collect::<Vec<_>>()
-        .join("; ")
 }

@@ -1,13 +1,13 @@
 //! Calibration: `survival_calibration.csv`, `survival_calibration_iterates.csv`, the bar
 //! chart of the lattice mass's errors against the calibrated mass's, and the summary rows.
 
-use super::{Metric, SettledFigures, pressure_scale, range_text};
+use super::{Metric, SettledFigures, grouped_text, pressure_scale, range_text};
 use crate::checks::survival::calibration::{
     CalibrationOutcome, CalibrationRun, CalibrationStudy, SECTION, TOLERANCE,
 };
 use crate::checks::survival::{ESCAPE_LIMIT, SoundSpeed};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Report, ReportError, SummaryRow, max_nan};
 use serde::Serialize;
 use sph_core::survival::calibration::Settled;
 use sph_kernels::KernelSetName;
@@ -184,59 +184,55 @@ fn figure(study: &CalibrationStudy) -> BarFigure {
     }
 }
 
-/// One calibration in a summary: its outcome, mass ratio and runs.
-fn outcome_text(run: &CalibrationRun) -> String {
-    let last = run.iterates.last();
-    match (&run.outcome, run.calibrated()) {
-        (CalibrationOutcome::Converged, Some(s)) => format!(
-            "{} converged at {:.4} m_lat in {} runs (error {:+.4})",
-            run.kernel_set,
-            s.mass / run.lattice_mass,
-            run.iterates.len(),
-            s.density_error(),
-        ),
-        (outcome, _) => format!(
-            "{} {} after {} runs{}",
-            run.kernel_set,
-            match outcome {
-                CalibrationOutcome::Failed(reason) => super::failure_kind(reason),
-                other => other.as_str().into(),
-            },
-            run.iterates.len(),
-            last.map_or(String::new(), |s| format!(
-                " (last {:.3} m_lat, error {:+.4}, {:.1} % escaped)",
-                s.mass / run.lattice_mass,
-                s.density_error(),
-                100.0 * s.escaped_fraction
-            ))
-        ),
-    }
+/// The calibrations at one sound speed, grouped by how they ended, for a summary note:
+/// "converged: cubic 1.000 m_lat (1 run); walls breached: poly6-only".
+fn outcome_note(runs: &[&CalibrationRun]) -> String {
+    grouped_text(
+        runs.iter()
+            .map(|run| match (&run.outcome, run.calibrated()) {
+                (CalibrationOutcome::Converged, Some(s)) => (
+                    "converged".to_owned(),
+                    format!(
+                        "{} {:.3} m_lat ({} run{})",
+                        run.kernel_set,
+                        s.mass / run.lattice_mass,
+                        run.iterates.len(),
+                        if run.iterates.len() == 1 { "" } else { "s" }
+                    ),
+                ),
+                (CalibrationOutcome::Failed(reason), _) => {
+                    (super::failure_kind(reason), run.kernel_set.to_string())
+                }
+                (other, _) => (other.as_str().to_owned(), run.kernel_set.to_string()),
+            }),
+    )
 }
 
 fn summary_rows(study: &CalibrationStudy) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = SoundSpeed::ALL
         .into_iter()
         .map(|speed| {
-            let text: Vec<String> = study
+            let runs: Vec<&CalibrationRun> = study
                 .runs
                 .iter()
                 .filter(|r| r.sound_speed == speed)
-                .map(outcome_text)
                 .collect();
-            SummaryRow::new(
+            let converged = runs.iter().filter(|r| r.calibrated().is_some()).count();
+            SummaryRow::finding(
                 SECTION,
                 format!(
-                    "calibrated mass / lattice mass, c = {} (secant from the lattice mass, \
-                     tolerance {TOLERANCE})",
+                    "calibrations converged to abs(rho_mean/rho0 - 1) <= {TOLERANCE} (of {} kernel \
+                     sets), c = {} (secant from the lattice mass)",
+                    runs.len(),
                     speed.as_str()
                 ),
-                text.join("; "),
-                format!("|rho_mean/rho0 - 1| <= {TOLERANCE} within the allowed runs"),
-                Verdict::Finding,
+                converged as f64,
+                "",
+                outcome_note(&runs),
             )
         })
         .collect();
-    rows.push(claim_row(study));
+    rows.extend(claim_rows(study));
     rows
 }
 
@@ -246,68 +242,25 @@ const NEAR_ZERO: f64 = 0.1;
 
 /// The notes' cure: the calibrated mass brings the mean density to rho0 and p fluctuates
 /// around zero. A calibration supports it if it converged and its interior mean pressure is
-/// within [`NEAR_ZERO`] of zero; the claim holds if every
-/// calibration at the sound speeds where the walls hold the lattice column (3 m/s and
-/// 10 sqrt(gH)) supports it, partly if some do.
-fn claim_row(study: &CalibrationStudy) -> SummaryRow {
+/// within [`NEAR_ZERO`] of zero; the claim holds if every calibration at the sound speeds
+/// where the walls hold the lattice column (3 m/s and 10 sqrt(gH)) supports it, partly if
+/// some do. Two rows: the calibrations that support it, and the largest interior mean
+/// pressure at a calibrated mass.
+fn claim_rows(study: &CalibrationStudy) -> [SummaryRow; 2] {
     let converged: Vec<&CalibrationRun> = study
         .runs
         .iter()
         .filter(|r| r.calibrated().is_some())
         .collect();
-    let moved = converged.iter().filter(|r| r.iterates.len() > 1).count();
     let breached = study
         .runs
         .iter()
         .filter(|r| r.outcome == CalibrationOutcome::WallsBreached)
         .count();
-    let pressure = |runs: &[&CalibrationRun], pick: fn(&CalibrationRun) -> Option<&Settled>| {
-        range_text(
-            runs.iter()
-                .filter_map(|r| pick(r))
-                .map(|s| s.mean_pressure / pressure_scale(s)),
-            3,
-        )
-    };
-    let errors = |speed: SoundSpeed| {
-        let of: Vec<&CalibrationRun> = study
-            .runs
-            .iter()
-            .filter(|r| r.sound_speed == speed)
-            .collect();
-        format!(
-            "c = {}: density error lattice {} / calibrated {}, pressure error lattice {} / \
-             calibrated {}",
-            speed.as_str(),
-            range_text(
-                of.iter()
-                    .filter_map(|r| r.lattice())
-                    .map(Settled::density_error),
-                4
-            ),
-            range_text(
-                of.iter()
-                    .filter_map(|r| r.calibrated())
-                    .map(Settled::density_error),
-                4
-            ),
-            range_text(
-                of.iter()
-                    .filter_map(|r| r.lattice())
-                    .map(|s| s.pressure_error),
-                3
-            ),
-            range_text(
-                of.iter()
-                    .filter_map(|r| r.calibrated())
-                    .map(|s| s.pressure_error),
-                3
-            ),
-        )
-    };
+    let mean_pressure = |s: &Settled| s.mean_pressure / pressure_scale(s);
     let supports = |run: &CalibrationRun| {
         run.calibrated()
-            .is_some_and(|s| (s.mean_pressure / pressure_scale(s)).abs() <= NEAR_ZERO)
+            .is_some_and(|s| mean_pressure(s).abs() <= NEAR_ZERO)
     };
     let holding: Vec<&CalibrationRun> = study
         .runs
@@ -320,29 +273,40 @@ fn claim_row(study: &CalibrationStudy) -> SummaryRow {
         n if n == holding.len() => "holds",
         _ => "partly",
     };
-    SummaryRow::new(
-        SECTION,
-        "notes: lowering the mass to the calibrated one brings the mean density to rho0 and p \
-         fluctuates around zero"
-            .into(),
-        format!(
-            "{verdict} ({supporting} of {} calibrations at 3 m/s and 10 sqrt(gH) support it): \
-             {} of {} calibrations converged ({moved} away from the lattice mass), {breached} \
-             stopped because fluid escaped through the walls; interior mean p / (rho0 g H) at \
-             the calibrated mass {}; {}; {}",
-            holding.len(),
-            converged.len(),
-            study.runs.len(),
-            pressure(&converged, CalibrationRun::calibrated),
-            errors(SoundSpeed::Notes),
-            errors(SoundSpeed::TenRootGh),
+    let claim = "notes: lowering the mass to the calibrated one brings the mean density to rho0 \
+                 and p fluctuates around zero";
+    let pressures = converged
+        .iter()
+        .filter_map(|r| r.calibrated())
+        .map(mean_pressure);
+    [
+        SummaryRow::finding(
+            SECTION,
+            format!(
+                "{claim}: calibrations that support it (of {} at 3 m/s and 10 sqrt(gH))",
+                holding.len()
+            ),
+            supporting as f64,
+            "",
+            format!(
+                "{verdict} (holds if all do: converged, abs(mean p) <= {NEAR_ZERO} rho0 g H); {} of \
+                 {} converged, {breached} stopped by more than {:.0} % of the fluid through the \
+                 walls",
+                converged.len(),
+                study.runs.len(),
+                100.0 * ESCAPE_LIMIT
+            ),
         ),
-        format!(
-            "a calibration supports it if it converged (the calibration stops at the first run \
-             that lets more than {:.0} % of the fluid through the walls) with |mean p| <= \
-             {NEAR_ZERO} rho0 g H",
-            100.0 * ESCAPE_LIMIT
+        SummaryRow::finding(
+            SECTION,
+            format!("{claim}: largest abs(interior time-mean p) at a calibrated mass"),
+            max_nan(pressures.clone().map(f64::abs)),
+            "rho0 g H",
+            format!(
+                "{} over the {} converged calibrations; around zero if within {NEAR_ZERO}",
+                range_text(pressures, 3),
+                converged.len()
+            ),
         ),
-        Verdict::Finding,
-    )
+    ]
 }

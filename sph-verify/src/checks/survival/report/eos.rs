@@ -1,12 +1,12 @@
 //! The equation of state at the free surface: `survival_eos.csv`, the bar chart and the
 //! summary rows.
 
-use super::{Metric, SettledFigures, density_text, distinct_sets, settling_row};
+use super::{Metric, SettledFigures, distinct_sets, grouped_text, settling_row, unsettled_note};
 use crate::checks::dynamics::configuration::{EOSES, eos_name};
 use crate::checks::survival::eos::{EosStudy, SECTION, SOUND_SPEED};
 use crate::checks::survival::{Outcome, SettlingRun};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel};
-use crate::report::{Report, ReportError, SummaryRow, Verdict};
+use crate::report::{Report, ReportError, SummaryRow};
 use sph_core::Eos;
 use sph_kernels::KernelSetName;
 use std::path::PathBuf;
@@ -100,29 +100,46 @@ fn summary_rows(study: &EosStudy) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = distinct_sets(study.runs.iter().map(|r| r.case.kernel_set))
         .into_iter()
         .map(|set| {
-            let text: Vec<String> = EOSES
+            let runs: Vec<&SettlingRun> = EOSES
                 .into_iter()
                 .filter_map(|eos| find(study, set, eos))
-                .map(|run| {
-                    let pressure = run.result.as_ref().map_or(String::new(), |s| {
-                        format!(", pressure error {:.3}", s.pressure_error)
-                    });
-                    format!(
-                        "{} {}{pressure}",
+                .collect();
+            let settled = runs
+                .iter()
+                .filter(|r| Outcome::of(&r.result) == Outcome::Settled)
+                .count();
+            let figures: Vec<String> = runs
+                .iter()
+                .map(|run| match &run.result {
+                    Ok(s) => format!(
+                        "{} {:.4} ({:.3})",
                         eos_name(run.case.eos),
-                        density_text(&run.result)
-                    )
+                        s.mean_density_ratio,
+                        s.pressure_error
+                    ),
+                    Err(_) => format!("{} -", eos_name(run.case.eos)),
                 })
                 .collect();
-            SummaryRow::new(
+            let unsettled = unsettled_note(runs.iter().copied(), |r| eos_name(r.case.eos).into());
+            SummaryRow::finding(
                 SECTION,
                 format!(
-                    "{set}: settled rho/rho0 per equation of state, lattice mass, c = {}",
+                    "{set}: equations of state the column settles with (of {}: walls held, no \
+                     speed above sqrt(2 g H)), lattice mass, c = {}",
+                    runs.len(),
                     SOUND_SPEED.as_str()
                 ),
-                text.join("; "),
-                "settled: the walls held (escaped <= 1 %) and no speed above sqrt(2 g H)".into(),
-                Verdict::Finding,
+                settled as f64,
+                "",
+                format!(
+                    "rho/rho0 (pressure error) {}{}",
+                    figures.join(", "),
+                    if unsettled.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; {unsettled}")
+                    }
+                ),
             )
         })
         .collect();
@@ -130,32 +147,42 @@ fn summary_rows(study: &EosStudy) -> Vec<SummaryRow> {
     rows
 }
 
-/// Is a set's trouble in the column its kernel set's or the unclamped EOS's?
+/// What undoes a kernel set in the column, from the laws it settles with.
+fn cause(study: &EosStudy, set: KernelSetName) -> &'static str {
+    let ok =
+        |eos| find(study, set, eos).is_some_and(|r| Outcome::of(&r.result) == Outcome::Settled);
+    let [linear, clamped, tait] = EOSES.map(ok);
+    match (linear, clamped || tait) {
+        (true, _) if clamped && tait => "settles with every law",
+        (false, true) => TENSION,
+        (false, false) => "the kernel set (fails with every law)",
+        (true, _) => "settles linear, not every other law",
+    }
+}
+
+/// The cause of a set that fails with the linear EOS and settles clamped or with Tait.
+const TENSION: &str = "the tension (fails linear, settles another law)";
+
+/// Is a set's trouble in the column its kernel set's or the unclamped EOS's? Its figure is
+/// the number of sets undone by the tension alone.
 fn separation_row(study: &EosStudy) -> SummaryRow {
-    let verdicts: Vec<String> = distinct_sets(study.runs.iter().map(|r| r.case.kernel_set))
-        .into_iter()
-        .map(|set| {
-            let ok = |eos| {
-                find(study, set, eos).is_some_and(|r| Outcome::of(&r.result) == Outcome::Settled)
-            };
-            let [linear, clamped, tait] = EOSES.map(ok);
-            let cause = match (linear, clamped || tait) {
-                (true, _) if clamped && tait => "settles with every EOS",
-                (false, true) => "fails with the linear EOS only: the unclamped tension",
-                (false, false) => "fails with every EOS: the kernel set",
-                (true, _) => "settles with the linear EOS, not with every other",
-            };
-            format!("{set} {cause}")
-        })
-        .collect();
-    SummaryRow::new(
+    let sets = distinct_sets(study.runs.iter().map(|r| r.case.kernel_set));
+    let tension = sets
+        .iter()
+        .filter(|&&set| cause(study, set) == TENSION)
+        .count();
+    SummaryRow::finding(
         SECTION,
-        "the muller set thrown apart in a column: the kernel set or the unclamped linear EOS?"
-            .into(),
-        verdicts.join("; "),
-        "a set that fails with the linear EOS but settles clamped or with Tait is undone by the \
-         tension at its free surface"
-            .into(),
-        Verdict::Finding,
+        format!(
+            "the muller set thrown apart in a column, the kernel set or the unclamped linear EOS? \
+             Kernel sets undone by the tension alone (of {})",
+            sets.len()
+        ),
+        tension as f64,
+        "",
+        grouped_text(
+            sets.iter()
+                .map(|&set| (cause(study, set).to_owned(), set.to_string())),
+        ),
     )
 }

@@ -1,12 +1,12 @@
 //! Density against mass: `survival_mass_curve.csv`, the curves with the lattice and
 //! calibrated masses marked, and the summary rows.
 
-use super::{distinct_sets, range_text, set_colour, settling_row};
+use super::{distinct_sets, extremes, range_text, set_colour, settling_row};
 use crate::checks::survival::SoundSpeed;
 use crate::checks::survival::calibration::CalibrationStudy;
 use crate::checks::survival::mass_curve::{Linearity, MassCurve, SECTION, SOUND_SPEEDS, linearity};
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, min_nan};
+use crate::report::{Report, ReportError, SummaryRow, min_nan};
 use serde::Serialize;
 use sph_kernels::KernelSetName;
 use std::path::PathBuf;
@@ -145,69 +145,75 @@ fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
         .fold(0.0, f64::max);
     let mut rows = Vec::new();
     for speed in SOUND_SPEEDS {
-        let per_set: Vec<(KernelSetName, Linearity, f64, usize)> = sets
+        // Per set: the density's linearity, the height's elasticity, the points measured.
+        let per_set: Vec<(Linearity, f64, usize)> = sets
             .iter()
             .map(|&set| {
                 let points = study.points(set, speed);
                 let density: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.1)).collect();
                 let height: Vec<(f64, f64)> = points.iter().map(|p| (p.0, p.2)).collect();
                 (
-                    set,
                     linearity(&density),
                     linearity(&height).elasticity,
                     points.len(),
                 )
             })
             .collect();
+        let runs = study
+            .runs
+            .iter()
+            .filter(|r| r.case.sound_speed == speed)
+            .count();
+        let left_out = runs - per_set.iter().map(|p| p.2).sum::<usize>();
+        let elasticities = per_set.iter().map(|p| p.0.elasticity);
+        rows.push(SummaryRow::finding(
+            SECTION,
+            format!(
+                "largest elasticity d ln rho / d ln m of the settled mean density (of {} kernel \
+                 sets), {lo:.2} to {hi:.2} of the lattice mass, c = {} (least squares)",
+                sets.len(),
+                speed.as_str()
+            ),
+            extremes(elasticities.clone()).map_or(f64::NAN, |e| e.1),
+            "",
+            format!(
+                "smallest {}; the height's {}; 1: rho proportional to m, 0: m changes only the \
+                 volume{}",
+                extremes(elasticities).map_or("none".into(), |e| format!("{:.3}", e.0)),
+                range_text(per_set.iter().map(|p| p.1), 2),
+                match left_out {
+                    0 => String::new(),
+                    1 => "; 1 failed run left out".to_owned(),
+                    n => format!("; {n} failed runs left out"),
+                },
+            ),
+        ));
         // The curves that have a deviation: a settled run at the lattice mass and another.
         let measured = per_set
             .iter()
-            .filter(|p| p.3 >= 2)
-            .map(|p| p.1.proportionality_deviation)
+            .filter(|p| p.2 >= 2)
+            .map(|p| p.0.proportionality_deviation)
             .filter(|d| d.is_finite());
-        let text: Vec<String> = per_set
-            .iter()
-            .map(|(set, l, height, n)| {
-                format!("{set} {:.3} (height {height:.2}; {n} runs)", l.elasticity)
-            })
-            .collect();
-        rows.push(SummaryRow::new(
+        let smallest = min_nan(measured.clone());
+        rows.push(SummaryRow::finding(
             SECTION,
             format!(
-                "elasticity d ln rho / d ln m of the settled mean density over {lo:.2} to {hi:.2} \
-                 of the lattice mass, c = {} (least squares; failed runs left out)",
+                "notes: the dependence of density on mass is non-linear, c = {}: smallest over \
+                 the kernel sets of the largest deviation abs(rho / (rho_lat m/m_lat) - 1)",
                 speed.as_str()
             ),
-            text.join("; "),
-            "1: density proportional to mass (positions fixed); 0: the mass changes only the \
-             volume (the height's elasticity 1)"
-                .into(),
-            Verdict::Finding,
-        ));
-        rows.push(SummaryRow::new(
-            SECTION,
+            smallest,
+            "",
             format!(
-                "notes: the dependence of density on mass is non-linear, c = {}",
-                speed.as_str()
-            ),
-            format!(
-                "{}: largest deviation from proportionality |rho / (rho_lat m/m_lat) - 1|: {}; \
-                 largest distance of a point from the least-squares line of rho/rho0 against \
-                 m: {}",
-                match min_nan(measured.clone()) {
-                    _ if measured.clone().count() == 0 => "not measurable",
+                "{} (holds above {NON_PROPORTIONAL}, 20 times the density's noise); largest \
+                 distance of a point from the least-squares line {}",
+                match smallest {
+                    _ if measured.count() == 0 => "not measurable",
                     d if d > NON_PROPORTIONAL => "holds, not proportional",
                     _ => "not supported",
                 },
-                range_text(per_set.iter().map(|p| p.1.proportionality_deviation), 3),
-                range_text(per_set.iter().map(|p| p.1.line_residual), 4),
+                range_text(per_set.iter().map(|p| p.0.line_residual), 4),
             ),
-            format!(
-                "holds if every set that settled at the lattice mass deviates from \
-                 proportionality by more than {NON_PROPORTIONAL} (the density's run-to-run noise is a few 1e-4 at 10 \
-                 sqrt(gH)); curved where the line residual is above that noise"
-            ),
-            Verdict::Finding,
         ));
     }
     rows.push(lowering_row(study, &sets, lo, hi));
@@ -219,9 +225,10 @@ fn summary_rows(study: &MassCurve) -> Vec<SummaryRow> {
 /// 3 m/s, where the fluid rearranges more).
 const NON_PROPORTIONAL: f64 = 0.02;
 
-/// The notes' cure: lowering the mass lowers the settled density towards rho0. It holds if
-/// every curve's density falls from the heaviest to the lightest mass by at least half of
-/// what proportionality would give.
+/// The notes' cure: lowering the mass lowers the settled density towards rho0. Its figure is
+/// the smallest change of the density from the lightest to the heaviest mass over the
+/// curves (NaN if a sound speed has none); it holds if every curve's density changes by at
+/// least half of what proportionality would give.
 fn lowering_row(study: &MassCurve, sets: &[KernelSetName], lo: f64, hi: f64) -> SummaryRow {
     let changes = |speed: SoundSpeed, pick: fn(&(f64, f64, f64)) -> f64| -> Vec<f64> {
         sets.iter()
@@ -233,42 +240,30 @@ fn lowering_row(study: &MassCurve, sets: &[KernelSetName], lo: f64, hi: f64) -> 
             })
             .collect()
     };
-    let change = |speed, pick| range_text(changes(speed, pick), 4);
-    let holds = SOUND_SPEEDS
-        .into_iter()
-        .all(|speed| min_nan(changes(speed, |p| p.1)) >= 0.5 * (hi - lo));
-    let text: Vec<String> = SOUND_SPEEDS
-        .into_iter()
-        .map(|speed| {
-            format!(
-                "c = {}: rho/rho0 changes by {}, H_s/H by {}",
-                speed.as_str(),
-                change(speed, |p| p.1),
-                change(speed, |p| p.2)
-            )
-        })
-        .collect();
-    SummaryRow::new(
+    let smallest = min_nan(SOUND_SPEEDS.map(|speed| min_nan(changes(speed, |p| p.1))));
+    let bound = 0.5 * (hi - lo);
+    SummaryRow::finding(
         SECTION,
         format!(
-            "notes: lowering the mass brings the mean density towards rho0 (from {lo:.2} to \
-             {hi:.2} of the lattice mass)"
+            "notes: lowering the mass brings the mean density towards rho0: smallest change of \
+             rho/rho0 from {lo:.2} to {hi:.2} of the lattice mass (3 m/s and 10 sqrt(gH))"
         ),
+        smallest,
+        "",
         format!(
-            "{}: {}",
-            if holds {
+            "{} (holds from {bound:.3}, half of proportionality's): the mass changes the \
+             volume, H_s/H by {}; at rest rho = rho0 (1 + g H_s/(2 c^2))",
+            if smallest >= bound {
                 "holds"
             } else {
-                "does not hold, the mass changes the volume"
+                "does not hold"
             },
-            text.join("; ")
+            range_text(
+                SOUND_SPEEDS
+                    .into_iter()
+                    .flat_map(|speed| changes(speed, |p| p.2)),
+                3
+            ),
         ),
-        format!(
-            "holds if rho/rho0 changes by at least half of proportionality's {:.2}; a column at \
-             rest has the density of its EOS and weight, rho0 (1 + g H_s/(2 c^2)), whatever the \
-             mass",
-            hi - lo
-        ),
-        Verdict::Finding,
     )
 }

@@ -156,21 +156,41 @@ fn settling_row(column: &LitreColumn, run: &SettlingRun) -> (SettlingRow, Settle
     (row, SettledFigures::of(&run.result))
 }
 
-/// A settling run in a summary: `rho/rho0` with four decimals, its outcome if not settled, or
-/// the failure's kind.
-fn density_text(result: &Result<Settled, String>) -> String {
-    match result {
-        Ok(s) => match Outcome::of(result) {
-            Outcome::Settled => format!("{:.4}", s.mean_density_ratio),
-            Outcome::Escaped => format!(
-                "{:.4} ({:.0} % escaped)",
-                s.mean_density_ratio,
-                100.0 * s.escaped_fraction
-            ),
-            other => format!("{:.4} ({})", s.mean_density_ratio, other.as_str()),
-        },
-        Err(reason) => format!("failed ({})", failure_kind(reason)),
+/// `(group, member)` pairs as "group: member, member; group: member", the groups in the
+/// order they first appear ("" for none): a summary note.
+fn grouped_text(pairs: impl IntoIterator<Item = (String, String)>) -> String {
+    let mut groups: Vec<(String, Vec<String>)> = Vec::new();
+    for (group, member) in pairs {
+        match groups.iter_mut().find(|g| g.0 == group) {
+            Some(found) => found.1.push(member),
+            None => groups.push((group, vec![member])),
+        }
     }
+    groups
+        .iter()
+        .map(|(group, members)| format!("{group}: {}", members.join(", ")))
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The runs among `runs` that did not settle, grouped by how they ended, for a summary
+/// note: "escaped: poly6-only (10 %); failed (blow-up): muller" ("" if every run settled).
+/// `label` names a run in its group.
+fn unsettled_note<'a>(
+    runs: impl IntoIterator<Item = &'a SettlingRun>,
+    label: impl Fn(&SettlingRun) -> String,
+) -> String {
+    grouped_text(runs.into_iter().filter_map(|run| {
+        Some(match (&run.result, Outcome::of(&run.result)) {
+            (_, Outcome::Settled) => return None,
+            (Ok(s), Outcome::Escaped) => (
+                "escaped".to_owned(),
+                format!("{} ({:.0} %)", label(run), 100.0 * s.escaped_fraction),
+            ),
+            (Err(reason), _) => (format!("failed ({})", failure_kind(reason)), label(run)),
+            (Ok(_), other) => (other.as_str().to_owned(), label(run)),
+        })
+    }))
 }
 
 /// A short name for a failure's message: "blow-up", "no interior" or the message.
@@ -195,14 +215,15 @@ fn extremes(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
-/// `lo to hi` of the finite `values` in scientific notation ("none" if there are none).
-fn range_text_exp(values: impl IntoIterator<Item = f64>) -> String {
-    extremes(values).map_or("none".into(), |(lo, hi)| format!("{lo:.1e} to {hi:.1e}"))
-}
-
-/// `lo to hi` of the finite `values` with `digits` decimals ("none" if there are none).
+/// `lo to hi` of the finite `values` with `digits` decimals, one figure if both read the
+/// same ("none" if there are none).
 fn range_text(values: impl IntoIterator<Item = f64>, digits: usize) -> String {
     extremes(values).map_or("none".into(), |(lo, hi)| {
-        format!("{lo:.digits$} to {hi:.digits$}")
+        let (lo, hi) = (format!("{lo:.digits$}"), format!("{hi:.digits$}"));
+        if lo == hi {
+            lo
+        } else {
+            format!("{lo} to {hi}")
+        }
     })
 }

@@ -1,13 +1,13 @@
 //! Rescaling: `survival_rescaling.csv`, the dimensionless figures against the volume, and
 //! the summary rows.
 
-use super::{SettledFigures, distinct_sets, failure, range_text, range_text_exp};
+use super::{SettledFigures, distinct_sets, failure, grouped_text};
 use crate::checks::survival::rescaling::{
     ROUND_OFF, RescaleRun, Rescaling, SECTION, VOLUME_RATIOS, Variant,
 };
 use crate::checks::survival::{LITRE, Outcome};
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::survival::rescale::RescaleMode;
 use sph_kernels::KernelSetName;
@@ -163,110 +163,124 @@ fn largest_difference(study: &Rescaling, variant: Variant) -> f64 {
     )
 }
 
+/// The names of the three compared figures, for a summary.
+const FIGURES: [&str; 3] = ["density error", "pressure error", "H_s/H"];
+
 fn summary_rows(study: &Rescaling) -> Vec<SummaryRow> {
     let mut rows: Vec<SummaryRow> = COMPARED
         .into_iter()
         .map(|variant| variant_row(study, variant))
         .collect();
-    rows.push(claim_row(study));
+    rows.push(control_row(study));
     rows
 }
 
-/// Per variant: its runs' differences from the base, per volume.
+/// Per variant: the largest |difference| of its runs from the base. Count kept is judged
+/// (it must agree to round-off, NaN if a run failed: the first half of the notes' claim);
+/// the others are findings over the runs that completed.
 fn variant_row(study: &Rescaling, variant: Variant) -> SummaryRow {
-    let per_volume: Vec<String> = VOLUME_RATIOS
-        .into_iter()
-        .map(|ratio| {
-            let of: Vec<&RescaleRun> = study
-                .runs
-                .iter()
-                .filter(|r| r.case.variant == variant && r.case.volume_ratio == ratio)
-                .collect();
-            let failed = of.iter().filter(|r| r.result.is_err()).count();
-            let column = |k: usize| {
-                let values = of.iter().map(|r| differences(study, r)[k]);
-                match variant {
-                    Variant::Rescaled(RescaleMode::KeepCount) => range_text_exp(values),
-                    _ => range_text(values, 5),
-                }
-            };
-            format!(
-                "{} l: density error {}, pressure error {}, H_s/H {}{}",
-                ratio * study.column.volume / LITRE,
-                column(0),
-                column(1),
-                column(2),
-                if failed > 0 {
-                    format!(" ({failed} failed: {})", failures(&of))
-                } else {
-                    String::new()
-                }
-            )
-        })
-        .collect();
-    let criterion = match variant {
-        Variant::Rescaled(RescaleMode::KeepCount) => {
-            format!("the same dimensionless run: |difference| <= {ROUND_OFF:e} (round-off)")
-        }
-        Variant::Rescaled(RescaleMode::KeepSpacing) => {
-            "the same g H/c^2 at another H/dx: differs by the resolution error".into()
-        }
-        _ => "g H/c^2 is s times the base's: the density excess scales by s (must disagree)".into(),
-    };
-    let verdict = match variant {
-        Variant::Rescaled(RescaleMode::KeepCount) => {
-            Verdict::from_pass(largest_difference(study, variant) <= ROUND_OFF)
-        }
-        _ => Verdict::Finding,
-    };
-    SummaryRow::new(
-        SECTION,
-        format!(
-            "{}: difference from the 1-litre run (figure minus base), per volume",
-            variant.as_str()
-        ),
-        per_volume.join("; "),
-        criterion,
-        verdict,
-    )
-}
-
-/// The failures' kinds, for a summary.
-fn failures(runs: &[&RescaleRun]) -> String {
-    let kinds: Vec<String> = runs
-        .iter()
-        .filter_map(|r| r.result.as_ref().err())
-        .map(|reason| super::failure_kind(reason))
-        .collect();
-    kinds.join(", ")
-}
-
-/// The notes' claim: parameters re-derived for rescaling give the same dimensionless results.
-fn claim_row(study: &Rescaling) -> SummaryRow {
-    let kept = largest_difference(study, Variant::Rescaled(RescaleMode::KeepCount));
-    let control = study
+    let runs: Vec<&RescaleRun> = study
         .runs
         .iter()
-        .filter(|r| r.case.variant == Variant::UnscaledSoundSpeed)
-        .map(|r| differences(study, r)[0].abs());
-    let control_min = min_nan(control);
-    let spacing = largest_difference(study, Variant::Rescaled(RescaleMode::KeepSpacing));
-    SummaryRow::new(
-        SECTION,
-        "notes: parameters re-derived for rescaling (0.1 l to 10 l) give the same dimensionless \
-         results"
-            .into(),
-        format!(
-            "count kept (c by sqrt(s)): largest |difference| {kept:.1e}; the control with c \
-             unscaled: density error off by at least {control_min:.1e}; spacing kept: largest \
-             |difference| {} (resolution)",
-            if spacing.is_nan() {
-                "none (a run failed)".to_string()
-            } else {
-                format!("{spacing:.3}")
-            }
+        .filter(|r| r.case.variant == variant)
+        .collect();
+    // The completed runs' differences, each with its figure and volume.
+    let measured: Vec<(f64, usize, f64)> = runs
+        .iter()
+        .filter(|r| r.result.is_ok())
+        .flat_map(|r| {
+            let litres = r.case.volume_ratio * study.column.volume / LITRE;
+            differences(study, r)
+                .into_iter()
+                .enumerate()
+                .map(move |(k, d)| (d.abs(), k, litres))
+        })
+        .collect();
+    let worst = measured
+        .iter()
+        .filter(|m| m.0.is_finite())
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let worst_text = worst.map_or("no run completed".into(), |&(_, k, litres)| {
+        format!("largest: {} at {litres} l", FIGURES[k])
+    });
+    let failed = failures(study, &runs);
+    let failed_text = if failed.is_empty() {
+        String::new()
+    } else {
+        format!("; {failed}")
+    };
+    let item = format!(
+        "{}: largest abs(difference) from the 1-litre run (density error, pressure error, H_s/H at \
+         0.1 l and 10 l)",
+        variant.as_str()
+    );
+    match variant {
+        Variant::Rescaled(RescaleMode::KeepCount) => SummaryRow::judged(
+            SECTION,
+            format!("notes: parameters re-derived for rescaling give the same results: {item}"),
+            largest_difference(study, variant),
+            "",
+            Criterion::at_most(ROUND_OFF),
+            format!(
+                "c by sqrt(s): the same dimensionless run up to round-off; {worst_text}{failed_text}"
+            ),
         ),
-        format!("holds if count kept agrees within {ROUND_OFF:e} while the control does not"),
-        Verdict::from_pass(kept <= ROUND_OFF && control_min > ROUND_OFF),
+        Variant::Rescaled(RescaleMode::KeepSpacing) => SummaryRow::finding(
+            SECTION,
+            item,
+            worst.map_or(f64::NAN, |w| w.0),
+            "",
+            format!(
+                "the same g H/c^2 at another H/dx (resolution error); {worst_text}{failed_text}"
+            ),
+        ),
+        _ => SummaryRow::finding(
+            SECTION,
+            item,
+            worst.map_or(f64::NAN, |w| w.0),
+            "",
+            format!(
+                "g H/c^2 is s times the base's, so the density excess scales by s; {worst_text}{failed_text}"
+            ),
+        ),
+    }
+}
+
+/// The failed runs grouped by volume and kind, for a summary: "failed at 0.1 l (no interior
+/// particles left): wendland-c2, cubic" ("" for none).
+fn failures(study: &Rescaling, runs: &[&RescaleRun]) -> String {
+    grouped_text(runs.iter().filter_map(|run| {
+        let reason = run.result.as_ref().err()?;
+        let kind = format!(
+            "failed at {} l ({})",
+            run.case.volume_ratio * study.column.volume / LITRE,
+            super::failure_kind(reason)
+        );
+        Some((kind, run.case.kernel_set.to_string()))
+    }))
+}
+
+/// The notes' claim, its second half: the control, count kept with the base's sound speed,
+/// must not agree (its smallest abs(density error difference) above round-off), while count
+/// kept agrees within round-off (the count-kept row).
+fn control_row(study: &Rescaling) -> SummaryRow {
+    let control = min_nan(
+        study
+            .runs
+            .iter()
+            .filter(|r| r.case.variant == Variant::UnscaledSoundSpeed)
+            .map(|r| differences(study, r)[0].abs()),
+    );
+    SummaryRow::judged(
+        SECTION,
+        "notes: parameters re-derived for rescaling give the same results: the control (count \
+         kept, c unscaled), smallest abs(density error difference) from the 1-litre run",
+        control,
+        "",
+        Criterion::above(ROUND_OFF),
+        format!(
+            "must disagree beyond round-off while count kept agrees within {ROUND_OFF:e} (the count-kept \
+             row)"
+        ),
     )
 }

@@ -7,7 +7,7 @@ use crate::checks::survival::self_contribution::{
 };
 use crate::checks::survival::{LitreColumn, Outcome};
 use crate::plot::{Bar, BarFigure, BarGroup, BarPanel, Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
+use crate::report::{Criterion, Report, ReportError, SummaryRow, max_nan, min_nan};
 use serde::Serialize;
 use sph_kernels::KernelSetName;
 use std::path::PathBuf;
@@ -286,34 +286,51 @@ fn summary_rows(study: &SelfContribution) -> Vec<SummaryRow> {
         .into_iter()
         .map(|group| crossing_row(study, &group))
         .collect();
-    let above_dx = study.curve.iter().filter(|p| p.h_over_dx > 1.0);
-    let lattice_max = max_nan(above_dx.map(|p| p.lattice_mass));
-    rows.push(SummaryRow::new(
-        SECTION,
-        "largest m W(0)/rho0 at the lattice mass over 1 < h/dx <= 3 (every kernel set)".into(),
-        format!("1 - {:.2e} (at h/dx just above 1)", 1.0 - lattice_max),
-        "below 1: the lattice sum holds the self term, so the lattice mass never breaks the bound"
-            .into(),
-        Verdict::from_pass(lattice_max < 1.0),
-    ));
+    rows.push(lattice_row(study));
     rows.push(bound_claim_row(study));
+    rows.extend(Side::ALL.map(|side| side_row(study, side)));
     rows
 }
 
-/// A density kernel's crossing against the closed form `C^(1/D)`.
+/// The lattice mass keeps `m W(0) / rho0` below 1 for h/dx above 1: its margin, 1 minus the
+/// largest ratio over the curve (NaN if the curve has no point there), must be positive.
+fn lattice_row(study: &SelfContribution) -> SummaryRow {
+    let above_dx = study.curve.iter().filter(|p| p.h_over_dx > 1.0);
+    let lattice_max = max_nan(above_dx.clone().map(|p| p.lattice_mass));
+    let at = above_dx
+        .filter(|p| p.lattice_mass == lattice_max)
+        .map(|p| p.h_over_dx)
+        .next()
+        .unwrap_or(f64::NAN);
+    SummaryRow::judged(
+        SECTION,
+        "1 - largest m W(0)/rho0 at the lattice mass over 1 < h/dx <= 3 (every kernel set)",
+        1.0 - lattice_max,
+        "",
+        Criterion::above(0.0),
+        format!(
+            "the largest at h/dx = {at:.2}; the lattice sum holds the self term, so the lattice \
+             mass never breaks the bound"
+        ),
+    )
+}
+
+/// A density kernel's crossing against the closed form `C^(1/D)`, to 1e-12.
 fn crossing_row(study: &SelfContribution, group: &[KernelSetName]) -> SummaryRow {
     let measured = crossing(study, group[0]);
     let closed = closed_form_crossing(group[0]);
     let names: Vec<&str> = group.iter().map(|s| s.as_str()).collect();
-    SummaryRow::new(
+    SummaryRow::judged(
         SECTION,
         format!(
-            "h/dx where m = rho0 dx^2 reaches m W(0) = rho0, {} (2D)",
+            "h/dx where m = rho0 dx^2 reaches m W(0) = rho0, {} (2D): abs(measured - closed form \
+             sqrt(C))",
             names.join(", ")
         ),
-        format!("{measured:.6}"),
-        format!("closed form sqrt(C) with W(0) = C/h^2: {closed:.6} (to 1e-12)"),
-        Verdict::from_pass((measured - closed).abs() <= 1e-12),
+        (measured - closed).abs(),
+        "",
+        Criterion::at_most(1e-12),
+        format!("h/dx = {measured:.6}; the closed form sqrt(C) with W(0) = C/h^2: {closed:.6}"),
     )
 }
 
@@ -329,60 +346,77 @@ fn closed_form_crossing(kernel_set: KernelSetName) -> f64 {
     c.sqrt()
 }
 
-/// The notes' bound: what happens inside and outside it. It holds if the water outside the
-/// bound is denser than any inside it (or fails): past the bound it cannot reach rho0.
+/// The runs beside the bound on `side`.
+fn on(study: &SelfContribution, side: Side) -> impl Iterator<Item = &BoundRun> + Clone {
+    study.runs.iter().filter(move |r| r.case.side == side)
+}
+
+/// The runs on `side` that reached the end of their window.
+fn states(study: &SelfContribution, side: Side) -> impl Iterator<Item = &BoundState> + Clone {
+    on(study, side).filter_map(|r| r.result.as_ref().ok())
+}
+
+/// The notes' bound: what happens inside and outside it. Its figure is the smallest window
+/// mean density outside the bound minus the largest inside; the bound holds if it is
+/// positive (the water outside is denser than any inside: past the bound it cannot reach
+/// rho0).
 fn bound_claim_row(study: &SelfContribution) -> SummaryRow {
-    let column = &study.column;
-    let density = |side: Side| {
-        study
-            .runs
-            .iter()
-            .filter(move |r| r.case.side == side)
-            .filter_map(|r| r.result.as_ref().ok())
-            .map(|s| s.mean_density_ratio)
-    };
-    let holds = min_nan(density(Side::Outside)) > max_nan(density(Side::Inside));
-    let side_text = |side: Side| {
-        let runs: Vec<&BoundRun> = study.runs.iter().filter(|r| r.case.side == side).collect();
-        let states: Vec<&BoundState> = runs.iter().filter_map(|r| r.result.as_ref().ok()).collect();
-        let outcomes: Vec<String> = runs
-            .iter()
-            .map(|r| format!("{} {}", r.case.kernel_set, outcome(r, column).as_str()))
-            .collect();
-        let refused = runs.iter().filter(|r| r.refusal.is_some()).count();
+    let density = |side: Side| states(study, side).map(|s| s.mean_density_ratio);
+    let difference = min_nan(density(Side::Outside)) - max_nan(density(Side::Inside));
+    SummaryRow::finding(
+        SECTION,
+        "notes: m W(0) must not exceed rho0: smallest window mean rho/rho0 outside the bound \
+         minus the largest inside (m = rho0 dx^2, h/dx 5 % either side, c = 10 sqrt(gH))",
+        difference,
+        "",
         format!(
-            "{} (m W(0)/rho0 = {}; the engine refuses {refused} of {} scenes as asked): {}; \
-             rho/rho0 {}, p/(rho0 g H) {}, escaped {}, isolated {}, top of the fluid {} H",
+            "{} (holds above 0): past the bound no density can fall below m W(0) > rho0, so the \
+             pressure is positive everywhere",
+            if difference > 0.0 {
+                "holds"
+            } else {
+                "not supported"
+            }
+        ),
+    )
+}
+
+/// The runs on one side of the bound: how many settled, with their figures' ranges.
+fn side_row(study: &SelfContribution, side: Side) -> SummaryRow {
+    let column = &study.column;
+    let runs: Vec<&BoundRun> = on(study, side).collect();
+    let settled = runs
+        .iter()
+        .filter(|r| outcome(r, column) == Outcome::Settled)
+        .count();
+    let others: Vec<String> = runs
+        .iter()
+        .filter(|r| outcome(r, column) != Outcome::Settled)
+        .map(|r| format!("{} {}", r.case.kernel_set, outcome(r, column).as_str()))
+        .collect();
+    let refused = runs.iter().filter(|r| r.refusal.is_some()).count();
+    let range = |f: fn(&BoundState) -> f64, digits| range_text(states(study, side).map(f), digits);
+    let scale = column.pressure_scale();
+    SummaryRow::finding(
+        SECTION,
+        format!(
+            "runs {} the bound (m W(0)/rho0 = {}): settled (of {} kernel sets)",
             side.as_str(),
             range_text(runs.iter().map(|r| r.self_ratio), 3),
-            runs.len(),
-            outcomes.join(", "),
-            range_text(states.iter().map(|s| s.mean_density_ratio), 4),
-            range_text(
-                states
-                    .iter()
-                    .map(|s| s.mean_pressure / column.pressure_scale()),
-                2
-            ),
-            range_text(states.iter().map(|s| s.escaped_fraction), 3),
-            range_text(states.iter().map(|s| s.isolated_fraction), 3),
-            range_text(states.iter().map(|s| s.top_height), 2),
-        )
-    };
-    SummaryRow::new(
-        SECTION,
-        "notes: m W(0) must not exceed rho0 (m = rho0 dx^2, h/dx 5 % above and below the \
-         crossing, c = 10 sqrt(gH))"
-            .into(),
-        format!(
-            "{}: {}; {}",
-            if holds { "holds" } else { "not supported" },
-            side_text(Side::Inside),
-            side_text(Side::Outside)
+            runs.len()
         ),
-        "holds if the water outside is denser than any inside: past the bound no particle's \
-         density can fall below m W(0) > rho0, so the pressure is positive everywhere"
-            .into(),
-        Verdict::Finding,
+        settled as f64,
+        "",
+        format!(
+            "{}rho/rho0 {}, p/(rho0 g H) {}, isolated {}; the engine refuses {refused} as \
+             asked",
+            match others.len() {
+                0 => String::new(),
+                _ => format!("{}; ", others.join(", ")),
+            },
+            range(|s| s.mean_density_ratio, 4),
+            range_text(states(study, side).map(|s| s.mean_pressure / scale), 2),
+            range(|s| s.isolated_fraction, 3),
+        ),
     )
 }

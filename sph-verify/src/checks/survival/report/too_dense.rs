@@ -1,15 +1,18 @@
 //! Too-dense water: `survival_too_dense.csv`, the density against sound speed and the
 //! summary rows.
 
-use super::{SettledFigures, density_text, distinct_sets, range_text, set_colour, settling_row};
-use crate::checks::survival::SoundSpeed;
+use super::{
+    SettledFigures, distinct_sets, extremes, range_text, set_colour, settling_row, unsettled_note,
+};
 use crate::checks::survival::too_dense::{
     SECTION, TooDense, exact_interior_density_ratio, exact_interior_pressure,
 };
+use crate::checks::survival::{SettlingRun, SoundSpeed};
 use crate::plot::{Figure, Panel, Series};
-use crate::report::{Report, ReportError, SummaryRow, Verdict, max_nan, min_nan};
+use crate::report::{Report, ReportError, SummaryRow, max_nan, min_nan};
 use serde::Serialize;
 use sph_core::params::STANDARD_GRAVITY;
+use sph_core::survival::calibration::Settled;
 use std::path::PathBuf;
 
 /// The last columns of `survival_too_dense.csv`: the continuum column's figures.
@@ -121,147 +124,133 @@ fn figure(study: &TooDense) -> Figure {
 }
 
 fn summary_rows(study: &TooDense) -> Vec<SummaryRow> {
-    let column = &study.column;
     let mut rows: Vec<SummaryRow> = SoundSpeed::ALL
         .into_iter()
-        .map(|speed| {
-            let c = speed.value(column);
-            let per_set: Vec<String> = study
-                .runs
-                .iter()
-                .filter(|r| r.case.sound_speed == speed)
-                .map(|r| format!("{} {}", r.case.kernel_set, density_text(&r.result)))
-                .collect();
-            SummaryRow::new(
-                SECTION,
-                format!(
-                    "settled mean rho/rho0 over the interior, c = {} ({c:.2} m/s, g H/c^2 = \
-                     {:.3}), lattice mass, linear EOS",
-                    speed.as_str(),
-                    STANDARD_GRAVITY * column.height() / (c * c)
-                ),
-                per_set.join("; "),
-                format!(
-                    "the exact linear-EOS column over the same interior: {:.4}",
-                    exact_interior_density_ratio(column, c)
-                ),
-                Verdict::Finding,
-            )
-        })
+        .map(|speed| density_row(study, speed))
         .collect();
     rows.push(claim_row(study));
     rows.push(pressure_row(study));
     rows
 }
 
-/// The runs at `speed` that reached the end of their window.
-fn settled(
-    study: &TooDense,
-    speed: SoundSpeed,
-) -> impl Iterator<Item = &sph_core::survival::calibration::Settled> {
+/// The runs at `speed`.
+fn at(study: &TooDense, speed: SoundSpeed) -> impl Iterator<Item = &SettlingRun> + Clone {
     study
         .runs
         .iter()
         .filter(move |r| r.case.sound_speed == speed)
-        .filter_map(|r| r.result.as_ref().ok())
 }
 
-/// The notes' claim: with c = 1 m/s the fluid settles too dense. It holds if every run at
-/// 1 m/s measured a density excess at least twice the largest at `10 sqrt(g H)`.
-fn claim_row(study: &TooDense) -> SummaryRow {
+/// The runs at `speed` that reached the end of their window.
+fn settled(study: &TooDense, speed: SoundSpeed) -> impl Iterator<Item = &Settled> + Clone {
+    at(study, speed).filter_map(|r| r.result.as_ref().ok())
+}
+
+/// The largest settled density over the kernel sets at `speed` (NaN if no run reached the
+/// end of its window), against the exact column's over the same interior.
+fn density_row(study: &TooDense, speed: SoundSpeed) -> SummaryRow {
     let column = &study.column;
-    let excess = |speed: SoundSpeed| settled(study, speed).map(|s| s.mean_density_ratio - 1.0);
-    let over_exact = |speed: SoundSpeed| {
-        let exact = exact_interior_density_ratio(column, speed.value(column)) - 1.0;
-        range_text(excess(speed).map(|e| e / exact), 2)
-    };
-    let notes = study
-        .runs
-        .iter()
-        .filter(|r| r.case.sound_speed == SoundSpeed::Notes);
-    let failed = notes.clone().filter(|r| r.result.is_err()).count();
-    let escaped = range_text(
-        settled(study, SoundSpeed::Notes).map(|s| 100.0 * s.escaped_fraction),
-        0,
-    );
-    let measured = notes.count() - failed;
-    let verdict = match measured {
-        0 => "not measurable",
-        _ if failed == 0
-            && min_nan(excess(SoundSpeed::Notes))
-                > 2.0 * max_nan(excess(SoundSpeed::TenRootGh)) =>
-        {
-            "holds"
+    let c = speed.value(column);
+    let exact = exact_interior_density_ratio(column, c);
+    let densities = settled(study, speed).map(|s| s.mean_density_ratio);
+    let runs = at(study, speed).count();
+    let unsettled = unsettled_note(at(study, speed), |r| r.case.kernel_set.to_string());
+    let text = match extremes(densities.clone()) {
+        None => format!("{unsettled}; the exact linear-EOS column {exact:.4}"),
+        Some((lo, _)) => {
+            let over_exact = range_text(densities.map(|d| (d - 1.0) / (exact - 1.0)), 2);
+            format!(
+                "smallest {lo:.4}; the exact linear-EOS column {exact:.4}, the excess {over_exact} \
+                 times its{}",
+                if unsettled.is_empty() {
+                    String::new()
+                } else {
+                    format!("; {unsettled}")
+                }
+            )
         }
-        _ => "not supported",
     };
-    let at_notes = match measured {
-        0 => format!("all {failed} runs end with no interior particles (the fluid ran out)"),
-        _ => format!(
-            "{}lose {escaped} % of the fluid through the floor and what is left is too dense \
-             by {} (rho/rho0 - 1)",
-            match failed {
-                0 => "the runs ".to_string(),
-                _ => format!("{failed} runs end with no interior particles, the others "),
-            },
-            range_text(excess(SoundSpeed::Notes), 3)
-        ),
-    };
-    SummaryRow::new(
+    SummaryRow::finding(
         SECTION,
-        "notes: with c = 1 m/s the fluid settles too dense".into(),
         format!(
-            "{verdict}: at 1 m/s (below the free-fall speed sqrt(2 g H) = {:.2} m/s) {at_notes}, \
-             against {} at 10 sqrt(gH); measured excess over the exact column's: 3 m/s {}, 10 \
-             sqrt(gH) {}",
-            column.free_fall_speed(),
-            range_text(excess(SoundSpeed::TenRootGh), 4),
-            over_exact(SoundSpeed::Three),
-            over_exact(SoundSpeed::TenRootGh),
+            "largest settled mean rho/rho0 over the interior (of {runs} kernel sets), c = {} \
+             ({c:.2} m/s, g H/c^2 = {:.3}), lattice mass, linear EOS",
+            speed.as_str(),
+            STANDARD_GRAVITY * column.height() / (c * c)
         ),
-        "holds if the excess at 1 m/s is at least twice that at 10 sqrt(gH); the exact \
-         column's excess is its compression, about g H/(2 c^2): 78 % at 1 m/s, 8.7 % at 3 m/s, \
-         0.5 % at 10 sqrt(gH)"
-            .into(),
-        Verdict::Finding,
+        max_nan(settled(study, speed).map(|s| s.mean_density_ratio)),
+        "",
+        text,
     )
 }
 
-/// Does the interior's pressure fluctuate around zero with the lattice mass (its time-mean
-/// within [`NEAR_ZERO`] of `rho0 g H` at the two sound speeds where the walls hold)?
+/// The notes' claim: with c = 1 m/s the fluid settles too dense. Its figure is the smallest
+/// density excess at 1 m/s over the largest at `10 sqrt(g H)` (NaN if no run at 1 m/s
+/// measured one); it holds if every run at 1 m/s measured an excess at least twice the
+/// largest at `10 sqrt(g H)`.
+fn claim_row(study: &TooDense) -> SummaryRow {
+    let column = &study.column;
+    let excess = |speed: SoundSpeed| settled(study, speed).map(|s| s.mean_density_ratio - 1.0);
+    let runs = at(study, SoundSpeed::Notes).count();
+    let failed = at(study, SoundSpeed::Notes)
+        .filter(|r| r.result.is_err())
+        .count();
+    let (smallest, largest) = (
+        min_nan(excess(SoundSpeed::Notes)),
+        max_nan(excess(SoundSpeed::TenRootGh)),
+    );
+    let verdict = match runs - failed {
+        0 => "not measurable",
+        _ if failed == 0 && smallest > 2.0 * largest => "holds",
+        _ => "not supported",
+    };
+    let at_notes = match runs - failed {
+        0 => format!("all {runs} runs end with no interior particles"),
+        _ => format!(
+            "{failed} of {runs} runs end with no interior particles, the others lose {} % of the \
+             fluid",
+            range_text(
+                settled(study, SoundSpeed::Notes).map(|s| 100.0 * s.escaped_fraction),
+                0
+            )
+        ),
+    };
+    SummaryRow::finding(
+        SECTION,
+        "notes: with c = 1 m/s the fluid settles too dense: smallest rho/rho0 - 1 at 1 m/s over \
+         the largest at 10 sqrt(gH)",
+        smallest / largest,
+        "",
+        format!(
+            "{verdict} (holds above 2, every run measured): at 1 m/s, below the free-fall speed \
+             {:.2} m/s, {at_notes}",
+            column.free_fall_speed()
+        ),
+    )
+}
+
+/// Does the interior's pressure fluctuate around zero with the lattice mass? The largest
+/// |time-mean| over `rho0 g H` at the two sound speeds where the walls hold: yes if within
+/// [`NEAR_ZERO`].
 fn pressure_row(study: &TooDense) -> SummaryRow {
     let column = &study.column;
     let speeds = [SoundSpeed::Three, SoundSpeed::TenRootGh];
     let means = |speed: SoundSpeed| {
         settled(study, speed).map(|s| s.mean_pressure / column.pressure_scale())
     };
-    let text: Vec<String> = speeds
-        .into_iter()
-        .map(|speed| {
-            format!(
-                "{} {} (exact {:.3})",
-                speed.as_str(),
-                range_text(means(speed), 3),
-                exact_interior_pressure(column, speed.value(column))
-            )
-        })
-        .collect();
     let largest = max_nan(speeds.into_iter().flat_map(means).map(f64::abs));
-    SummaryRow::new(
+    let [three, ten] = speeds.map(|speed| exact_interior_pressure(column, speed.value(column)));
+    SummaryRow::finding(
         SECTION,
-        "interior time-mean pressure / (rho0 g H) with the lattice mass: does p fluctuate around \
-         zero?"
-            .into(),
+        "largest abs(interior time-mean p) with the lattice mass, c = 3 m/s and 10 sqrt(gH): does \
+         p fluctuate around zero?",
+        largest,
+        "rho0 g H",
         format!(
-            "{}: {}",
+            "{} (yes within {NEAR_ZERO}); a column at rest holds its weight: the exact column's \
+             {three:.3} at 3 m/s, {ten:.3} at 10 sqrt(gH)",
             if largest <= NEAR_ZERO { "yes" } else { "no" },
-            text.join("; ")
         ),
-        format!(
-            "yes if within {NEAR_ZERO} of zero; a column at rest holds its weight, so its \
-             interior mean is about 0.5 (rho0 g (H - y) averaged over the height)"
-        ),
-        Verdict::Finding,
     )
 }
 
