@@ -64,7 +64,7 @@ fn main() -> anyhow::Result<()> {
     ensure_folder(&plots)?;
     let csv_path = results.join("bench.csv");
     table::write_csv(&csv_path, &rows)?;
-    let [png, svg] = figure::figure(&rows).save(&plots.join("bench"))?;
+    let plotted = figure::figure(&rows).save(&plots.join("bench"))?;
 
     let collapse_path = results.join("bench_collapse.csv");
     let collapse = if collapse_path.is_file() {
@@ -83,7 +83,7 @@ fn main() -> anyhow::Result<()> {
     let md_path = results.join("bench.md");
     write_atomically(&md_path, |w| w.write_all(text.as_bytes()))?;
     print!("{text}");
-    for path in [&csv_path, &md_path, &png, &svg] {
+    for path in [&csv_path, &md_path].into_iter().chain(&plotted) {
         eprintln!("wrote {}", path.display());
     }
     Ok(())
