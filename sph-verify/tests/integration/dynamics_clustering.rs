@@ -335,11 +335,17 @@ fn the_report_writes_its_files_and_states_the_verdict_by_its_rule() {
         "results/clustering_pair_correlation.csv",
         "results/clustering_nn_histogram.csv",
         "plots/clustering_nn_histograms.png",
-        "plots/clustering_snapshots_tension.svg",
+        "plots/clustering_snapshots_tension.png",
         "plots/clustering_snapshots_compression.png",
     ] {
         assert!(dir.path().join(name).exists(), "{name} missing: {files:?}");
     }
+    // The snapshots are colour maps of dots: PNG only.
+    assert!(
+        !dir.path()
+            .join("plots/clustering_snapshots_tension.svg")
+            .exists()
+    );
     assert!(
         !dir.path()
             .join("plots/clustering_snapshots_dam_break.png")
