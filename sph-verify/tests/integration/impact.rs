@@ -5,6 +5,7 @@
 //! the shipped run as a variant of one factor. No simulation: the report's arithmetic only
 //! (the runs themselves are the check's, measured by `all`).
 
+use super::table::assert_table_safe;
 use sph_core::probes::ProbeReading;
 use sph_verify::checks::impact::reference::{self, GRAVITY, HEIGHT};
 use sph_verify::checks::impact::{
@@ -93,15 +94,7 @@ fn verdict(rows: &[SummaryRow], words: &[&str]) -> Verdict {
 fn the_experiment_itself_passes_impact_and_peak_and_doubled_it_fails() {
     let (exact, runs) = summary_of(&synthetic(1.0));
     for row in &exact {
-        assert!(
-            row.text.len() <= 160,
-            "{} characters: {row:?}",
-            row.text.len()
-        );
-        assert!(
-            !row.item.contains('|') && !row.text.contains('|'),
-            "a | breaks the table: {row:?}"
-        );
+        assert_table_safe(row);
     }
     assert_eq!(verdict(&exact, &["impact time at P1"]), Verdict::Pass);
     let lower = row(&exact, &["P1 peak", "lower end"]);

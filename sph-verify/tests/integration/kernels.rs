@@ -1,5 +1,6 @@
 //! The kernel check, each assertion paired with a deliberately wrong kernel that must fail it.
 
+use super::table::row_starting;
 use sph_kernels::glam::{DVec2, DVec3};
 use sph_kernels::*;
 use sph_verify::checks::Size;
@@ -319,17 +320,7 @@ fn summary_of(check: &kernels::KernelCheck) -> Vec<SummaryRow> {
     let dir = tempfile::tempdir().unwrap();
     let report = Report::new(dir.path(), sections()).unwrap();
     kernels::write_kernel_report(&report, check).unwrap();
-    csv::Reader::from_path(dir.path().join("results/summary.csv"))
-        .unwrap()
-        .deserialize()
-        .collect::<Result<_, _>>()
-        .unwrap()
-}
-
-fn row<'a>(rows: &'a [SummaryRow], item: &str) -> &'a SummaryRow {
-    rows.iter()
-        .find(|r| r.item.starts_with(item))
-        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
+    report.summary_rows().unwrap()
 }
 
 const INTEGRAL_ROW: &str = "integral of W over its support, I: max abs(I - 1)";
@@ -355,7 +346,7 @@ fn summary_rows_judge_the_worst_figures_against_the_tolerances() {
         (DW_DR_ROW, None, DERIVATIVE_TOLERANCE),
         (LAPLACIAN_ROW, None, DERIVATIVE_TOLERANCE),
     ] {
-        let r = row(&rows, item);
+        let r = row_starting(&rows, item);
         assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
         assert_eq!(r.criterion(), Some(Criterion::below(tolerance)), "{r:?}");
         assert_eq!(r.unit, "", "{r:?}");
@@ -363,10 +354,10 @@ fn summary_rows_judge_the_worst_figures_against_the_tolerances() {
             assert_eq!(r.value, value, "{r:?}");
         }
     }
-    let substitute = row(&rows, "scaled mismatch of the viscosity 2D Laplacian");
+    let substitute = row_starting(&rows, "scaled mismatch of the viscosity 2D Laplacian");
     assert_eq!(substitute.verdict, Verdict::Finding, "{substitute:?}");
     assert!(substitute.value > 0.1, "{substitute:?}");
-    let spiky = row(&rows, "spiky: gradient moment");
+    let spiky = row_starting(&rows, "spiky: gradient moment");
     assert_eq!(spiky.verdict, Verdict::Finding, "{spiky:?}");
     assert_eq!(
         spiky.value,
@@ -408,10 +399,10 @@ fn control_wrong_kernels_and_nan_figures_fail_the_summary_rows() {
     .laplacian_error;
     let rows = summary_of(&check);
     for item in [INTEGRAL_ROW, DW_DR_ROW, LAPLACIAN_ROW] {
-        let r = row(&rows, item);
+        let r = row_starting(&rows, item);
         assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
     }
-    assert!((row(&rows, INTEGRAL_ROW).value - (FACTOR - 1.0)).abs() < 1e-12);
+    assert!((row_starting(&rows, INTEGRAL_ROW).value - (FACTOR - 1.0)).abs() < 1e-12);
 
     let mut check = full_check();
     check.continuous[2].integral = f64::NAN;
@@ -419,7 +410,7 @@ fn control_wrong_kernels_and_nan_figures_fail_the_summary_rows() {
     check.continuous[exact].laplacian_error = f64::NAN;
     let rows = summary_of(&check);
     for item in [INTEGRAL_ROW, DW_DR_ROW, LAPLACIAN_ROW] {
-        let r = row(&rows, item);
+        let r = row_starting(&rows, item);
         assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
         assert!(r.value.is_nan(), "{r:?}");
     }

@@ -7,6 +7,7 @@
 //! in 2D, 343 in 3D: ~4e-14 at most); [`CONSERVATION_TOLERANCE`] = 1e-12 leaves a margin of
 //! 25 over that bound (the measured values are ~1e-16).
 
+use super::table::row_starting;
 use sph_core::PressureForm;
 use sph_verify::checks::momentum::{
     self, CONSERVATION_TOLERANCE, CONTROL_THRESHOLD, ForceKind, MomentumCheck, MomentumCheckConfig,
@@ -113,17 +114,7 @@ fn summary_of(check: &MomentumCheck) -> Vec<SummaryRow> {
     let dir = tempfile::tempdir().unwrap();
     let report = Report::new(dir.path(), sections()).unwrap();
     write_momentum_report(&report, check).unwrap();
-    csv::Reader::from_path(dir.path().join("results/summary.csv"))
-        .unwrap()
-        .deserialize()
-        .collect::<Result<_, _>>()
-        .unwrap()
-}
-
-fn row<'a>(rows: &'a [SummaryRow], item: &str) -> &'a SummaryRow {
-    rows.iter()
-        .find(|r| r.item.starts_with(item))
-        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
+    report.summary_rows().unwrap()
 }
 
 /// The item of Müller's torque row.
@@ -143,7 +134,7 @@ fn summary_rows_judge_the_figures_against_the_tolerances() {
         .of(ForceKind::Pressure, form_a)
         .map(|f| f.rel_force_sum)
         .fold(0.0, f64::max);
-    let r = row(
+    let r = row_starting(
         &rows,
         "max rel. force sum abs(sum m a) / sum abs(m a), pressure, density-weighted",
     );
@@ -170,7 +161,7 @@ fn summary_rows_judge_the_figures_against_the_tolerances() {
         }
         assert_eq!(r.verdict, Verdict::Pass, "{r:?}");
     }
-    let muller = row(
+    let muller = row_starting(
         &rows,
         "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller",
     );
@@ -194,7 +185,7 @@ fn a_muller_torque_at_round_off_is_judged() {
         }
     }
     let rows = summary_of(&check);
-    let muller = row(
+    let muller = row_starting(
         &rows,
         "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller",
     );
@@ -226,12 +217,12 @@ fn nan_figures_do_not_pass_the_summary_rows() {
         // Müller's torque is a finding when measured, but a NaN measures nothing.
         "max rel. torque sum abs(sum r x m a) / sum abs(r) abs(m a), Müller viscosity",
     ] {
-        let r = row(&rows, item);
+        let r = row_starting(&rows, item);
         assert_eq!(r.verdict, Verdict::Fail, "{r:?}");
         assert!(r.value.is_nan(), "{r:?}");
         assert!(r.criterion().is_some(), "{r:?}");
     }
-    let untouched = row(
+    let untouched = row_starting(
         &rows,
         "max rel. force sum abs(sum m a) / sum abs(m a), pressure, mean-pressure",
     );

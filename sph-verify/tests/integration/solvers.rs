@@ -3,6 +3,7 @@
 //! leave far less compression than WCSPH at a low sound speed, and its column's compression
 //! follows the sound speed as the exact column does; each with a control that must fail.
 
+use super::table::assert_table_safe;
 use sph_core::glam::DVec2;
 use sph_core::{Kind, PressureForm, PressureSolver, Scene, SolveReport};
 use sph_verify::checks::Size;
@@ -337,21 +338,9 @@ fn the_report_writes_its_files() {
     assert!(files.len() >= 10, "{} files", files.len());
     // The summary rows hold the check's numbers: a timing row per run (in s, the threads in
     // its item), and the tolerance's three judged rows over the one implicit run, DFSPH.
-    let rows: Vec<SummaryRow> = csv::Reader::from_path(report.results().join("summary.csv"))
-        .unwrap()
-        .deserialize()
-        .collect::<Result<_, _>>()
-        .unwrap();
+    let rows: Vec<SummaryRow> = report.summary_rows().unwrap();
     for row in &rows {
-        assert!(
-            row.text.len() <= 160,
-            "{} characters: {row:?}",
-            row.text.len()
-        );
-        assert!(
-            !row.item.contains('|') && !row.text.contains('|'),
-            "a | breaks the table: {row:?}"
-        );
+        assert_table_safe(row);
     }
     let threads = format!("{} threads", check.threads);
     let timing: Vec<&SummaryRow> = rows

@@ -4,6 +4,7 @@
 //! so; count-kept rescaling agrees to round-off while the control with the sound speed
 //! unscaled does not; the self-ratio crossing is the closed form.
 
+use super::table::assert_table_safe;
 use sph_core::glam::DVec2;
 use sph_core::survival::calibration::{
     CalibrationError, CalibrationOptions, SettlingOptions, settle,
@@ -168,15 +169,7 @@ fn every_study_writes_a_row_per_configuration_and_its_summary_rows() {
             .criterion()
             .map_or(Verdict::Finding, |c| Verdict::from_pass(c.holds(row.value)));
         assert_eq!(row.verdict, expected, "{row:?}");
-        assert!(
-            row.text.len() <= 160,
-            "{} characters: {row:?}",
-            row.text.len()
-        );
-        assert!(
-            !row.item.contains('|') && !row.text.contains('|'),
-            "a | breaks the table: {row:?}"
-        );
+        assert_table_safe(row);
     }
     for plot in [
         "survival_too_dense",

@@ -85,3 +85,26 @@ pub fn assert_printed(what: &str, read: &[f64], expected: &[f64]) {
         );
     }
 }
+
+/// The summary row whose item starts with `item`.
+pub fn row_starting<'a>(
+    rows: &'a [sph_verify::report::SummaryRow],
+    item: &str,
+) -> &'a sph_verify::report::SummaryRow {
+    rows.iter()
+        .find(|r| r.item.starts_with(item))
+        .unwrap_or_else(|| panic!("no row {item:?} in {rows:#?}"))
+}
+
+/// A summary row fits its table: a note of at most 160 characters and no `|` in its cells.
+pub fn assert_table_safe(row: &sph_verify::report::SummaryRow) {
+    assert!(
+        row.text.len() <= 160,
+        "{} characters: {row:?}",
+        row.text.len()
+    );
+    assert!(
+        !row.item.contains('|') && !row.text.contains('|'),
+        "a | breaks the table: {row:?}"
+    );
+}
